@@ -1,0 +1,42 @@
+# slipcast — every target runs on Debian's python3 (YADE's interpreter).
+PY      := /usr/bin/python3
+PYTEST  := $(PY) -m pytest
+APT_PKGS := yade python3-numpy python3-pandas python3-matplotlib python3-scipy python3-pytest python3-distributed
+STAMP   := .setup.stamp
+PRESET  ?= quick
+OUT     ?= out
+
+.PHONY: setup test test-fast demo pack calibration-tests calibrate cut bench sweep clean
+
+setup: $(STAMP)
+$(STAMP):
+	@if dpkg -s $(APT_PKGS) >/dev/null 2>&1; then echo "setup: Debian packages present"; \
+	else apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $(APT_PKGS); fi
+	@$(PY) -c "import yade, numpy, pandas, scipy, matplotlib, pytest" 2>/dev/null || \
+	  PYTHONPATH=$$(ls -d /usr/lib/*/yade-double/py | head -1) $(PY) -c "import yade, numpy, pandas, scipy, matplotlib, pytest"
+	@touch $(STAMP)
+
+test: setup
+	$(PYTEST) -q tests
+
+test-fast: setup
+	$(PYTEST) -q -m "not yade" tests
+
+demo: setup
+	$(PY) -m slipcast pack --preset tiny --out $(OUT)/demo/packing
+	$(PY) -m slipcast.demo --out $(OUT)/demo
+
+pack: setup
+	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)
+
+calibration-tests: setup
+	$(PY) -m calibration run --preset quick --out $(OUT)/calibration-quick
+
+cut: setup
+	$(PY) -m cutting campaign --campaign cutting/campaigns/reference.csv --preset quick --out $(OUT)/cut-quick
+
+bench: setup
+	$(PY) -m slipcast.bench --out bench
+
+clean:
+	rm -rf $(OUT) .pytest_cache

@@ -1,0 +1,48 @@
+"""slipcast CLI.
+
+    python3 -m slipcast pack --preset {tiny,quick,paper} [--shape compression|cutting|beam]
+                             [--seed N] [--spec FILE] [--force] --out DIR
+"""
+import json
+from pathlib import Path
+
+from . import launcher, packing
+from .cli_util import OneLineParser, main_guard, publish
+from .errors import SpecError
+from .io import atomic_write_json
+
+
+def _main(argv=None):
+    ap = OneLineParser(prog="slipcast")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    p = sub.add_parser("pack", help="generate (or reuse) a 2D packing")
+    p.add_argument("--preset", choices=sorted(packing.PRESET_SCALE), default=None)
+    p.add_argument("--shape", choices=sorted(packing.SHAPES), default="compression")
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--spec", help="packing spec JSON (fields of PackingSpec)")
+    p.add_argument("--force", action="store_true", help="regenerate even if cached")
+    p.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    if args.cmd == "pack":
+        if args.spec:
+            spec = packing.PackingSpec.load(args.spec)
+            if args.seed is not None:
+                spec = spec.replace(seed=args.seed)
+        else:
+            spec = packing.preset(args.preset or "tiny", args.shape, seed=1 if args.seed is None else args.seed)
+        run_dir = launcher.run(spec, force=args.force)
+        meta = json.loads((run_dir / packing.PACKING_JSON).read_text())
+        publish(run_dir, args.out, [packing.PACKING_CSV, packing.PACKING_JSON, "spec.json", "provenance.json"])
+        summary = {k: meta[k] for k in ("n_particles", "porosity", "width_m", "height_m", "r_min_m", "r_max_m",
+                                        "mean_coordination", "residual_contact_stress_Pa",
+                                        "residual_stress_over_strength", "thickness_m")}
+        summary["hash"] = spec.hash
+        summary["cache_dir"] = str(run_dir)
+        atomic_write_json(Path(args.out) / "summary.json", summary)
+        print(json.dumps(summary, indent=1))
+
+
+main = main_guard(_main, "slipcast")
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,208 @@
+"""The flat-joint-like bond: YADE's cohesive-frictional law set up to mimic PFC's flat joint.
+
+PFC's flat joint (Potyondy 2012) is a bonded interface of finite size: it breaks
+in tension (strength sigma_c) or in shear (cohesion c, friction angle phi_b),
+and, unlike the parallel bond, the broken interface keeps resisting relative
+rotation.  This module maps it onto ``CohFrictMat`` +
+``Ip2_CohFrictMat_CohFrictMat_CohFrictPhys`` +
+``Law2_ScGeom6D_CohFrictPhys_CohesionMoment`` of YADE 2023.02a.
+
+Mapping (t = out-of-plane thickness, :mod:`slipcast.units`; r = min(R1, R2);
+L = R1 + R2; A = 2 r t the joint area, as PFC's 2D contact area)
+
+=====================  ======================================  =====================
+spec field             YADE attribute (per bonded contact)     unit / formula
+=====================  ======================================  =====================
+Ec_Pa                  phys.kn = Ec * A / L                    N/m (PFC's deformability)
+kn_over_ks             phys.ks = kn / kn_over_ks               N/m
+sigma_c_Pa             phys.normalAdhesion = sigma_c * A       N   (tensile break)
+cohesion_Pa            phys.shearAdhesion  = c * A             N
+phi_deg                phys.tangensOfFrictionAngle = tan(phi)  - while bonded
+mu                     tan(friction) after breakage            -
+alpha_kr               phys.kr = alpha_kr * ks * R1 * R2       N m/rad
+eta_roll               phys.maxRollPl = eta_roll * r           m   (after breakage)
+interaction_range      Ig2 interactionDetectionFactor at the bonding step only
+=====================  ======================================  =====================
+
+Why set the adhesions per contact instead of through ``normalCohesion``?  In
+2023.02a ``normalAdhesion = normalCohesion * min(R1,R2)^2`` (a stress times
+Rmin^2, no pi, no thickness), which is not the 2D joint area; setting the
+forces directly makes the strengths true stresses on A.
+
+Material ``young`` = 2 Ec (= Ec t / r_mean with t = 2 r_mean): contacts that
+form after bonding (frictional only) then get YADE's kn = 2 E R1R2/(R1+R2),
+equal to Ec A / L for equal radii.
+
+Failure, as coded in the law: tension ``-Fn > normalAdhesion`` erases the
+interaction (``fragile``); shear ``|Fs| > shearAdhesion + Fn tan(phi)`` sets
+``cohesionBroken`` (contact lives on, frictional).  Bending never breaks a bond
+in this law (a difference from the flat joint, whose moment loads its edge).
+
+Rolling after breakage: intact bonds get ``maxRollPl = -1`` (elastic in
+bending, no rolling limit); when the crack monitor sees a bond break it sets
+``maxRollPl = eta_roll * r``; new contacts get it from the material's
+``etaRoll``.  ``rolling_after_break`` switches ``always_use_moment_law``: off
+gives a parallel-bond-like law (no moment once broken).
+
+Bonds are installed once, stress-free (``unp`` = current penetration, shear
+force and moment zeroed) with the integrator paused for the creation step, as
+measured in ../shared/yade-notes.md; contacts that form later are frictional.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from .spec import Spec, require
+
+#: temporary strength used during the bonding step so no range bond breaks
+#: before its real strength and stress-free state are installed
+BONDING_STRENGTH_PA = 1e30
+
+
+@dataclasses.dataclass(frozen=True)
+class BondSpec(Spec):
+    KIND = "bond"
+    Ec_Pa: float = 28.0e9
+    kn_over_ks: float = 3.0
+    mu: float = 0.2
+    sigma_c_Pa: float = 40e6
+    cohesion_Pa: float = 400e6
+    phi_deg: float = 30.0
+    interaction_range: float = 1.1
+    alpha_kr: float = 1.0
+    eta_roll: float = 0.5
+    rolling_after_break: bool = True
+
+    def check(self):
+        require(self.Ec_Pa > 0, "Ec_Pa", f"must be > 0 (got {self.Ec_Pa})")
+        require(self.kn_over_ks >= 1.0, "kn_over_ks", f"must be >= 1 (got {self.kn_over_ks})")
+        require(0 <= self.mu <= 2, "mu", f"must be within [0, 2] (got {self.mu})")
+        require(self.sigma_c_Pa > 0, "sigma_c_Pa", f"must be > 0 (got {self.sigma_c_Pa})")
+        require(self.cohesion_Pa > 0, "cohesion_Pa", f"must be > 0 (got {self.cohesion_Pa})")
+        require(0 <= self.phi_deg < 90, "phi_deg", f"must be within [0, 90) (got {self.phi_deg})")
+        require(1.0 <= self.interaction_range <= 2.0, "interaction_range",
+                f"must be within [1, 2] (got {self.interaction_range})")
+        require(self.alpha_kr >= 0, "alpha_kr", f"must be >= 0 (got {self.alpha_kr})")
+        require(self.eta_roll >= 0, "eta_roll", f"must be >= 0 (got {self.eta_roll})")
+
+    @property
+    def young_Pa(self) -> float:
+        return 2.0 * self.Ec_Pa
+
+
+def load_params(path) -> BondSpec:
+    """A bond parameter file (JSON object of BondSpec fields; '_comment' keys allowed)."""
+    import json
+    from pathlib import Path
+    from .errors import SpecError
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise SpecError(f"{path}: params file not found") from None
+    except json.JSONDecodeError as exc:
+        raise SpecError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+    if isinstance(data, dict):
+        data = {k: v for k, v in data.items() if not k.startswith("_")}
+    return BondSpec.from_dict(data, source=str(path))
+
+
+# --------------------------------------------------------------------------- YADE side
+def particle_material(bond: BondSpec, density: float):
+    from yade.wrapper import CohFrictMat
+    return CohFrictMat(young=bond.young_Pa, poisson=1.0 / bond.kn_over_ks,
+                       frictionAngle=math.atan(bond.mu), density=density,
+                       isCohesive=True, fragile=True, momentRotationLaw=True,
+                       normalCohesion=BONDING_STRENGTH_PA, shearCohesion=BONDING_STRENGTH_PA,
+                       alphaKr=bond.alpha_kr, alphaKtw=0.0,
+                       etaRoll=bond.eta_roll, etaTwist=-1.0)
+
+
+def add_particles(O, packing, bond: BondSpec, x_offset=0.0, y_offset=0.0):
+    """Spheres of *packing* in scene *O*, locked to the x-y plane; returns their ids."""
+    from yade import utils
+    mat = O.materials.append(particle_material(bond, packing.spec.density_kg_m3))
+    ids = []
+    for x, y, r in zip(packing.x, packing.y, packing.r):
+        b = utils.sphere((float(x) + x_offset, float(y) + y_offset, 0.0), float(r), material=mat)
+        b.state.blockedDOFs = "zXY"
+        ids.append(O.bodies.append(b))
+    return ids
+
+
+def interaction_engines(bond: BondSpec, extra_bo1=(), extra_ig2=(), frict_ip2=None):
+    """(collider, interaction loop, cohesive law) for a bonded specimen plus boundaries."""
+    from yade.wrapper import (InsertionSortCollider, Bo1_Sphere_Aabb, InteractionLoop,
+                              Ig2_Sphere_Sphere_ScGeom6D, Ip2_CohFrictMat_CohFrictMat_CohFrictPhys,
+                              Ip2_FrictMat_FrictMat_FrictPhys, Law2_ScGeom6D_CohFrictPhys_CohesionMoment,
+                              Law2_ScGeom_FrictPhys_CundallStrack)
+    bo1 = Bo1_Sphere_Aabb(label="bo1Sphere")
+    ig2 = Ig2_Sphere_Sphere_ScGeom6D(label="ig2Sphere")
+    law = Law2_ScGeom6D_CohFrictPhys_CohesionMoment(useIncrementalForm=True,
+                                                    always_use_moment_law=bond.rolling_after_break,
+                                                    label="cohLaw")
+    ip2c = Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(setCohesionNow=False, setCohesionOnNewContacts=False,
+                                                    label="ip2Coh")
+    collider = InsertionSortCollider([bo1, *extra_bo1])
+    loop = InteractionLoop([ig2, *extra_ig2],
+                           [ip2c, frict_ip2 or Ip2_FrictMat_FrictMat_FrictPhys()],
+                           [law, Law2_ScGeom_FrictPhys_CundallStrack()])
+    return collider, loop, (bo1, ig2, ip2c, law)
+
+
+def install_bonds(O, bond: BondSpec, ids, handles, thickness_m: float, newton):
+    """Bond every pair of *ids* within the interaction range; stress-free; returns bond pairs.
+
+    *handles* is the tuple returned by :func:`interaction_engines`; *newton* the
+    NewtonIntegrator (paused for the creation step).
+    """
+    bo1, ig2, ip2c, law = handles
+    idset = set(ids)
+    bo1.aabbEnlargeFactor = bond.interaction_range
+    ig2.interactionDetectionFactor = bond.interaction_range
+    ip2c.setCohesionNow = True
+    newton.dead = True
+    O.run(1, True)
+    newton.dead = False
+    ip2c.setCohesionNow = False
+    bo1.aabbEnlargeFactor = -1.0   # back to plain contact detection
+    ig2.interactionDetectionFactor = 1.0
+    tan_phi = math.tan(math.radians(bond.phi_deg))
+    pairs = []
+    for i in O.interactions:
+        if not i.isReal or i.id1 not in idset or i.id2 not in idset:
+            continue
+        p = i.phys
+        if not p.cohesionBroken and p.normalAdhesion > 0:
+            r1, r2 = O.bodies[i.id1].shape.radius, O.bodies[i.id2].shape.radius
+            area = 2.0 * min(r1, r2) * thickness_m
+            p.kn = bond.Ec_Pa * area / (r1 + r2)
+            p.ks = p.kn / bond.kn_over_ks
+            p.kr = bond.alpha_kr * p.ks * r1 * r2
+            p.normalAdhesion = bond.sigma_c_Pa * area
+            p.shearAdhesion = bond.cohesion_Pa * area
+            p.tangensOfFrictionAngle = tan_phi
+            p.maxRollPl = -1.0          # intact: elastic in bending
+            p.unp = i.geom.penetrationDepth   # stress-free installation
+            p.shearForce = (0, 0, 0)
+            p.normalForce = (0, 0, 0)
+            p.moment_bending = (0, 0, 0)
+            p.moment_twist = (0, 0, 0)
+            pairs.append((i.id1, i.id2))
+    O.forces.f(0, sync=True)   # stale per-thread force buffers would kick particles
+    return pairs
+
+
+def critical_timestep(O, ids, bond: BondSpec, coordination_bound: float = 6.0) -> float:
+    """Stable explicit step for the bonded material.
+
+    The stiffest contact has kn <= Ec * t (A/L <= t); a particle with
+    ``coordination_bound`` such contacts has k <= c * Ec * t, so
+    dt = min sqrt(m / k) over particles, a conservative 2D bound that does not
+    skip stress-free bonds (GlobalStiffnessTimeStepper does: yade-notes).
+    """
+    mins = min(O.bodies[i].state.mass for i in ids)
+    r = [O.bodies[i].shape.radius for i in ids]
+    t = min(r) + max(r)   # bound on thickness for the range of radii present
+    return math.sqrt(mins / (coordination_bound * bond.Ec_Pa * t))

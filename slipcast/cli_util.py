@@ -1,0 +1,39 @@
+"""Shared CLI plumbing: one-line errors and non-zero exits, never a traceback."""
+import argparse
+import sys
+
+from .errors import SlipcastError
+
+
+class OneLineParser(argparse.ArgumentParser):
+    def error(self, message):
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        sys.exit(2)
+
+
+def main_guard(fn, prog):
+    def wrapped(argv=None):
+        try:
+            return fn(argv) or 0
+        except SlipcastError as exc:
+            print(f"{prog}: error: {exc}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print(f"{prog}: interrupted", file=sys.stderr)
+            return 130
+    return wrapped
+
+
+def publish(src_dir, out_dir, names):
+    """Copy result files of a cached run into *out_dir* atomically (file by file)."""
+    import shutil
+    from pathlib import Path
+    from .io import atomic_write_text
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    for n in names:
+        p = Path(src_dir) / n
+        if p.is_file():
+            tmp = out / f".{n}.tmp"
+            shutil.copyfile(p, tmp)
+            tmp.replace(out / n)

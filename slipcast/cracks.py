@@ -1,0 +1,81 @@
+"""The crack monitor: every bond breakage, typed by the criterion that broke it.
+
+The cohesive law leaves no crack record.  Its two failure branches leave
+different traces (see :mod:`slipcast.bond`):
+
+* tensile criterion ``-Fn > normalAdhesion`` -> the interaction is erased;
+* shear criterion ``|Fs| > shearAdhesion + Fn tan(phi)`` -> ``cohesionBroken``.
+
+The monitor keeps the set of intact bonded pairs and is called every
+``period`` steps by the driver loop (no PyRunner string callback).  A pair
+that is gone while it was intact at the last check broke in tension; a pair
+whose ``cohesionBroken`` flag is up broke in shear.  The one ambiguity is a
+bond broken in shear and separated within the same period: it is counted as
+tensile; :data:`DEFAULT_PERIOD` keeps that window short (tests compare period
+1 with the default).  When a bond breaks the monitor also gives the broken
+contact its post-breakage properties: rolling limit ``eta_roll * r`` (the
+flat-joint-like residual rotation resistance) and friction ``mu``.
+"""
+from __future__ import annotations
+
+import math
+
+TENSILE = "tensile"
+SHEAR = "shear"
+#: steps between checks: ~2 steps' worth of Python work per check at quick
+#: scale, so ~4 % overhead; a break is typed within 50 steps (< 1 % of a test)
+DEFAULT_PERIOD = 50
+
+
+class CrackMonitor:
+    def __init__(self, O, pairs, bond, period: int = DEFAULT_PERIOD):
+        self.O = O
+        self.period = int(period)
+        self.intact = set(pairs)
+        self.n_bonds0 = len(self.intact)
+        self.records = []          # (step, time_s, x_m, y_m, id1, id2, type)
+        self.n_tensile = 0
+        self.n_shear = 0
+        self.tan_mu = bond.mu
+        self.eta_roll = bond.eta_roll
+        self.rolling = bond.rolling_after_break
+
+    @property
+    def n_total(self):
+        return self.n_tensile + self.n_shear
+
+    def check(self):
+        O = self.O
+        broken = []
+        for pair in self.intact:
+            i = O.interactions[pair[0], pair[1]] if O.interactions.has(pair[0], pair[1]) else None
+            if i is None or not i.isReal:
+                broken.append((pair, TENSILE, None))
+            elif i.phys.cohesionBroken:
+                broken.append((pair, SHEAR, i))
+        for pair, kind, inter in broken:
+            self.intact.discard(pair)
+            b1, b2 = O.bodies[pair[0]], O.bodies[pair[1]]
+            p1, p2 = b1.state.pos, b2.state.pos
+            r1, r2 = b1.shape.radius, b2.shape.radius
+            w = r1 / (r1 + r2)   # contact point on the centre line
+            x = p1[0] + w * (p2[0] - p1[0])
+            y = p1[1] + w * (p2[1] - p1[1])
+            if kind == SHEAR:
+                self.n_shear += 1
+                ph = inter.phys
+                ph.maxRollPl = self.eta_roll * min(r1, r2) if self.rolling else 0.0
+                ph.tangensOfFrictionAngle = self.tan_mu
+            else:
+                self.n_tensile += 1
+            self.records.append((O.iter, O.time, x, y, pair[0], pair[1], kind))
+        return len(broken)
+
+    def bonded_fraction(self):
+        return len(self.intact) / self.n_bonds0 if self.n_bonds0 else 0.0
+
+    CSV_COLUMNS = ["step", "time_s", "x_m", "y_m", "id1", "id2", "type"]
+
+    def write(self, path):
+        from .io import atomic_write_csv
+        atomic_write_csv(path, self.CSV_COLUMNS, self.records)

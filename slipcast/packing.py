@@ -1,0 +1,245 @@
+"""2D-equivalent packings: one layer of spheres in the x-y plane.
+
+Genesis follows PFC's material genesis (Potyondy & Cundall 2004) in spirit:
+
+1. Radii are drawn uniform in [Rmin, Rmax] (seeded) until the disks' total
+   area reaches (1 - porosity) * width * height; porosity is thus hit by
+   construction to within one particle's area (< 0.5 % even for ``tiny``).
+2. Centres are placed at random in the box and the radii shrunk by
+   ``GROWTH_START``; the radii are then expanded in ``GROWTH_STAGES`` stages to
+   their drawn values inside four fixed frictionless walls (radius expansion:
+   the fast genesis in 2D, see ../shared/yade-notes.md), with heavy numerical
+   damping so that the expansion is isotropic and quasi-static.
+3. The packing is relaxed (frictionless, damped) until the unbalanced force
+   falls below ``RELAX_UNBALANCED``: the locked-in contact forces that remain
+   are the ones the porosity forces on the packing; they are reported as the
+   mean contact stress Ec * delta / L (the flat-joint contact's elastic law)
+   relative to the SCFS tensile-strength scale.  Bonds are later installed
+   stress-free on this geometry (see :mod:`slipcast.bond`), which is what
+   PFC's "reduction of locked-in forces before bonding" aims at.
+
+Stored form (pandas-readable): ``packing.csv`` with columns ``x_m, y_m, r_m``
+and ``packing.json`` with the spec and measured metadata.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+from .spec import Spec, require
+from .units import MM, UM, out_of_plane_thickness
+
+#: radius fraction at which expansion starts (area fraction ~ 0.87*0.25^2 ~ 5 %:
+#: random centres rarely overlap, so no explosive start)
+GROWTH_START = 0.25
+#: number of expansion stages and steps per stage
+GROWTH_STAGES = 40
+GROWTH_STEPS_PER_STAGE = 300
+#: relaxation stops when unbalanced force ratio falls below this, or after RELAX_MAX_STEPS
+RELAX_UNBALANCED = 1e-3
+RELAX_MAX_STEPS = 60000
+#: genesis-only elastic modulus; the geometry, not the stiffness, sets the overlaps
+GENESIS_YOUNG_PA = 28e9
+#: non-viscous damping of the genesis (quasi-static expansion)
+GENESIS_DAMPING = 0.7
+#: reference values used only to express locked-in stress (SCFS card; ../shared/scfs)
+REFERENCE_EC_PA = 28.0e9
+REFERENCE_STRENGTH_PA = 25e6
+
+#: paper-scale specimen shapes (width, height) in m; presets scale both lengths
+SHAPES = {
+    "compression": (1.0 * MM, 2.0 * MM),   # biaxial / UCS / tension, as in the reference study
+    "cutting": (2.0 * MM, 1.0 * MM),       # orthogonal cutting specimen
+    "beam": (3.0 * MM, 0.75 * MM),         # four-point bending (height not given: span/height 4)
+}
+#: length scale of each preset relative to paper; particle radii are never scaled
+PRESET_SCALE = {"tiny": 0.2, "quick": 0.5, "paper": 1.0}
+
+
+@dataclasses.dataclass(frozen=True)
+class PackingSpec(Spec):
+    KIND = "packing"
+    width_m: float = 1.0 * MM
+    height_m: float = 2.0 * MM
+    r_min_m: float = 5.0 * UM
+    r_max_m: float = 10.0 * UM
+    porosity: float = 0.13
+    seed: int = 1
+    density_kg_m3: float = 2200.0
+
+    def check(self):
+        require(self.width_m > 0, "width_m", f"must be > 0 (got {self.width_m})")
+        require(self.height_m > 0, "height_m", f"must be > 0 (got {self.height_m})")
+        require(self.r_min_m > 0, "r_min_m", f"must be > 0 (got {self.r_min_m})")
+        require(self.r_max_m >= self.r_min_m, "r_max_m",
+                f"must be >= r_min_m (got {self.r_max_m} < {self.r_min_m})")
+        require(0.08 <= self.porosity <= 0.5, "porosity",
+                f"must be within [0.08, 0.5] (got {self.porosity})")
+        require(self.density_kg_m3 > 0, "density_kg_m3", "must be > 0")
+        require(self.seed >= 0, "seed", "must be >= 0")
+        require(min(self.width_m, self.height_m) >= 6 * self.r_max_m, "width_m",
+                "and height_m must be at least 6 r_max_m")
+        require(self.expected_count() <= 200000, "width_m",
+                f"gives {self.expected_count()} particles (> 200000)")
+
+    @property
+    def thickness_m(self) -> float:
+        return out_of_plane_thickness(self.r_min_m, self.r_max_m)
+
+    def expected_count(self) -> int:
+        mean_r2 = (self.r_min_m ** 2 + self.r_min_m * self.r_max_m + self.r_max_m ** 2) / 3.0
+        return int(round((1 - self.porosity) * self.width_m * self.height_m / (math.pi * mean_r2)))
+
+
+def preset(name: str, shape: str = "compression", seed: int = 1) -> PackingSpec:
+    from .errors import SpecError
+    if name not in PRESET_SCALE:
+        raise SpecError(f"unknown preset '{name}' (choose from {', '.join(PRESET_SCALE)})")
+    if shape not in SHAPES:
+        raise SpecError(f"unknown specimen shape '{shape}' (choose from {', '.join(SHAPES)})")
+    w, h = SHAPES[shape]
+    s = PRESET_SCALE[name]
+    return PackingSpec(width_m=w * s, height_m=h * s, seed=seed)
+
+
+def draw_radii(spec: PackingSpec):
+    """Radii uniform in [Rmin, Rmax] until the solid area reaches the target."""
+    import numpy as np
+    rng = np.random.default_rng(spec.seed)
+    target = (1 - spec.porosity) * spec.width_m * spec.height_m
+    radii, area = [], 0.0
+    while area < target:
+        r = rng.uniform(spec.r_min_m, spec.r_max_m)
+        if area + math.pi * r * r > target and (target - area) < 0.5 * math.pi * r * r:
+            break  # stop at the count closest to the target
+        radii.append(r)
+        area += math.pi * r * r
+    radii = np.array(radii)
+    x = rng.uniform(radii, spec.width_m - radii)
+    y = rng.uniform(radii, spec.height_m - radii)
+    return x, y, radii
+
+
+# --------------------------------------------------------------------------- YADE side
+def generate(spec: PackingSpec, O, report=None) -> dict:
+    """Run the genesis in the (fresh) YADE scene *O*; return arrays and metadata."""
+    import numpy as np
+    from yade import utils
+    from yade.wrapper import (FrictMat, ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb,
+                              Bo1_Wall_Aabb, InteractionLoop, Ig2_Sphere_Sphere_ScGeom,
+                              Ig2_Wall_Sphere_ScGeom, Ip2_FrictMat_FrictMat_FrictPhys,
+                              Law2_ScGeom_FrictPhys_CundallStrack, NewtonIntegrator)
+
+    x, y, r = draw_radii(spec)
+    O.reset()
+    mat = O.materials.append(FrictMat(young=GENESIS_YOUNG_PA, poisson=1.0 / 3.0, frictionAngle=0.0,
+                                      density=spec.density_kg_m3))
+    walls = [utils.wall((0, 0, 0), 0, material=mat), utils.wall((spec.width_m, 0, 0), 0, material=mat),
+             utils.wall((0, 0, 0), 1, material=mat), utils.wall((0, spec.height_m, 0), 1, material=mat)]
+    O.bodies.append(walls)
+    ids = []
+    for xi, yi, ri in zip(x, y, r):
+        b = utils.sphere((xi, yi, 0.0), ri * GROWTH_START, material=mat)
+        b.state.blockedDOFs = "zXY"
+        ids.append(O.bodies.append(b))
+    O.engines = [
+        ForceResetter(),
+        InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()]),
+        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
+                        [Ip2_FrictMat_FrictMat_FrictPhys()],
+                        [Law2_ScGeom_FrictPhys_CundallStrack()]),
+        NewtonIntegrator(damping=GENESIS_DAMPING),
+    ]
+    bodies = [O.bodies[i] for i in ids]
+    total_steps = GROWTH_STAGES * GROWTH_STEPS_PER_STAGE
+    for stage in range(1, GROWTH_STAGES + 1):
+        g = GROWTH_START + (1 - GROWTH_START) * stage / GROWTH_STAGES
+        for b, ri in zip(bodies, r):
+            rad = ri * g
+            b.shape.radius = rad
+            b.state.mass = spec.density_kg_m3 * 4.0 / 3.0 * math.pi * rad ** 3
+            b.state.inertia = (0.4 * b.state.mass * rad ** 2,) * 3
+        O.dt = 0.5 * utils.PWaveTimeStep()
+        O.run(GROWTH_STEPS_PER_STAGE, True)
+        if report:
+            report(O.iter, O.time, "growth", g, O.iter / (total_steps + RELAX_MAX_STEPS / 4))
+    relaxed = O.iter
+    while O.iter - relaxed < RELAX_MAX_STEPS:
+        O.run(1000, True)
+        ub = utils.unbalancedForce()
+        if report:
+            report(O.iter, O.time, "unbalanced", ub, min(1.0, O.iter / (total_steps + RELAX_MAX_STEPS / 4)))
+        if ub == ub and ub < RELAX_UNBALANCED:
+            break
+    pos = np.array([[b.state.pos[0], b.state.pos[1]] for b in bodies])
+    # contact statistics (sphere-sphere only)
+    first = ids[0]
+    strains, n_contacts = [], 0
+    per_body = np.zeros(len(ids))
+    for i in O.interactions:
+        if not i.isReal or i.id1 < first or i.id2 < first:
+            continue
+        d = i.geom.penetrationDepth
+        if d <= 0:
+            continue
+        n_contacts += 1
+        per_body[i.id1 - first] += 1
+        per_body[i.id2 - first] += 1
+        r1, r2 = O.bodies[i.id1].shape.radius, O.bodies[i.id2].shape.radius
+        strains.append(d / (r1 + r2))
+    mean_strain = float(np.mean(strains)) if strains else 0.0
+    area = spec.width_m * spec.height_m
+    meta = {
+        "n_particles": int(len(r)),
+        "porosity": float(1 - np.sum(np.pi * r ** 2) / area),
+        "width_m": spec.width_m,
+        "height_m": spec.height_m,
+        "r_min_m": float(r.min()),
+        "r_max_m": float(r.max()),
+        "thickness_m": spec.thickness_m,
+        "mean_coordination": float(2 * n_contacts / len(r)),
+        "unbalanced_force": float(utils.unbalancedForce()),
+        "genesis_steps": int(O.iter),
+        "residual_contact_strain": mean_strain,
+        "residual_contact_stress_Pa": REFERENCE_EC_PA * mean_strain,
+        "residual_stress_over_strength": REFERENCE_EC_PA * mean_strain / REFERENCE_STRENGTH_PA,
+    }
+    return {"x_m": pos[:, 0], "y_m": pos[:, 1], "r_m": r, "meta": meta}
+
+
+# --------------------------------------------------------------------------- storage
+PACKING_CSV = "packing.csv"
+PACKING_JSON = "packing.json"
+
+
+def save(run_dir, result: dict, spec: PackingSpec):
+    from .io import atomic_write_csv, atomic_write_json
+    run_dir = Path(run_dir)
+    atomic_write_csv(run_dir / PACKING_CSV, ["x_m", "y_m", "r_m"],
+                     zip(map(float, result["x_m"]), map(float, result["y_m"]), map(float, result["r_m"])))
+    atomic_write_json(run_dir / PACKING_JSON, {"spec": spec.to_dict(), "hash": spec.hash, **result["meta"]})
+
+
+@dataclasses.dataclass
+class Packing:
+    """A packing loaded from disk (pure numpy; no YADE needed)."""
+    spec: PackingSpec
+    x: "object"
+    y: "object"
+    r: "object"
+    meta: dict
+
+    @property
+    def n(self):
+        return len(self.r)
+
+
+def load(run_dir) -> Packing:
+    import json
+    import pandas as pd
+    run_dir = Path(run_dir)
+    meta = json.loads((run_dir / PACKING_JSON).read_text())
+    df = pd.read_csv(run_dir / PACKING_CSV)
+    spec = PackingSpec.from_dict(meta["spec"], source=str(run_dir / PACKING_JSON))
+    return Packing(spec, df["x_m"].to_numpy(), df["y_m"].to_numpy(), df["r_m"].to_numpy(), meta)

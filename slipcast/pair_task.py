@@ -1,0 +1,126 @@
+"""Two bonded particles loaded kinematically: checks the bond law against its mapping.
+
+Modes
+  tension   particle 2 pulled along the centre line until the bond breaks
+  shear     particle 2 moved normal to the centre line (no normal force) until it breaks
+  stiffness a small normal stretch, kn from force / stretch
+  rolling   shear break under a small compression, then particle 2 spun about z:
+            the moment carried by the broken contact is recorded
+
+Particle 1 is fixed, particle 2 is non-dynamic with an imposed velocity.
+The crack monitor runs every step here, so the recorded type is exact.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from .bond import BondSpec, particle_material, interaction_engines, install_bonds
+from .cracks import CrackMonitor
+from .spec import Spec, require
+from .units import out_of_plane_thickness
+
+MODES = ("tension", "shear", "stiffness", "rolling")
+#: imposed displacement per step as a fraction of the break displacement:
+#: 1/2000 keeps the force resolution at 0.05 % of the strength
+STEPS_TO_BREAK = 2000
+
+
+@dataclasses.dataclass(frozen=True)
+class PairSpec(Spec):
+    KIND = "pair"
+    mode: str = "tension"
+    r1_m: float = 5e-6
+    r2_m: float = 10e-6
+    bond: BondSpec = BondSpec()
+    density_kg_m3: float = 2200.0
+
+    def check(self):
+        require(self.mode in MODES, "mode", f"must be one of {MODES} (got {self.mode!r})")
+        require(self.r1_m > 0 and self.r2_m > 0, "r1_m", "radii must be > 0")
+
+
+def task(spec: PairSpec, h):
+    from yade import utils
+    from yade.wrapper import ForceResetter, NewtonIntegrator
+    O = h.O
+    bond = spec.bond
+    t = out_of_plane_thickness(min(spec.r1_m, spec.r2_m), max(spec.r1_m, spec.r2_m))
+    O.reset()
+    mat = O.materials.append(particle_material(bond, spec.density_kg_m3))
+    b1 = utils.sphere((0, 0, 0), spec.r1_m, material=mat, fixed=True)
+    b2 = utils.sphere((spec.r1_m + spec.r2_m, 0, 0), spec.r2_m, material=mat, fixed=True)
+    id1, id2 = O.bodies.append([b1, b2])
+    collider, loop, handles = interaction_engines(bond)
+    newton = NewtonIntegrator(damping=0.0)
+    O.engines = [ForceResetter(), collider, loop, newton]
+    O.dt = 0.2 * math.sqrt(O.bodies[id1].state.mass / (bond.Ec_Pa * t))
+    pairs = install_bonds(O, bond, [id1, id2], handles, t, newton)
+    assert len(pairs) == 1, pairs
+    inter = O.interactions[id1, id2]
+    area = 2 * min(spec.r1_m, spec.r2_m) * t
+    L = spec.r1_m + spec.r2_m
+    kn_pred = bond.Ec_Pa * area / L
+    ks_pred = kn_pred / bond.kn_over_ks
+    Ft_pred = bond.sigma_c_Pa * area
+    Fs_pred = bond.cohesion_Pa * area
+    mon = CrackMonitor(O, pairs, bond, period=1)
+    out = {"kn_pred_N_per_m": kn_pred, "tensile_strength_pred_N": Ft_pred, "shear_strength_pred_N": Fs_pred,
+           "kn_N_per_m": inter.phys.kn, "ks_N_per_m": inter.phys.ks}
+    body2 = O.bodies[id2]
+
+    def run_until_break(vel, max_steps, component):
+        """Peak force before the break and the signed normal force (compression > 0) then."""
+        body2.state.vel = vel
+        peak, fn_at_peak = 0.0, 0.0
+        for _ in range(max_steps):
+            O.step()
+            if mon.check():
+                break
+            i = O.interactions[id1, id2]
+            f = i.phys.normalForce.norm() if component == "n" else i.phys.shearForce.norm()
+            if f > peak:
+                peak, fn_at_peak = f, i.phys.normalForce.dot(i.geom.normal)
+        body2.state.vel = (0, 0, 0)
+        return peak, fn_at_peak
+
+    if spec.mode == "tension":
+        v = Ft_pred / kn_pred / (STEPS_TO_BREAK * O.dt)
+        out["peak_force_N"], _ = run_until_break((v, 0, 0), 3 * STEPS_TO_BREAK, "n")
+    elif spec.mode == "shear":
+        v = Fs_pred / ks_pred / (STEPS_TO_BREAK * O.dt)
+        out["peak_force_N"], fn = run_until_break((0, v, 0), 3 * STEPS_TO_BREAK, "s")
+        # the law's criterion: |Fs| > c A + Fn tan(phi); moving sideways stretches the pair a little
+        out["normal_force_at_shear_break_N"] = fn
+        out["shear_strength_at_Fn_pred_N"] = Fs_pred + fn * math.tan(math.radians(bond.phi_deg))
+    elif spec.mode == "stiffness":
+        delta = 0.1 * Ft_pred / kn_pred
+        steps = 100
+        body2.state.vel = (delta / (steps * O.dt), 0, 0)
+        O.run(steps, True)
+        body2.state.vel = (0, 0, 0)
+        O.run(1, True)
+        i = O.interactions[id1, id2]
+        stretch = (body2.state.pos - O.bodies[id1].state.pos).norm() - L
+        out["kn_measured_N_per_m"] = i.phys.normalForce.norm() / stretch
+    elif spec.mode == "rolling":
+        # compress (2.5 x the tensile break displacement, enough to stay in contact
+        # through the sideways motion), then shear to break
+        dn = 2.5 * Ft_pred / kn_pred
+        body2.state.vel = (-dn / (100 * O.dt), 0, 0)
+        O.run(100, True)
+        v = (Fs_pred + dn * kn_pred * math.tan(math.radians(bond.phi_deg))) / ks_pred / (STEPS_TO_BREAK * O.dt)
+        run_until_break((0, v, 0), 20 * STEPS_TO_BREAK, "s")
+        body2.state.angVel = (0, 0, 1e-3 / (1000 * O.dt))   # 1 mrad in 1000 steps
+        O.run(1000, True)
+        body2.state.angVel = (0, 0, 0)
+        O.run(1, True)
+        i = O.interactions[id1, id2] if O.interactions.has(id1, id2) else None
+        out["in_contact_after_break"] = bool(i is not None and i.isReal)
+        out["moment_after_break_Nm"] = float(i.phys.moment_bending.norm()) if out["in_contact_after_break"] else 0.0
+        out["normal_force_after_break_N"] = float(i.phys.normalForce.norm()) if out["in_contact_after_break"] else 0.0
+        out["rolling_limit_Nm"] = bond.eta_roll * min(spec.r1_m, spec.r2_m) * out["normal_force_after_break_N"]
+    out["cracks_tensile"] = mon.n_tensile
+    out["cracks_shear"] = mon.n_shear
+    h.meta(particles=2, steps=int(O.iter), seed=None)
+    return out

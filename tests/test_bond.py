@@ -1,0 +1,51 @@
+"""The flat-joint-like bond on a real YADE pair: strengths, stiffness, rolling after breakage."""
+import json
+import math
+
+import pytest
+
+from slipcast import launcher
+from slipcast.bond import BondSpec
+from slipcast.pair_task import PairSpec
+
+pytestmark = pytest.mark.yade
+
+
+def run_pair(**kw):
+    bond = BondSpec(**kw.pop("bond", {}))
+    d = launcher.run(PairSpec(bond=bond, **kw), quiet=True)
+    return json.loads((d / "summary.json").read_text())
+
+
+def test_tensile_break_at_predicted_force():
+    s = run_pair(mode="tension", bond={"sigma_c_Pa": 30e6})
+    # predicted: sigma_c * 2 rmin t, t = rmin + rmax
+    assert s["tensile_strength_pred_N"] == pytest.approx(30e6 * 2 * 5e-6 * 15e-6)
+    assert s["peak_force_N"] == pytest.approx(s["tensile_strength_pred_N"], rel=0.02)
+    assert (s["cracks_tensile"], s["cracks_shear"]) == (1, 0)
+
+
+def test_shear_break_at_predicted_force():
+    s = run_pair(mode="shear", bond={"cohesion_Pa": 200e6, "phi_deg": 20.0})
+    assert s["peak_force_N"] == pytest.approx(s["shear_strength_at_Fn_pred_N"], rel=0.02)
+    # the sideways motion only stretches the pair slightly: close to c*A itself
+    assert s["peak_force_N"] == pytest.approx(s["shear_strength_pred_N"], rel=0.1)
+    assert (s["cracks_tensile"], s["cracks_shear"]) == (0, 1)
+
+
+def test_normal_stiffness_matches_mapping():
+    s = run_pair(mode="stiffness", r1_m=6e-6, r2_m=9e-6, bond={"Ec_Pa": 20e9})
+    t = 6e-6 + 9e-6
+    assert s["kn_pred_N_per_m"] == pytest.approx(20e9 * 2 * 6e-6 * t / (15e-6))
+    assert s["kn_measured_N_per_m"] == pytest.approx(s["kn_pred_N_per_m"], rel=0.02)
+    assert s["ks_N_per_m"] == pytest.approx(s["kn_pred_N_per_m"] / 3.0, rel=1e-6)
+
+
+def test_rolling_resistance_after_breakage_on_and_off():
+    on = run_pair(mode="rolling", bond={"rolling_after_break": True})
+    off = run_pair(mode="rolling", bond={"rolling_after_break": False})
+    for s in (on, off):
+        assert s["cracks_shear"] == 1 and s["in_contact_after_break"]
+    assert on["moment_after_break_Nm"] > 0
+    assert on["moment_after_break_Nm"] <= on["rolling_limit_Nm"] * 1.001
+    assert off["moment_after_break_Nm"] == 0.0

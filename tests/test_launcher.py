@@ -1,0 +1,53 @@
+import json
+
+import pytest
+
+from slipcast import launcher
+from slipcast.errors import SimulationError
+from slipcast.selftest_task import SelfTestSpec
+
+pytestmark = pytest.mark.yade
+
+
+def test_ok_run_writes_run_dir_and_opens_no_socket():
+    spec = SelfTestSpec(mode="ok", steps=50)
+    d = launcher.run(spec, quiet=True, force=True)
+    assert d.name == spec.hash and d.parent.name == "selftest"
+    for f in ("spec.json", "log.txt", "summary.json", "provenance.json"):
+        assert (d / f).is_file(), f
+    prov = json.loads((d / "provenance.json").read_text())
+    assert prov["status"] == "complete" and prov["yade_version"].startswith("2023")
+    assert prov["steps"] == 50 and prov["particles"] == 3
+    summary = json.loads((d / "summary.json").read_text())
+    assert summary["listening_sockets"] == []
+    # reused, not recomputed
+    mtime = (d / "provenance.json").stat().st_mtime_ns
+    assert launcher.run(spec, quiet=True) == d
+    assert (d / "provenance.json").stat().st_mtime_ns == mtime
+
+
+@pytest.mark.parametrize("mode,needle", [("raise", "deliberate failure"), ("nan", "NaN position"),
+                                         ("runaway", "runaway kinetic energy"), ("exit", "exit status 3")])
+def test_failures_become_simulation_errors(mode, needle):
+    spec = SelfTestSpec(mode=mode, steps=10)
+    with pytest.raises(SimulationError) as e:
+        launcher.run(spec, quiet=True, force=True)
+    msg = str(e.value)
+    assert needle in msg
+    assert str(launcher.run_dir_for(spec)) in msg
+    assert not launcher.is_complete(launcher.run_dir_for(spec), spec)
+
+
+def test_timeout():
+    spec = SelfTestSpec(mode="sleep", steps=10)
+    with pytest.raises(SimulationError, match="timed out"):
+        launcher.run(spec, quiet=True, force=True, timeout_s=3)
+
+
+def test_interrupted_run_is_not_complete():
+    spec = SelfTestSpec(mode="ok", steps=20)
+    d = launcher.run(spec, quiet=True, force=True)
+    (d / "provenance.json").unlink()     # as if killed before the end
+    assert not launcher.is_complete(d, spec)
+    launcher.run(spec, quiet=True)
+    assert launcher.is_complete(d, spec)

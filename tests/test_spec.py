@@ -1,0 +1,78 @@
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from slipcast.bond import BondSpec, load_params
+from slipcast.errors import SpecError
+from slipcast.packing import PackingSpec, preset
+from tests.conftest import REPO
+
+
+@pytest.mark.parametrize("field,value,needle", [
+    ("width_m", -1e-3, "width_m"), ("height_m", 0.0, "height_m"), ("r_min_m", 0.0, "r_min_m"),
+    ("r_max_m", 1e-6, "r_max_m"), ("porosity", 0.9, "porosity"), ("porosity", float("nan"), "porosity"),
+    ("width_m", float("inf"), "width_m"), ("seed", 1.5, "seed"), ("porosity", "0.13", "porosity"),
+    ("seed", True, "seed"), ("colour", 3, "colour"),
+])
+def test_packing_spec_rejects_bad_values(field, value, needle):
+    d = PackingSpec().to_dict()
+    d[field] = value
+    with pytest.raises(SpecError) as e:
+        PackingSpec.from_dict(d, source="x.json")
+    msg = str(e.value)
+    assert needle in msg and "x.json" in msg and "\n" not in msg
+
+
+@pytest.mark.parametrize("field,value", [("Ec_Pa", -1.0), ("kn_over_ks", 0.5), ("sigma_c_Pa", 0.0),
+                                         ("phi_deg", 95.0), ("interaction_range", 0.9),
+                                         ("rolling_after_break", 1), ("eta_roll", -0.1)])
+def test_bond_spec_rejects_bad_values(field, value):
+    d = BondSpec().to_dict()
+    d[field] = value
+    with pytest.raises(SpecError, match=field):
+        BondSpec.from_dict(d)
+
+
+def test_hash_is_canonical_and_sensitive():
+    a = PackingSpec(porosity=0.1 + 0.03)
+    b = PackingSpec(porosity=0.13)
+    assert a.hash == b.hash
+    assert PackingSpec(seed=2).hash != b.hash
+    assert BondSpec().hash != PackingSpec().hash
+    # the hash is a function of the JSON content only
+    c = PackingSpec.from_dict(json.loads(json.dumps(b.to_dict())))
+    assert c.hash == b.hash
+
+
+def test_presets_sizes():
+    tiny, quick, paper = (preset(p) for p in ("tiny", "quick", "paper"))
+    assert 200 <= tiny.expected_count() <= 600
+    assert 2000 <= quick.expected_count() <= 3000
+    assert 9000 <= paper.expected_count() <= 10200
+    cut = preset("paper", "cutting")
+    assert (cut.width_m, cut.height_m) == (2e-3, 1e-3)
+
+
+def test_params_file_errors(tmp_path):
+    p = tmp_path / "p.json"
+    p.write_text('{"sigma_c_Pa": 1e6, "bogus": 1}')
+    with pytest.raises(SpecError, match="bogus"):
+        load_params(p)
+    with pytest.raises(SpecError, match="not found"):
+        load_params(tmp_path / "missing.json")
+
+
+def test_cli_bad_spec_one_line_no_output(tmp_path):
+    spec = tmp_path / "bad.json"
+    spec.write_text(json.dumps({**PackingSpec().to_dict(), "r_max_m": 1e-6}))
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "slipcast", "pack", "--spec", str(spec), "--out", str(out)],
+                       cwd=REPO, capture_output=True, text=True)
+    assert r.returncode != 0
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "r_max_m" in lines[0] and "bad.json" in lines[0]
+    assert "Traceback" not in r.stderr
+    assert not out.exists()
