@@ -47,6 +47,9 @@ gives a parallel-bond-like law (no moment once broken).
 Bonds are installed once, stress-free (``unp`` = current penetration, shear
 force and moment zeroed) with the integrator paused for the creation step, as
 measured in ../shared/yade-notes.md; contacts that form later are frictional.
+Then the locked-in overlaps of the genesis are removed from the contact
+geometry (:func:`remove_locked_in_overlap`), so a broken bond leaves two
+particles that touch at their installation gap, not overlapping ones.
 """
 from __future__ import annotations
 
@@ -190,8 +193,42 @@ def install_bonds(O, bond: BondSpec, ids, handles, thickness_m: float, newton):
             p.moment_bending = (0, 0, 0)
             p.moment_twist = (0, 0, 0)
             pairs.append((i.id1, i.id2))
+    reduction = remove_locked_in_overlap(O, pairs)
     O.forces.f(0, sync=True)   # stale per-thread force buffers would kick particles
-    return pairs
+    return pairs, reduction
+
+
+def remove_locked_in_overlap(O, pairs):
+    """Reduce each particle's contact radius by half its largest overlap; keep bonds stress-free.
+
+    At 13 % area porosity a 2D packing is denser than its jamming point, so
+    the genesis leaves overlaps of ~2 % of the contact length (reported by
+    :mod:`slipcast.packing`).  Stress-free bonds hide them only while intact: a
+    pair broken in tension would still overlap and the new frictional contact
+    would push it apart with ~10x the bond strength.  PFC's flat joint avoids
+    this because the broken joint keeps its installation gap; here the same
+    is obtained by shrinking radii (masses and inertia unchanged) so that no
+    pair overlaps, and moving every bond's reference ``unp`` by the same
+    amount.  The packing's porosity (mass distribution) is unchanged; the
+    contact geometry is that of the installation gap.  Returns the mean
+    relative radius reduction.
+    """
+    shrink = {}
+    for a, b in pairs:
+        d = O.interactions[a, b].geom.penetrationDepth
+        if d > 0:
+            shrink[a] = max(shrink.get(a, 0.0), 0.5 * d)
+            shrink[b] = max(shrink.get(b, 0.0), 0.5 * d)
+    rel = []
+    for bid, s in shrink.items():
+        sh = O.bodies[bid].shape
+        rel.append(s / sh.radius)
+        sh.radius -= s
+    for a, b in pairs:
+        p = O.interactions[a, b].phys
+        p.unp -= shrink.get(a, 0.0) + shrink.get(b, 0.0)
+    n = len({i for pr in pairs for i in pr})
+    return sum(rel) / n if n else 0.0
 
 
 def critical_timestep(O, ids, bond: BondSpec, coordination_bound: float = 6.0) -> float:

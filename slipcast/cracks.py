@@ -12,7 +12,9 @@ that is gone while it was intact at the last check broke in tension; a pair
 whose ``cohesionBroken`` flag is up broke in shear.  The one ambiguity is a
 bond broken in shear and separated within the same period: it is counted as
 tensile; :data:`DEFAULT_PERIOD` keeps that window short (tests compare period
-1 with the default).  When a bond breaks the monitor also gives the broken
+1 with the default).  A pair broken in tension that touches again within the
+period is a new interaction (``iterMadeReal`` differs; a new CohFrictPhys has
+``cohesionBroken`` True by default): it is counted as tensile, not shear.  When a bond breaks the monitor also gives the broken
 contact its post-breakage properties: rolling limit ``eta_roll * r`` (the
 flat-joint-like residual rotation resistance) and friction ``mu``.
 """
@@ -31,7 +33,10 @@ class CrackMonitor:
     def __init__(self, O, pairs, bond, period: int = DEFAULT_PERIOD):
         self.O = O
         self.period = int(period)
-        self.intact = set(pairs)
+        # pair -> step at which its bonded interaction became real: an interaction
+        # of the same pair made later is a new (frictional) contact, so the bond
+        # broke in tension and the particles touched again within the period
+        self.intact = {p: O.interactions[p[0], p[1]].iterMadeReal for p in pairs}
         self.n_bonds0 = len(self.intact)
         self.records = []          # (step, time_s, x_m, y_m, id1, id2, type)
         self.n_tensile = 0
@@ -47,14 +52,14 @@ class CrackMonitor:
     def check(self):
         O = self.O
         broken = []
-        for pair in self.intact:
+        for pair, made in self.intact.items():
             i = O.interactions[pair[0], pair[1]] if O.interactions.has(pair[0], pair[1]) else None
-            if i is None or not i.isReal:
+            if i is None or not i.isReal or i.iterMadeReal != made:
                 broken.append((pair, TENSILE, None))
             elif i.phys.cohesionBroken:
                 broken.append((pair, SHEAR, i))
         for pair, kind, inter in broken:
-            self.intact.discard(pair)
+            del self.intact[pair]
             b1, b2 = O.bodies[pair[0]], O.bodies[pair[1]]
             p1, p2 = b1.state.pos, b2.state.pos
             r1, r2 = b1.shape.radius, b2.shape.radius

@@ -55,7 +55,7 @@ def task(spec: PairSpec, h):
     newton = NewtonIntegrator(damping=0.0)
     O.engines = [ForceResetter(), collider, loop, newton]
     O.dt = 0.2 * math.sqrt(O.bodies[id1].state.mass / (bond.Ec_Pa * t))
-    pairs = install_bonds(O, bond, [id1, id2], handles, t, newton)
+    pairs, _ = install_bonds(O, bond, [id1, id2], handles, t, newton)
     assert len(pairs) == 1, pairs
     inter = O.interactions[id1, id2]
     area = 2 * min(spec.r1_m, spec.r2_m) * t

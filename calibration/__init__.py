@@ -1,0 +1,1 @@
+"""Numerical laboratory tests of the synthetic material and the calibrator."""

@@ -1,0 +1,156 @@
+"""Biaxial compression with servo-controlled confinement -> E, nu, peak deviatoric stress.
+
+Four frictionless rigid walls touch the specimen (W x H).  Phase 1: all four
+walls are servo-controlled to the confining stress sigma_0 (isotropic
+consolidation) until every wall is within ``CONSOLIDATION_TOL``.  Phase 2: the
+top platen moves down at constant velocity; the lateral walls stay under
+servo control.
+
+Servo (PFC's gain plus an integral term): every monitor period (P steps) each
+lateral wall gets the velocity
+    v = G e + I,   I <- I + SERVO_INTEGRAL G e,   e = sigma_wall - sigma_0,
+    G = alpha * A / (k_w * P * dt)
+with A = H t its area, k_w the sum of the normal stiffnesses of its contacts,
+alpha = ``SERVO_ALPHA``.  PFC's purely proportional servo lags a dilating
+specimen by (dilation rate / G); the integral term removes that lag.  Clamped to |v| <= ``SERVO_VMAX_FACTOR`` x the platen
+velocity (the servo must be allowed to outrun the platen or confinement
+drifts once dilation starts: ../shared/yade-notes.md).  Running it every P
+steps instead of every step keeps its cost to the crack monitor's.
+
+Definitions (compression and shortening positive):
+  axial strain    eps_a = (H0 - H) / H0;  lateral strain eps_l = (W - W0) / W0
+  volumetric (2D) eps_v = eps_a - eps_l
+  q = sigma_axial - sigma_lateral;  E = secant of q(eps_a) at 50 % of peak q
+  nu = slope of eps_l vs eps_a (least squares) between 10 % and 50 % of peak q
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from slipcast.scene import boundary_material
+from slipcast.spec import require
+from .common import QuasiStaticSpec, make_specimen, load_until_failure, peak_info, secant_modulus, write_outputs
+
+SERVO_ALPHA = 0.5
+#: integral gain per servo call, as a fraction of the proportional gain
+SERVO_INTEGRAL = 0.2
+SERVO_VMAX_FACTOR = 4.0
+CONSOLIDATION_TOL = 0.01
+#: consolidation gives up after this many monitor periods (reported, not silent)
+CONSOLIDATION_MAX_PERIODS = 2000
+COLUMNS = ["step", "time_s", "axial_strain", "lateral_strain", "volumetric_strain", "axial_stress_Pa",
+           "lateral_stress_Pa", "deviatoric_stress_Pa", "cracks_tensile", "cracks_shear"]
+
+
+@dataclasses.dataclass(frozen=True)
+class BiaxialSpec(QuasiStaticSpec):
+    KIND = "biaxial"
+    confining_stress_Pa: float = 1e6
+
+    def check(self):
+        super().check()
+        require(self.confining_stress_Pa > 0, "confining_stress_Pa",
+                f"must be > 0 (got {self.confining_stress_Pa})")
+
+
+def _wall_stiffness(O, wid):
+    k = 0.0
+    for i in O.interactions.withBody(wid):
+        if i.isReal:
+            k += i.phys.kn
+    return k
+
+
+def task(spec: BiaxialSpec, h):
+    from yade import utils
+    O = h.O
+    pk, sc = make_specimen(spec, h)
+    sc.install_bonds()   # first: boundaries are placed on the bonded contact geometry
+    xmin, xmax, ymin, ymax = sc.extent()
+    mat = boundary_material(O, 0.0, spec.bond.young_Pa)
+    left = O.bodies.append(utils.wall((xmin, 0, 0), 0, material=mat))
+    right = O.bodies.append(utils.wall((xmax, 0, 0), 0, material=mat))
+    bot = O.bodies.append(utils.wall((0, ymin, 0), 1, material=mat))
+    top = O.bodies.append(utils.wall((0, ymax, 0), 1, material=mat))
+    t, s0 = sc.thickness_m, spec.confining_stress_Pa
+    P = spec.monitor_period
+    pos = lambda b, ax: O.bodies[b].state.pos[ax]
+
+    def stresses():
+        W, H = pos(right, 0) - pos(left, 0), pos(top, 1) - pos(bot, 1)
+        sl = 0.5 * (O.forces.f(right)[0] - O.forces.f(left)[0]) / (H * t)
+        sa = 0.5 * (O.forces.f(top)[1] - O.forces.f(bot)[1]) / (W * t)
+        return W, H, sa, sl
+
+    vmax_servo = SERVO_VMAX_FACTOR * spec.velocity_m_s
+
+    integral = {}
+
+    def servo(walls_axes, target):
+        W, H = pos(right, 0) - pos(left, 0), pos(top, 1) - pos(bot, 1)
+        for wid, ax, sign, length in walls_axes:
+            f = O.forces.f(wid)[ax] * sign        # > 0: particles push the wall outward
+            sig = f / (length(W, H) * t)
+            k = _wall_stiffness(O, wid)
+            if k > 0:
+                g = SERVO_ALPHA * length(W, H) * t / (k * P * O.dt)
+                e = sig - target
+                integral[wid] = max(-vmax_servo, min(vmax_servo, integral.get(wid, 0.0) + SERVO_INTEGRAL * g * e))
+                v = g * e + integral[wid]
+            else:
+                v = -vmax_servo   # no contact: close in
+            v = max(-vmax_servo, min(vmax_servo, v))
+            vel = [0.0, 0.0, 0.0]
+            vel[ax] = sign * v
+            O.bodies[wid].state.vel = vel
+
+    lateral = [(right, 0, 1.0, lambda W, H: H), (left, 0, -1.0, lambda W, H: H)]
+    axial = [(top, 1, 1.0, lambda W, H: W), (bot, 1, -1.0, lambda W, H: W)]
+    # phase 1: isotropic consolidation to sigma_0
+    consolidated = False
+    for k in range(CONSOLIDATION_MAX_PERIODS):
+        servo(lateral + axial, s0)
+        sc.advance()
+        W, H, sa, sl = stresses()
+        if abs(sa - s0) < CONSOLIDATION_TOL * s0 and abs(sl - s0) < CONSOLIDATION_TOL * s0:
+            consolidated = True
+            break
+    for w in (top, bot):
+        O.bodies[w].state.vel = (0, 0, 0)
+    O.bodies[top].state.vel = (0, -spec.velocity_m_s, 0)
+    W0, H0 = pos(right, 0) - pos(left, 0), pos(top, 1) - pos(bot, 1)
+    cracks_before = sc.monitor.n_total
+
+    def measure():
+        servo(lateral, s0)
+        W, H, sa, sl = stresses()
+        ea, el = (H0 - H) / H0, (W - W0) / W0
+        return {"step": O.iter, "time_s": O.time, "axial_strain": ea, "lateral_strain": el,
+                "volumetric_strain": ea - el, "axial_stress_Pa": sa, "lateral_stress_Pa": sl,
+                "deviatoric_stress_Pa": sa - sl}
+
+    rows = load_until_failure(sc, h, spec, measure, lambda r: r["axial_strain"], "deviatoric_stress_Pa")
+    info = peak_info(rows, "deviatoric_stress_Pa", "axial_strain")
+    E = secant_modulus(rows, "deviatoric_stress_Pa", "axial_strain")
+    q = np.array([r["deviatoric_stress_Pa"] for r in rows[: info["peak_index"] + 1]])
+    ea = np.array([r["axial_strain"] for r in rows[: info["peak_index"] + 1]])
+    el = np.array([r["lateral_strain"] for r in rows[: info["peak_index"] + 1]])
+    lin = (q >= 0.1 * info["peak"]) & (q <= 0.5 * info["peak"])
+    nu = float(np.polyfit(ea[lin], el[lin], 1)[0]) if lin.sum() >= 3 else float("nan")
+    sl_pre = np.array([r["lateral_stress_Pa"] for r in rows[: info["peak_index"] + 1]])
+    write_outputs(h, rows, COLUMNS, sc, f"biaxial compression (sigma_0 = {s0 / 1e6:g} MPa)", "axial_strain",
+                  "deviatoric_stress_Pa", "axial strain", "deviatoric stress (MPa)")
+    mon = sc.monitor
+    h.meta(seed=spec.packing.seed, particles=len(sc.ids), steps=int(O.iter),
+           density_scaling=spec.density_scaling, dt_s=O.dt)
+    return {"E_GPa": E / 1e9, "nu": nu, "peak_deviatoric_MPa": info["peak"] / 1e6,
+            "confining_stress_MPa": s0 / 1e6, "consolidated": consolidated,
+            "confinement_max_rel_error_pre_peak": float(np.max(np.abs(sl_pre - s0)) / s0),
+            "strain_at_peak": info["strain_at_peak"], "post_peak_min_fraction": info["post_peak_min_fraction"],
+            "cracks_during_consolidation": cracks_before,
+            "cracks_tensile": mon.n_tensile, "cracks_shear": mon.n_shear,
+            "tensile_crack_fraction": mon.n_tensile / mon.n_total if mon.n_total else float("nan"),
+            "n_particles": len(sc.ids), "steps": int(O.iter), "dt_s": O.dt,
+            "density_scaling": spec.density_scaling, "velocity_m_s": spec.velocity_m_s}

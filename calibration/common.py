@@ -1,0 +1,168 @@
+"""Shared machinery of the quasi-static laboratory tests.
+
+Each test file (ucs.py, biaxial.py, tension.py, bending.py) holds its own
+physics: boundaries, loading, what is measured.  This module holds what they
+share: the spec fields of a quasi-static test, the loading loop with the crack
+monitor, the peak/post-peak logic, the history and the figures.
+
+Quasi-static loading: a test is run with a loading velocity and an optional
+density-scaling factor (masses x f, so the stable step grows by sqrt(f)); the
+rate check (``python3 -m calibration ratecheck``) halves the velocity and
+reports the change of peak strength, which must stay below 2 %.
+The factor used is recorded in summary.json and provenance.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from slipcast.bond import BondSpec
+from slipcast.packing import PackingSpec
+from slipcast.spec import Spec, require
+
+#: checks for NaN / runaway every this many monitor periods
+STATE_CHECK_EVERY = 20
+#: progress line every this many monitor periods
+PROGRESS_EVERY = 40
+
+
+@dataclasses.dataclass(frozen=True)
+class QuasiStaticSpec(Spec):
+    packing: PackingSpec = PackingSpec()
+    bond: BondSpec = BondSpec()
+    velocity_m_s: float = 0.05
+    density_scaling: float = 1.0
+    damping: float = 0.7
+    max_strain: float = 0.05
+    stop_fraction: float = 0.6
+    monitor_period: int = 50
+
+    def check(self):
+        require(self.velocity_m_s > 0, "velocity_m_s", f"must be > 0 (got {self.velocity_m_s})")
+        require(self.density_scaling >= 1.0, "density_scaling", f"must be >= 1 (got {self.density_scaling})")
+        require(0 <= self.damping < 1, "damping", f"must be within [0, 1) (got {self.damping})")
+        require(0 < self.max_strain <= 0.5, "max_strain", f"must be within (0, 0.5] (got {self.max_strain})")
+        require(0 < self.stop_fraction < 1, "stop_fraction", "must be within (0, 1)")
+        require(self.monitor_period >= 1, "monitor_period", "must be >= 1")
+
+
+def make_specimen(spec: QuasiStaticSpec, h):
+    from slipcast.scene import BondedSpecimen
+    from slipcast.specimen import ensure_packing
+    pk = ensure_packing(spec.packing)
+    sc = BondedSpecimen(h.O, pk, spec.bond, damping=spec.damping, density_scaling=spec.density_scaling,
+                        monitor_period=spec.monitor_period)
+    return pk, sc
+
+
+def load_until_failure(sc, h, spec, measure, strain_of, stress_key, max_steps=None):
+    """Advance chunk by chunk, recording ``measure()`` rows, until post-peak drop.
+
+    Stops when the stress has fallen below ``stop_fraction`` x peak after the
+    peak, or when the strain reaches ``max_strain``.  Returns the rows.
+    """
+    rows, peak, k = [], 0.0, 0
+    while True:
+        sc.advance()
+        k += 1
+        row = measure()
+        row["cracks_tensile"] = sc.monitor.n_tensile
+        row["cracks_shear"] = sc.monitor.n_shear
+        rows.append(row)
+        s = row[stress_key]
+        peak = max(peak, s)
+        eps = strain_of(row)
+        if k % STATE_CHECK_EVERY == 0:
+            h.check_state(sc.ids, sc.v_max)
+        if k % PROGRESS_EVERY == 0:
+            h.progress(sc.O.iter, sc.O.time, stress_key, s, min(1.0, eps / spec.max_strain))
+        if peak > 0 and s < spec.stop_fraction * peak and sc.monitor.n_total > 0:
+            break
+        if eps >= spec.max_strain or (max_steps and sc.O.iter >= max_steps):
+            break
+    return rows
+
+
+def peak_info(rows, stress_key, strain_key):
+    import numpy as np
+    s = np.array([r[stress_key] for r in rows])
+    e = np.array([r[strain_key] for r in rows])
+    ip = int(np.argmax(s))
+    peak = float(s[ip])
+    post = s[ip:]
+    return {"peak": peak, "peak_index": ip, "strain_at_peak": float(e[ip]),
+            "post_peak_min_fraction": float(post.min() / peak) if peak > 0 else float("nan")}
+
+
+def secant_modulus(rows, stress_key, strain_key, fraction=0.5):
+    """Secant modulus at *fraction* of the peak on the pre-peak branch (Pa)."""
+    info = peak_info(rows, stress_key, strain_key)
+    for r in rows[: info["peak_index"] + 1]:
+        if r[stress_key] >= fraction * info["peak"] and r[strain_key] > 0:
+            return r[stress_key] / r[strain_key]
+    return float("nan")
+
+
+def write_outputs(h, rows, columns, sc, title, strain_key, stress_key, xlabel, ylabel, stress_scale=1e-6):
+    """history.csv, the curve figure (cracks on a second axis) and the failed specimen."""
+    h.write_history(columns, [[r[c] for c in columns] for r in rows])
+    sc.monitor.write(h.run_dir / "cracks.csv")
+    plot_curve(h.run_dir / "curve.png", [r[strain_key] for r in rows],
+               [r[stress_key] * stress_scale for r in rows],
+               [r["cracks_tensile"] for r in rows], [r["cracks_shear"] for r in rows], title, xlabel, ylabel)
+    plot_specimen(h.run_dir / "specimen.png", sc.positions(), sc.monitor.records, title)
+
+
+def plot_curve(path, x, y, ct, cs, title, xlabel, ylabel):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from slipcast.io import atomic_save_figure
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(x, y, "k-", lw=1.2)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax2 = ax.twinx()
+    ax2.plot(x, ct, "r-", lw=0.8, label="tensile cracks")
+    ax2.plot(x, cs, "b-", lw=0.8, label="shear cracks")
+    ax2.set_ylabel("micro-cracks")
+    ax2.legend(loc="center right", fontsize=8)
+    ax.set_title(title)
+    fig.tight_layout()
+    atomic_save_figure(fig, path, dpi=110)
+    plt.close(fig)
+
+
+def plot_specimen(path, pos, cracks, title, colour=None, ax=None):
+    """Particles as disks, broken bonds as short segments (tensile red, shear blue)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import EllipseCollection
+    from slipcast.io import atomic_save_figure
+    own = ax is None
+    if own:
+        w = pos[:, 0].max() - pos[:, 0].min()
+        hgt = pos[:, 1].max() - pos[:, 1].min()
+        fig, ax = plt.subplots(figsize=(6, max(2.5, min(9, 6 * hgt / max(w, 1e-12)))))
+    d = 2 * pos[:, 2] * 1e3
+    ec = EllipseCollection(d, d, 0, units="xy", offsets=pos[:, :2] * 1e3, offset_transform=ax.transData,
+                           facecolors=colour if colour is not None else "0.8", edgecolors="0.5", linewidths=0.2)
+    ax.add_collection(ec)
+    for kind, c in (("tensile", "red"), ("shear", "blue")):
+        pts = [(r[2], r[3]) for r in cracks if r[6] == kind]
+        if pts:
+            xs, ys = zip(*pts)
+            ax.plot([x * 1e3 for x in xs], [y * 1e3 for y in ys], ".", color=c, ms=3,
+                    label=f"{kind} ({len(pts)})")
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    if cracks:
+        ax.legend(loc="upper right", fontsize=7)
+    ax.set_title(title)
+    if own:
+        fig.tight_layout()
+        atomic_save_figure(fig, path, dpi=110)
+        plt.close(fig)

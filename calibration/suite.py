@@ -1,0 +1,95 @@
+"""The four laboratory tests as one suite -> macro-properties beside a material card."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from slipcast import launcher, packing
+from slipcast.bond import BondSpec
+from slipcast.errors import SpecError
+from .biaxial import BiaxialSpec
+from .bending import BendingSpec
+from .tension import TensionSpec
+from .ucs import UCSSpec
+
+#: loading settings shared by the suite; the rate check (``ratecheck``) shows
+#: that halving the velocity changes each peak by < 2 % at these settings
+LOADING = {"velocity_m_s": 0.05, "density_scaling": 100.0}
+DEFAULT_PARAMS = Path(__file__).parent / "params" / "flatjoint.json"
+DEFAULT_CARD = Path(__file__).parent / "materials" / "scfs.json"
+MACRO_KEYS = ["E_GPa", "nu", "UCS_MPa", "T_MPa", "MOR_MPa", "UCS_over_T", "tensile_crack_fraction_ucs"]
+
+
+def suite_specs(preset: str, bond: BondSpec, seed: int = 1, loading=None, confining_stress_Pa=1e6):
+    ld = {**LOADING, **(loading or {})}
+    comp = packing.preset(preset, "compression", seed)
+    beam = packing.preset(preset, "beam", seed)
+    return {
+        "biaxial": BiaxialSpec(packing=comp, bond=bond, confining_stress_Pa=confining_stress_Pa, **ld),
+        "ucs": UCSSpec(packing=comp, bond=bond, **ld),
+        "tension": TensionSpec(packing=comp, bond=bond, **ld),
+        "bending": BendingSpec(packing=beam, bond=bond, **ld),
+    }
+
+
+def run_suite(preset, bond, seed=1, loading=None, quiet=True, force=False, only=None):
+    """Run the tests (cached by spec hash); return (macro dict, {test: run dir})."""
+    specs = suite_specs(preset, bond, seed, loading)
+    dirs, res = {}, {}
+    for name, spec in specs.items():
+        if only and name not in only:
+            continue
+        dirs[name] = launcher.run(spec, quiet=quiet, force=force)
+        res[name] = json.loads((dirs[name] / "summary.json").read_text())
+    return macro_from(res), dirs
+
+
+def macro_from(res):
+    m = {}
+    if "biaxial" in res:
+        m["E_GPa"], m["nu"] = res["biaxial"]["E_GPa"], res["biaxial"]["nu"]
+    if "ucs" in res:
+        m["UCS_MPa"] = res["ucs"]["UCS_MPa"]
+        m["E_ucs_GPa"] = res["ucs"]["E_GPa"]
+        m["tensile_crack_fraction_ucs"] = res["ucs"]["tensile_crack_fraction"]
+    if "tension" in res:
+        m["T_MPa"] = res["tension"]["T_MPa"]
+    if "bending" in res:
+        m["MOR_MPa"] = res["bending"]["MOR_MPa"]
+    if "UCS_MPa" in m and "T_MPa" in m:
+        m["UCS_over_T"] = m["UCS_MPa"] / m["T_MPa"]
+    return m
+
+
+def load_card(path):
+    path = Path(path)
+    try:
+        card = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise SpecError(f"{path}: material card not found") from None
+    except json.JSONDecodeError as exc:
+        raise SpecError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+    t = card.get("targets")
+    if not isinstance(t, dict):
+        raise SpecError(f"{path}: missing field 'targets'")
+    out = {}
+    for k, v in t.items():
+        if k not in ("E_GPa", "nu", "UCS_MPa", "T_MPa", "MOR_MPa"):
+            raise SpecError(f"{path}: unknown target 'targets.{k}'")
+        val = v.get("value") if isinstance(v, dict) else v
+        if not isinstance(val, (int, float)) or isinstance(val, bool) or not val > 0:
+            raise SpecError(f"{path}: field 'targets.{k}.value' must be a positive number")
+        out[k] = float(val)
+    return out
+
+
+def macro_table(macro, targets):
+    """Rows: property, achieved, target, relative error."""
+    rows = []
+    for k in MACRO_KEYS:
+        if k not in macro:
+            continue
+        tgt = targets.get(k)
+        rows.append({"property": k, "achieved": macro[k], "target": tgt,
+                     "relative_error": (macro[k] - tgt) / tgt if tgt else None})
+    return rows

@@ -1,0 +1,57 @@
+"""Unconfined compression: the top platen moves down at constant velocity -> UCS, E.
+
+Specimen W x H (compression shape); frictionless rigid platens (walls) touch
+its top and bottom edges; no lateral walls.  Axial stress = mean of the two
+platen forces / (W t) with the project's thickness t; axial strain = platen
+approach / H0.  E is the secant modulus at 50 % of the peak; UCS the peak.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+from slipcast.scene import boundary_material
+from .common import QuasiStaticSpec, make_specimen, load_until_failure, peak_info, secant_modulus, write_outputs
+
+COLUMNS = ["step", "time_s", "axial_strain", "axial_stress_Pa", "cracks_tensile", "cracks_shear"]
+
+
+@dataclasses.dataclass(frozen=True)
+class UCSSpec(QuasiStaticSpec):
+    KIND = "ucs"
+
+
+def task(spec: UCSSpec, h):
+    from yade import utils
+    O = h.O
+    pk, sc = make_specimen(spec, h)
+    sc.install_bonds()   # first: boundaries are placed on the bonded contact geometry
+    xmin, xmax, ymin, ymax = sc.extent()
+    mat = boundary_material(O, 0.0, spec.bond.young_Pa)
+    bot = O.bodies.append(utils.wall((0, ymin, 0), 1, material=mat))
+    top = O.bodies.append(utils.wall((0, ymax, 0), 1, material=mat))
+    E_voigt = sc.bond_voigt_modulus()
+    W, H0, t = xmax - xmin, ymax - ymin, sc.thickness_m
+    O.bodies[top].state.vel = (0, -spec.velocity_m_s, 0)
+
+    def measure():
+        f = 0.5 * (O.forces.f(top)[1] - O.forces.f(bot)[1])
+        return {"step": O.iter, "time_s": O.time,
+                "axial_strain": (H0 - (O.bodies[top].state.pos[1] - O.bodies[bot].state.pos[1])) / H0,
+                "axial_stress_Pa": f / (W * t)}
+
+    rows = load_until_failure(sc, h, spec, measure, lambda r: r["axial_strain"], "axial_stress_Pa")
+    info = peak_info(rows, "axial_stress_Pa", "axial_strain")
+    E = secant_modulus(rows, "axial_stress_Pa", "axial_strain")
+    write_outputs(h, rows, COLUMNS, sc, "unconfined compression", "axial_strain", "axial_stress_Pa",
+                  "axial strain", "axial stress (MPa)")
+    mon = sc.monitor
+    h.meta(seed=spec.packing.seed, particles=len(sc.ids), steps=int(O.iter),
+           density_scaling=spec.density_scaling, dt_s=O.dt)
+    return {"UCS_MPa": info["peak"] / 1e6, "E_GPa": E / 1e9, "E_voigt_GPa": E_voigt / 1e9,
+            "strain_at_peak": info["strain_at_peak"], "post_peak_min_fraction": info["post_peak_min_fraction"],
+            "cracks_tensile": mon.n_tensile, "cracks_shear": mon.n_shear,
+            "tensile_crack_fraction": mon.n_tensile / mon.n_total if mon.n_total else float("nan"),
+            "n_bonds": len(sc.pairs), "bond_coordination": 2 * len(sc.pairs) / len(sc.ids),
+            "n_particles": len(sc.ids), "steps": int(O.iter), "dt_s": O.dt,
+            "density_scaling": spec.density_scaling, "velocity_m_s": spec.velocity_m_s,
+            "thickness_m": t}

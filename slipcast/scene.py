@@ -1,0 +1,95 @@
+"""A bonded specimen in a YADE scene: particles, boundaries, engines, bonds, crack monitor.
+
+The pieces stay separate (packing, bond law, boundaries, monitor); this class
+only wires them into one scene ``O`` handed in by the task (no YADE globals).
+"""
+from __future__ import annotations
+
+import math
+
+from . import bond as bondlaw
+from .cracks import CrackMonitor, DEFAULT_PERIOD
+from .engine import advance
+
+#: explicit step as a fraction of bond.critical_timestep (measured stable here)
+DEFAULT_TIMESTEP_SAFETY = 0.5
+
+
+def boundary_material(O, friction: float, young: float):
+    from yade.wrapper import FrictMat
+    return O.materials.append(FrictMat(young=young, poisson=1.0, frictionAngle=math.atan(friction), density=1.0))
+
+
+class BondedSpecimen:
+    def __init__(self, O, packing, bond, damping=0.7, density_scaling=1.0,
+                 timestep_safety=DEFAULT_TIMESTEP_SAFETY, monitor_period=DEFAULT_PERIOD,
+                 frict_ip2=None, x_offset=0.0, y_offset=0.0):
+        from yade.wrapper import (ForceResetter, NewtonIntegrator, Bo1_Wall_Aabb, Bo1_Facet_Aabb,
+                                  Ig2_Wall_Sphere_ScGeom, Ig2_Facet_Sphere_ScGeom)
+        O.reset()
+        self.O = O
+        self.packing = packing
+        self.bond = bond
+        self.thickness_m = packing.spec.thickness_m
+        self.monitor_period = int(monitor_period)
+        self.ids = bondlaw.add_particles(O, packing, bond, x_offset, y_offset)
+        if density_scaling != 1.0:
+            for i in self.ids:
+                s = O.bodies[i].state
+                s.mass *= density_scaling
+                s.inertia = s.inertia * density_scaling
+        self.collider, self.loop, self.handles = bondlaw.interaction_engines(
+            bond, extra_bo1=[Bo1_Wall_Aabb(), Bo1_Facet_Aabb()],
+            extra_ig2=[Ig2_Wall_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom()], frict_ip2=frict_ip2)
+        self.newton = NewtonIntegrator(damping=damping)
+        O.engines = [ForceResetter(), self.collider, self.loop, self.newton]
+        O.dt = timestep_safety * bondlaw.critical_timestep(O, self.ids, bond)
+        self.monitor = None
+        self.pairs = []
+        #: P-wave speed of the (possibly density-scaled) material; a particle
+        #: faster than this is numerical instability
+        self.v_max = math.sqrt(bond.young_Pa / (packing.spec.density_kg_m3 * density_scaling))
+
+    def install_bonds(self):
+        self.pairs, self.radius_reduction = bondlaw.install_bonds(
+            self.O, self.bond, self.ids, self.handles, self.thickness_m, self.newton)
+        self.monitor = CrackMonitor(self.O, self.pairs, self.bond, self.monitor_period)
+        return self.pairs
+
+    def advance(self, n=None):
+        """Run n steps (default one monitor period), then check for broken bonds."""
+        advance(self.O, n or self.monitor_period)
+        return self.monitor.check() if self.monitor else 0
+
+    def bond_voigt_modulus(self) -> float:
+        """Affine (Voigt) estimate of the 2D Young's modulus from the installed bonds.
+
+        C_ijkl = 1/(A t) sum_c L^2 [kn n n n n + ks (...)] averaged isotropically in
+        2D gives E = S kn (kn + ks)/(3 kn + ks) with S kn -> sum kn_c L_c^2 / (A t).
+        An upper bound: random packings relax non-affinely below it.
+        """
+        O = self.O
+        s = 0.0
+        r = self.bond.kn_over_ks
+        for a, b in self.pairs:
+            if not O.interactions.has(a, b):
+                continue
+            i = O.interactions[a, b]
+            L = (O.bodies[a].state.pos - O.bodies[b].state.pos).norm()
+            s += i.phys.kn * L * L
+        area = self.packing.spec.width_m * self.packing.spec.height_m
+        S_kn = s / (area * self.thickness_m)
+        return S_kn * (1 + 1 / r) / (3 + 1 / r)
+
+    def extent(self):
+        """(xmin, xmax, ymin, ymax) of the particles' outer edges."""
+        O = self.O
+        xs = [(O.bodies[i].state.pos[0], O.bodies[i].state.pos[1], O.bodies[i].shape.radius) for i in self.ids]
+        return (min(x - r for x, y, r in xs), max(x + r for x, y, r in xs),
+                min(y - r for x, y, r in xs), max(y + r for x, y, r in xs))
+
+    def positions(self):
+        import numpy as np
+        O = self.O
+        return np.array([[O.bodies[i].state.pos[0], O.bodies[i].state.pos[1], O.bodies[i].shape.radius]
+                         for i in self.ids])
