@@ -22,6 +22,10 @@ Definitions (compression and shortening positive):
   volumetric (2D) eps_v = eps_a - eps_l
   q = sigma_axial - sigma_lateral;  E = secant of q(eps_a) at 50 % of peak q
   nu = slope of eps_l vs eps_a (least squares) between 10 % and 50 % of peak q
+Servo quality is reported as the largest relative confinement error over the
+linear range (q <= 50 % of peak) of the wall stress averaged over
+SERVO_REPORT_WINDOW records (and, instantaneous, over the whole pre-peak
+branch, where crack bursts near the peak jolt the walls).
 """
 from __future__ import annotations
 
@@ -33,11 +37,15 @@ from slipcast.scene import boundary_material
 from slipcast.spec import require
 from .common import QuasiStaticSpec, make_specimen, load_until_failure, peak_info, secant_modulus, write_outputs
 
-SERVO_ALPHA = 0.5
+SERVO_ALPHA = 1.0
 #: integral gain per servo call, as a fraction of the proportional gain
 SERVO_INTEGRAL = 0.2
-SERVO_VMAX_FACTOR = 4.0
+SERVO_VMAX_FACTOR = 20.0
 CONSOLIDATION_TOL = 0.01
+#: records (monitor periods) over which the wall stress is averaged when the servo
+#: error is reported: a single wall carries ~20 contacts at tiny scale, so its
+#: instantaneous stress jitters by a few % around a well-held mean
+SERVO_REPORT_WINDOW = 10
 #: consolidation gives up after this many monitor periods (reported, not silent)
 CONSOLIDATION_MAX_PERIODS = 2000
 COLUMNS = ["step", "time_s", "axial_strain", "lateral_strain", "volumetric_strain", "axial_stress_Pa",
@@ -68,6 +76,7 @@ def task(spec: BiaxialSpec, h):
     O = h.O
     pk, sc = make_specimen(spec, h)
     sc.install_bonds()   # first: boundaries are placed on the bonded contact geometry
+    E_voigt = sc.bond_voigt_modulus()
     xmin, xmax, ymin, ymax = sc.extent()
     mat = boundary_material(O, 0.0, spec.bond.young_Pa)
     left = O.bodies.append(utils.wall((xmin, 0, 0), 0, material=mat))
@@ -140,6 +149,11 @@ def task(spec: BiaxialSpec, h):
     lin = (q >= 0.1 * info["peak"]) & (q <= 0.5 * info["peak"])
     nu = float(np.polyfit(ea[lin], el[lin], 1)[0]) if lin.sum() >= 3 else float("nan")
     sl_pre = np.array([r["lateral_stress_Pa"] for r in rows[: info["peak_index"] + 1]])
+    err_pre = np.abs(sl_pre - s0) / s0
+    w = min(SERVO_REPORT_WINDOW, len(sl_pre))
+    sl_avg = np.array([sl_pre[max(0, k - w // 2): k + w // 2 + 1].mean() for k in range(len(sl_pre))])
+    err_avg = np.abs(sl_avg - s0) / s0
+    linear_range = q <= 0.5 * info["peak"]
     write_outputs(h, rows, COLUMNS, sc, f"biaxial compression (sigma_0 = {s0 / 1e6:g} MPa)", "axial_strain",
                   "deviatoric_stress_Pa", "axial strain", "deviatoric stress (MPa)")
     mon = sc.monitor
@@ -147,7 +161,11 @@ def task(spec: BiaxialSpec, h):
            density_scaling=spec.density_scaling, dt_s=O.dt)
     return {"E_GPa": E / 1e9, "nu": nu, "peak_deviatoric_MPa": info["peak"] / 1e6,
             "confining_stress_MPa": s0 / 1e6, "consolidated": consolidated,
-            "confinement_max_rel_error_pre_peak": float(np.max(np.abs(sl_pre - s0)) / s0),
+            "confinement_max_rel_error_pre_peak": float(err_pre.max()),
+            "confinement_mean_rel_error_pre_peak": float(err_pre.mean()),
+            "confinement_max_rel_error_linear_range": float(err_avg[linear_range].max()),
+            "confinement_max_rel_error_linear_range_instantaneous": float(err_pre[linear_range].max()),
+            "E_voigt_GPa": E_voigt / 1e9, "initial_slope_Pa": float(np.polyfit(ea[:5], q[:5], 1)[0]) if len(q) >= 5 else float("nan"),
             "strain_at_peak": info["strain_at_peak"], "post_peak_min_fraction": info["post_peak_min_fraction"],
             "cracks_during_consolidation": cracks_before,
             "cracks_tensile": mon.n_tensile, "cracks_shear": mon.n_shear,

@@ -129,6 +129,7 @@ def run(spec, out_dir=None, force=False, timeout_s=None, quiet=False, profile=No
             for line in proc.stdout:
                 log.write(line)
                 if line.startswith(PROGRESS_TAG):
+                    log.flush()
                     p = json.loads(line[len(PROGRESS_TAG):])
                     now = time.time()
                     if not quiet and (now - last_print > PROGRESS_INTERVAL_S or p.get("fraction", 0) >= 1):

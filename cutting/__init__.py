@@ -1,0 +1,1 @@
+"""Orthogonal cutting of a bonded specimen by a rigid tool."""

@@ -1,0 +1,102 @@
+"""Cutting campaigns: a CSV of conditions, run cut by cut, collected into one table.
+
+Columns: test_id, feed_mm, speed_m_min, width_mm, rake_deg, clearance_deg,
+optional edge_radius_um, wear_land_um.  Values are parsed as numbers (no eval).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+from slipcast.errors import SpecError
+
+REQUIRED = ["test_id", "feed_mm", "speed_m_min", "width_mm", "rake_deg", "clearance_deg"]
+OPTIONAL = ["edge_radius_um", "wear_land_um", "cut_order", "tool_id"]
+TABLE_KEYS = ["Fc_mean_N_per_mm", "Ft_mean_N_per_mm", "Fc_mean_N", "Ft_mean_N", "Ft_over_Fc", "tensile_fraction",
+              "n_chips", "subsurface_damage_um", "Ra_um"]
+
+
+def load_campaign(path):
+    path = Path(path)
+    if not path.is_file():
+        raise SpecError(f"{path}: campaign file not found")
+    with open(path, newline="") as fh:
+        rd = csv.DictReader(row for row in fh if row.strip() and not row.lstrip().startswith("#"))
+        cols = rd.fieldnames or []
+        missing = [c for c in REQUIRED if c not in cols]
+        if missing:
+            raise SpecError(f"{path}: missing column '{missing[0]}'")
+        unknown = [c for c in cols if c not in REQUIRED + OPTIONAL]
+        if unknown:
+            raise SpecError(f"{path}: unknown column '{unknown[0]}'")
+        rows, seen = [], set()
+        for n, r in enumerate(rd, start=2):
+            tid = r["test_id"].strip()
+            if not tid:
+                raise SpecError(f"{path}: line {n}: empty test_id")
+            if tid in seen:
+                raise SpecError(f"{path}: line {n}: duplicate test_id '{tid}'")
+            seen.add(tid)
+            row = {"test_id": tid}
+            for c in cols:
+                if c in ("test_id", "tool_id"):
+                    continue
+                v = (r[c] or "").strip()
+                if v == "" and c in OPTIONAL:
+                    continue
+                try:
+                    x = float(v)
+                except ValueError:
+                    raise SpecError(f"{path}: line {n}: column '{c}' is not a number ({v!r})") from None
+                if not math.isfinite(x):
+                    raise SpecError(f"{path}: line {n}: column '{c}' is not finite")
+                row[c] = x
+            if r.get("tool_id"):
+                row["tool_id"] = r["tool_id"].strip()
+            rows.append(row)
+    if not rows:
+        raise SpecError(f"{path}: no rows")
+    return rows
+
+
+def spec_for_row(row, preset, params=None, seed=1, duration_ms=None, mass_scaling=1.0, source="campaign",
+                 bond=None):
+    from .spec_build import cut_spec
+    return cut_spec(preset, feed_mm=row["feed_mm"], speed_m_min=row["speed_m_min"], rake_deg=row["rake_deg"],
+                    clearance_deg=row["clearance_deg"], edge_radius_um=row.get("edge_radius_um", 0.0),
+                    wear_land_um=row.get("wear_land_um", 0.0), width_mm=row["width_mm"], params=params,
+                    seed=seed, duration_ms=duration_ms, mass_scaling=mass_scaling,
+                    source=f"{source} test '{row['test_id']}'", bond=bond)
+
+
+def run_campaign(rows, preset, params=None, seed=1, duration_ms=None, mass_scaling=1.0, out=None, quiet=False):
+    """Run every row (cached by spec hash); return a list of result dicts."""
+    from slipcast import launcher
+    from slipcast.io import atomic_write_json, atomic_write_text
+    specs = [spec_for_row(r, preset, params, seed, duration_ms, mass_scaling) for r in rows]  # validate all first
+    table = []
+    for r, s in zip(rows, specs):
+        d = launcher.run(s, quiet=quiet)
+        summ = json.loads((d / "summary.json").read_text())
+        table.append({"test_id": r["test_id"], "feed_mm": r["feed_mm"], **{k: summ[k] for k in TABLE_KEYS},
+                      "run_dir": str(d)})
+    if out:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_json(out / "campaign_results.json", table)
+        cols = ["test_id", "feed_mm"] + TABLE_KEYS + ["run_dir"]
+        atomic_write_text(out / "campaign_results.csv", ",".join(cols) + "\n" + "".join(
+            ",".join(str(t[c]) for c in cols) + "\n" for t in table))
+    return table
+
+
+def format_table(table):
+    hdr = f"{'test':<8}{'h_mm':>7}{'Fc_N/mm':>9}{'Ft_N/mm':>9}{'Ft/Fc':>7}{'tens%':>7}{'chips':>6}{'dmg_um':>8}{'Ra_um':>7}"
+    lines = [hdr]
+    for t in table:
+        lines.append(f"{t['test_id']:<8}{t['feed_mm']:>7.3f}{t['Fc_mean_N_per_mm']:>9.3f}{t['Ft_mean_N_per_mm']:>9.3f}"
+                     f"{t['Ft_over_Fc']:>7.2f}{100 * t['tensile_fraction']:>7.1f}{t['n_chips']:>6d}"
+                     f"{t['subsurface_damage_um']:>8.1f}{t['Ra_um']:>7.1f}")
+    return "\n".join(lines)

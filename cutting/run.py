@@ -1,0 +1,178 @@
+"""The orthogonal cutting run.
+
+Specimen: a bonded packing L x H (cutting shape).  Boundary conditions: the
+particles within ``HOLD_DEPTH`` x Rmax of the bottom edge and of the far end
+(x = 0; the tool enters at x = L and cuts towards it) are held fixed: they
+stand for the rest of the workpiece (the cylinder below the cut and the
+material ahead), as PFC's fixed walls do in the reference study's Figure 10.
+The top and the entry end are free.
+
+Tool: rigid facets (cutting/tool.py) moving in -x at the cutting speed, its
+edge at depth h below the top, starting ``START_GAP`` x Rmax outside the
+specimen; tool-particle friction from the tool spec (default 0.2), set
+through a MatchMaker so it is independent of particle friction.
+
+Forces: Fc = sum of x forces on the tool facets (along the cutting
+direction), Ft = sum of y forces (thrust, pushing the tool away from the
+workpiece), per unit width of cut through the project's thickness t
+(slipcast.units): F / t in N/m, reported in N/mm, and x width in N.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from slipcast.bond import BondSpec
+from slipcast.packing import PackingSpec
+from slipcast.spec import Spec, require
+from slipcast.units import MM
+from .tool import ToolSpec, build
+from . import post
+
+#: depth of the held boundary layers, in units of Rmax
+HOLD_DEPTH = 2.0
+#: initial gap between tool edge and specimen, in units of Rmax
+START_GAP = 2.0
+#: snapshot times as fractions of the duration (reference study: 0, .1, .3, .7, 1 ms of 1 ms)
+SNAPSHOT_FRACTIONS = (0.0, 0.1, 0.3, 0.7, 1.0)
+STATE_CHECK_EVERY = 50
+PROGRESS_EVERY = 200
+
+
+@dataclasses.dataclass(frozen=True)
+class CutSpec(Spec):
+    KIND = "cut"
+    packing: PackingSpec = PackingSpec(width_m=2 * MM, height_m=1 * MM)
+    bond: BondSpec = BondSpec()
+    tool: ToolSpec = ToolSpec()
+    feed_m: float = 0.1 * MM
+    speed_m_s: float = 1.0
+    duration_s: float = 1e-3
+    width_of_cut_m: float = 2.5 * MM
+    damping: float = 0.7
+    mass_scaling: float = 1.0
+    timestep_safety: float = 0.5
+    monitor_period: int = 50
+    vtk: bool = False
+
+    def check(self):
+        require(self.feed_m > 0, "feed_m", f"must be > 0 (got {self.feed_m})")
+        require(self.feed_m < 0.8 * self.packing.height_m, "feed_m",
+                f"({self.feed_m}) must be below 0.8 x the specimen height ({self.packing.height_m})")
+        require(self.speed_m_s > 0, "speed_m_s", f"must be > 0 (got {self.speed_m_s})")
+        require(self.duration_s > 0, "duration_s", f"must be > 0 (got {self.duration_s})")
+        require(self.width_of_cut_m > 0, "width_of_cut_m", f"must be > 0 (got {self.width_of_cut_m})")
+        require(0 <= self.damping < 1, "damping", "must be within [0, 1)")
+        require(self.mass_scaling >= 1, "mass_scaling", "must be >= 1")
+        require(0 < self.timestep_safety <= 1.5, "timestep_safety", "must be within (0, 1.5]")
+        require(self.monitor_period >= 1, "monitor_period", "must be >= 1")
+
+
+def task(spec: CutSpec, h):
+    from yade.wrapper import Ip2_FrictMat_FrictMat_FrictPhys, MatchMaker, FrictMat
+    from slipcast.scene import BondedSpecimen
+    from slipcast.specimen import ensure_packing
+    O = h.O
+    pk = ensure_packing(spec.packing)
+    PARTICLE_MAT, TOOL_MAT = 0, 1     # material ids: particles first, then the tool
+    ip2 = Ip2_FrictMat_FrictMat_FrictPhys(
+        frictAngle=MatchMaker(matches=((PARTICLE_MAT, TOOL_MAT, math.atan(spec.tool.friction)),), algo="min"))
+    sc = BondedSpecimen(O, pk, spec.bond, damping=spec.damping, density_scaling=spec.mass_scaling,
+                        timestep_safety=spec.timestep_safety, monitor_period=spec.monitor_period, frict_ip2=ip2)
+    assert O.bodies[sc.ids[0]].material.id == PARTICLE_MAT
+    sc.install_bonds()
+    xmin, xmax, ymin, ymax = sc.extent()
+    rmax = pk.spec.r_max_m
+    held = [k for k, i in enumerate(sc.ids)
+            if O.bodies[i].state.pos[1] < ymin + HOLD_DEPTH * rmax or O.bodies[i].state.pos[0] < xmin + HOLD_DEPTH * rmax]
+    for k in held:
+        b = O.bodies[sc.ids[k]]
+        b.dynamic = False
+        b.state.vel = (0, 0, 0)
+        b.state.angVel = (0, 0, 0)
+    tmat = O.materials.append(FrictMat(young=spec.bond.young_Pa, poisson=1.0, density=1.0,
+                                       frictionAngle=math.atan(spec.tool.friction)))
+    assert tmat == TOOL_MAT
+    L, H, hfeed = xmax - xmin, ymax - ymin, spec.feed_m
+    tip = (xmax + START_GAP * rmax, ymax - hfeed)
+    rake_len = max(3.0 * hfeed, 0.3 * H)
+    clear_len = 0.3 * L
+    tool_ids, tool_pts = build(O, spec.tool, tip, rake_len, clear_len, tmat, (-spec.speed_m_s, 0, 0))
+    x0_tool = O.bodies[tool_ids[0]].state.pos[0]
+    t_scale = sc.thickness_m
+    n_steps = int(math.ceil(spec.duration_s / O.dt))
+    P = spec.monitor_period
+    n_chunks = max(1, n_steps // P)
+    snap_chunks = {int(round(f * n_chunks)): f for f in SNAPSHOT_FRACTIONS}
+    rows, snaps = [], []
+    per_mm = 1.0 / t_scale * MM      # N -> N/mm of width through the thickness convention
+
+    def tool_force():
+        fx = fy = 0.0
+        for i in tool_ids:
+            f = O.forces.f(i)
+            fx += f[0]
+            fy += f[1]
+        return fx, fy
+
+    for k in range(n_chunks + 1):
+        if k:
+            sc.advance()
+        fx, fy = tool_force()
+        dx = O.bodies[tool_ids[0]].state.pos[0] - x0_tool
+        rows.append((O.time, fx * per_mm, fy * per_mm, sc.monitor.n_tensile, sc.monitor.n_shear, tip[0] + dx))
+        if k in snap_chunks:
+            snaps.append((snap_chunks[k], O.time, sc.positions(), list(sc.monitor.records), tip[0] + dx,
+                          set(sc.monitor.intact)))
+            if spec.vtk:
+                from yade import export
+                export.VTKExporter(str(h.run_dir / f"vtk_{int(100 * snap_chunks[k]):03d}")).exportSpheres()
+        if k % STATE_CHECK_EVERY == 0 and k:
+            h.check_state(sc.ids, sc.v_max)
+        if k % PROGRESS_EVERY == 0:
+            h.progress(O.iter, O.time, "Fc_N_per_mm", fx * per_mm, k / n_chunks)
+    cols = ["time_s", "Fc_N_per_mm", "Ft_N_per_mm", "cracks_tensile", "cracks_shear", "tool_x_m"]
+    h.write_history(cols, rows)
+    sc.monitor.write(h.run_dir / "cracks.csv")
+    arr = np.array(rows, dtype=float)
+    mask = post.steady_mask(arr[:, 5], xmax, hfeed)
+    fc_m, fc_s = post.force_stats(arr[:, 1], mask)
+    ft_m, ft_s = post.force_stats(arr[:, 2], mask)
+    # chips, damage, surface at the end
+    index = {bid: k for k, bid in enumerate(sc.ids)}
+    pairs = [(index[a], index[b]) for a, b in sc.monitor.intact]
+    pos = sc.positions()
+    lab, work, chip_sizes = post.chips(len(sc.ids), pairs, held)
+    tool_x_end = arr[-1, 5]
+    x_lo, x_hi = max(tool_x_end, xmin), xmax
+    y_surf = ymax - hfeed
+    crack_xy = [(r[2], r[3]) for r in sc.monitor.records]
+    depth = post.damage_depth(crack_xy, y_surf, x_lo, x_hi)
+    xs, zs = post.surface_profile(pos, work, x_lo + 2 * rmax, x_hi - 2 * rmax, 2 * rmax)
+    ra, rz = post.roughness(zs)
+    mon = sc.monitor
+    from .figures import forces_figure, snapshot_figure
+    forces_figure(h.run_dir / "forces.png", arr, mask)
+    for frac, t, p, recs, tx, intact in snaps:
+        pr = [(index[a], index[b]) for a, b in intact]
+        lab_s, work_s, _ = post.chips(len(sc.ids), pr, held)
+        snapshot_figure(h.run_dir / f"snapshot_{int(round(100 * frac)):03d}.png", p, recs, lab_s, work_s,
+                        [(x + tx - tip[0], y) for x, y in tool_pts], t, (xmin, xmax, ymin, ymax))
+    h.meta(seed=spec.packing.seed, particles=len(sc.ids), steps=int(O.iter), dt_s=O.dt,
+           mass_scaling=spec.mass_scaling)
+    width_mm = spec.width_of_cut_m / MM
+    total = mon.n_total
+    return {
+        "Fc_mean_N_per_mm": fc_m, "Ft_mean_N_per_mm": ft_m, "Fc_std_N_per_mm": fc_s, "Ft_std_N_per_mm": ft_s,
+        "Fc_mean_N": fc_m * width_mm, "Ft_mean_N": ft_m * width_mm, "Ft_over_Fc": ft_m / fc_m if fc_m else float("nan"),
+        "cracks_tensile": mon.n_tensile, "cracks_shear": mon.n_shear,
+        "tensile_fraction": mon.n_tensile / total if total else float("nan"),
+        "n_chips": len(chip_sizes), "chip_sizes_particles": chip_sizes,
+        "subsurface_damage_um": depth * 1e6, "Ra_um": ra * 1e6, "Rz_um": rz * 1e6,
+        "steady_window_s": [float(arr[mask, 0].min()), float(arr[mask, 0].max())],
+        "feed_mm": hfeed / MM, "speed_m_s": spec.speed_m_s, "width_of_cut_mm": width_mm,
+        "n_particles": len(sc.ids), "steps": int(O.iter), "dt_s": O.dt, "thickness_m": t_scale,
+        "bonded_fraction_end": mon.bonded_fraction(),
+    }
