@@ -6,7 +6,7 @@ STAMP   := .setup.stamp
 PRESET  ?= quick
 OUT     ?= out
 
-.PHONY: setup test test-fast demo pack calibration-tests calibrate cut bench sweep clean
+.PHONY: setup test test-fast demo pack calibration-tests signature ratecheck cut bench clean
 
 setup: $(STAMP)
 $(STAMP):
@@ -23,7 +23,6 @@ test-fast: setup
 	$(PYTEST) -q -m "not yade" tests
 
 demo: setup
-	$(PY) -m slipcast pack --preset tiny --out $(OUT)/demo/packing
 	$(PY) -m slipcast.demo --out $(OUT)/demo
 
 pack: setup
@@ -32,11 +31,17 @@ pack: setup
 calibration-tests: setup
 	$(PY) -m calibration run --preset quick --out $(OUT)/calibration-quick
 
+signature: setup
+	$(PY) -m calibration signature --preset quick --out $(OUT)/signature-quick
+
+ratecheck: setup
+	$(PY) -m calibration ratecheck --preset quick --out $(OUT)/ratecheck-quick
+
 cut: setup
 	$(PY) -m cutting campaign --campaign cutting/campaigns/reference.csv --preset quick --out $(OUT)/cut-quick
 
 bench: setup
-	$(PY) -m slipcast.bench --out bench
+	$(PY) -m slipcast.bench --out bench --paper
 
 clean:
 	rm -rf $(OUT) .pytest_cache

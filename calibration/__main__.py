@@ -3,6 +3,10 @@
     python3 -m calibration run --preset {tiny,quick,paper} [--params FILE] [--card FILE] [--seed N] --out DIR
     python3 -m calibration ratecheck --preset P [--params FILE] --out DIR
     python3 -m calibration signature --preset P [--params FILE] --out DIR
+    python3 -m calibration fit --card FILE --preset P [--params START] [--tol 0.03] [--max-evals 20] --out DIR
+
+``--seeds N`` (run, fit) repeats over packing seeds 1..N: mean +- std of every
+macro-property (the fit then works on the seed means).
 """
 import json
 from pathlib import Path
@@ -25,7 +29,7 @@ def _fmt_table(rows):
 def _main(argv=None):
     ap = OneLineParser(prog="calibration")
     sub = ap.add_subparsers(dest="cmd", required=True)
-    for name in ("run", "ratecheck", "signature"):
+    for name in ("run", "ratecheck", "signature", "fit"):
         p = sub.add_parser(name)
         p.add_argument("--preset", choices=["tiny", "quick", "paper"], default="tiny")
         p.add_argument("--params", default=str(suite.DEFAULT_PARAMS))
@@ -33,6 +37,10 @@ def _main(argv=None):
         p.add_argument("--seed", type=int, default=1)
         p.add_argument("--velocity-m-s", type=float, default=None)
         p.add_argument("--force", action="store_true")
+        p.add_argument("--seeds", type=int, default=1)
+        p.add_argument("--tol", type=float, default=0.03)
+        p.add_argument("--max-evals", type=int, default=20)
+        p.add_argument("--save-params", default=None, help="fit: where to save the fitted parameter file")
         p.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     bond = load_params(args.params)          # validated before anything runs
@@ -44,11 +52,19 @@ def _main(argv=None):
             raise SpecError(f"--velocity-m-s must be > 0 (got {args.velocity_m_s})")
         loading["velocity_m_s"] = args.velocity_m_s
     out = Path(args.out)
+    if args.seeds < 1:
+        from slipcast.errors import SpecError
+        raise SpecError(f"--seeds must be >= 1 (got {args.seeds})")
     if args.cmd == "run":
-        macro, dirs = suite.run_suite(args.preset, bond, args.seed, loading, quiet=False, force=args.force)
+        if args.seeds > 1:
+            macro, spread, dirs = suite.run_ensemble(args.preset, bond, args.seeds, loading)
+        else:
+            macro, dirs = suite.run_suite(args.preset, bond, args.seed, loading, quiet=False, force=args.force)
+            spread = None
         rows = suite.macro_table(macro, targets)
         out.mkdir(parents=True, exist_ok=True)
         atomic_write_json(out / "macro.json", {**macro, "preset": args.preset, "seed": args.seed,
+                                               "seeds": args.seeds, "std": spread,
                                                "params": bond.to_dict(),
                                                "runs": {k: str(v) for k, v in dirs.items()}})
         csv = "property,achieved,target,relative_error\n" + "".join(
@@ -56,6 +72,32 @@ def _main(argv=None):
             f"{'' if r['relative_error'] is None else repr(r['relative_error'])}\n" for r in rows)
         atomic_write_text(out / "macro.csv", csv)
         print(_fmt_table(rows))
+    elif args.cmd == "fit":
+        from .fit import fit
+        import math
+        def evaluate(b):
+            only = {fitmod.TEST_FOR[t] for t in targets}
+            if args.seeds > 1:
+                m, _, _ = suite.run_ensemble(args.preset, b, args.seeds, loading, only=only)
+            else:
+                m, _ = suite.run_suite(args.preset, b, args.seed, loading, only=only)
+            return m
+        from . import fit as fitmod
+        res = fit(targets, evaluate, bond, tol=args.tol, max_evals=args.max_evals)
+        out.mkdir(parents=True, exist_ok=True)
+        res["card"] = str(args.card)
+        res["preset"] = args.preset
+        res["relative_errors_by_name"] = {k.split("_")[0]: v for k, v in res["relative_errors"].items()}
+        atomic_write_json(out / "fit.json", res)
+        params = {"_comment": f"fitted by 'calibration fit' to {args.card} at preset {args.preset}: {res['message']}",
+                  **res["params"]}
+        atomic_write_json(out / "fitted_params.json", params)
+        if args.save_params:
+            atomic_write_json(args.save_params, params)
+        _convergence_plot(res, out / "convergence.png")
+        print(f"{res['message']} after {res['n_evaluations']} evaluations ({res['wall_s']:.0f} s)")
+        for t, e in res["relative_errors"].items():
+            print(f"  {t:<10} {res['achieved'][t]:>10.4g}  target {targets[t]:>8.4g}  {100 * e:+.1f}%")
     elif args.cmd == "ratecheck":
         from .ratecheck import rate_check
         res = rate_check(args.preset, bond, args.seed, loading)
@@ -71,6 +113,24 @@ def _main(argv=None):
         print(f"{'variant':<44}{'UCS_MPa':>10}{'T_MPa':>9}{'UCS/T':>8}")
         for r in rows:
             print(f"{r['variant']:<44}{r['UCS_MPa']:>10.1f}{r['T_MPa']:>9.2f}{r['UCS_over_T']:>8.2f}")
+
+
+def _convergence_plot(res, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from slipcast.io import atomic_save_figure
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for t in res["relative_errors"]:
+        ax.semilogy([h["evaluation"] for h in res["history"]],
+                    [max(abs(h["relative_errors"][t]), 1e-4) for h in res["history"]], "o-", label=t)
+    ax.axhline(res["tolerance"], color="k", ls="--", lw=0.8, label="tolerance")
+    ax.set_xlabel("DEM evaluation")
+    ax.set_ylabel("|relative error|")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    atomic_save_figure(fig, path, dpi=110)
+    plt.close(fig)
 
 
 main = main_guard(_main, "calibration")

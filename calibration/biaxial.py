@@ -6,16 +6,17 @@ consolidation) until every wall is within ``CONSOLIDATION_TOL``.  Phase 2: the
 top platen moves down at constant velocity; the lateral walls stay under
 servo control.
 
-Servo (PFC's gain plus an integral term): every monitor period (P steps) each
-lateral wall gets the velocity
+Servo (PFC's gain plus an integral term): every ``SERVO_EVERY`` steps (several
+times per monitor period) each lateral wall gets the velocity
     v = G e + I,   I <- I + SERVO_INTEGRAL G e,   e = sigma_wall - sigma_0,
-    G = alpha * A / (k_w * P * dt)
+    G = alpha * A / (k_w * S * dt),   S = SERVO_EVERY
 with A = H t its area, k_w the sum of the normal stiffnesses of its contacts,
 alpha = ``SERVO_ALPHA``.  PFC's purely proportional servo lags a dilating
 specimen by (dilation rate / G); the integral term removes that lag.  Clamped to |v| <= ``SERVO_VMAX_FACTOR`` x the platen
 velocity (the servo must be allowed to outrun the platen or confinement
-drifts once dilation starts: ../shared/yade-notes.md).  Running it every P
-steps instead of every step keeps its cost to the crack monitor's.
+drifts once dilation starts: ../shared/yade-notes.md).  Running it every S
+steps instead of every step keeps its cost small (a Python servo every step
+cost ~35 %; every 10 steps it reads 4 forces and ~80 contacts).
 
 Definitions (compression and shortening positive):
   axial strain    eps_a = (H0 - H) / H0;  lateral strain eps_l = (W - W0) / W0
@@ -38,6 +39,8 @@ from slipcast.spec import require
 from .common import QuasiStaticSpec, make_specimen, load_until_failure, peak_info, secant_modulus, write_outputs
 
 SERVO_ALPHA = 1.0
+#: steps between servo updates
+SERVO_EVERY = 10
 #: integral gain per servo call, as a fraction of the proportional gain
 SERVO_INTEGRAL = 0.2
 SERVO_VMAX_FACTOR = 20.0
@@ -84,7 +87,7 @@ def task(spec: BiaxialSpec, h):
     bot = O.bodies.append(utils.wall((0, ymin, 0), 1, material=mat))
     top = O.bodies.append(utils.wall((0, ymax, 0), 1, material=mat))
     t, s0 = sc.thickness_m, spec.confining_stress_Pa
-    P = spec.monitor_period
+    S = min(SERVO_EVERY, spec.monitor_period)
     pos = lambda b, ax: O.bodies[b].state.pos[ax]
 
     def stresses():
@@ -104,7 +107,7 @@ def task(spec: BiaxialSpec, h):
             sig = f / (length(W, H) * t)
             k = _wall_stiffness(O, wid)
             if k > 0:
-                g = SERVO_ALPHA * length(W, H) * t / (k * P * O.dt)
+                g = SERVO_ALPHA * length(W, H) * t / (k * S * O.dt)
                 e = sig - target
                 integral[wid] = max(-vmax_servo, min(vmax_servo, integral.get(wid, 0.0) + SERVO_INTEGRAL * g * e))
                 v = g * e + integral[wid]
@@ -120,8 +123,7 @@ def task(spec: BiaxialSpec, h):
     # phase 1: isotropic consolidation to sigma_0
     consolidated = False
     for k in range(CONSOLIDATION_MAX_PERIODS):
-        servo(lateral + axial, s0)
-        sc.advance()
+        sc.advance(every=S, hook=lambda: servo(lateral + axial, s0))
         W, H, sa, sl = stresses()
         if abs(sa - s0) < CONSOLIDATION_TOL * s0 and abs(sl - s0) < CONSOLIDATION_TOL * s0:
             consolidated = True
@@ -133,14 +135,14 @@ def task(spec: BiaxialSpec, h):
     cracks_before = sc.monitor.n_total
 
     def measure():
-        servo(lateral, s0)
         W, H, sa, sl = stresses()
         ea, el = (H0 - H) / H0, (W - W0) / W0
         return {"step": O.iter, "time_s": O.time, "axial_strain": ea, "lateral_strain": el,
                 "volumetric_strain": ea - el, "axial_stress_Pa": sa, "lateral_stress_Pa": sl,
                 "deviatoric_stress_Pa": sa - sl}
 
-    rows = load_until_failure(sc, h, spec, measure, lambda r: r["axial_strain"], "deviatoric_stress_Pa")
+    rows = load_until_failure(sc, h, spec, measure, lambda r: r["axial_strain"], "deviatoric_stress_Pa",
+                              every=S, hook=lambda: servo(lateral, s0))
     info = peak_info(rows, "deviatoric_stress_Pa", "axial_strain")
     E = secant_modulus(rows, "deviatoric_stress_Pa", "axial_strain")
     q = np.array([r["deviatoric_stress_Pa"] for r in rows[: info["peak_index"] + 1]])

@@ -55,7 +55,7 @@ def make_specimen(spec: QuasiStaticSpec, h):
     return pk, sc
 
 
-def load_until_failure(sc, h, spec, measure, strain_of, stress_key, max_steps=None):
+def load_until_failure(sc, h, spec, measure, strain_of, stress_key, max_steps=None, every=None, hook=None):
     """Advance chunk by chunk, recording ``measure()`` rows, until post-peak drop.
 
     Stops when the stress has fallen below ``stop_fraction`` x peak after the
@@ -63,7 +63,7 @@ def load_until_failure(sc, h, spec, measure, strain_of, stress_key, max_steps=No
     """
     rows, peak, k = [], 0.0, 0
     while True:
-        sc.advance()
+        sc.advance(every=every, hook=hook)
         k += 1
         row = measure()
         row["cracks_tensile"] = sc.monitor.n_tensile

@@ -70,37 +70,64 @@ class CutSpec(Spec):
         require(self.monitor_period >= 1, "monitor_period", "must be >= 1")
 
 
+class CutScene:
+    """The bonded specimen, held boundary and moving tool of a cut, in scene O."""
+
+    def __init__(self, spec: CutSpec, O):
+        from yade.wrapper import Ip2_FrictMat_FrictMat_FrictPhys, MatchMaker, FrictMat
+        from slipcast.scene import BondedSpecimen
+        from slipcast.specimen import ensure_packing
+        pk = ensure_packing(spec.packing)
+        PARTICLE_MAT, TOOL_MAT = 0, 1     # material ids: particles first, then the tool
+        ip2 = Ip2_FrictMat_FrictMat_FrictPhys(
+            frictAngle=MatchMaker(matches=((PARTICLE_MAT, TOOL_MAT, math.atan(spec.tool.friction)),), algo="min"))
+        sc = BondedSpecimen(O, pk, spec.bond, damping=spec.damping, density_scaling=spec.mass_scaling,
+                            timestep_safety=spec.timestep_safety, monitor_period=spec.monitor_period,
+                            frict_ip2=ip2)
+        assert O.bodies[sc.ids[0]].material.id == PARTICLE_MAT
+        sc.install_bonds()
+        xmin, xmax, ymin, ymax = sc.extent()
+        rmax = pk.spec.r_max_m
+        held = [k for k, i in enumerate(sc.ids)
+                if O.bodies[i].state.pos[1] < ymin + HOLD_DEPTH * rmax
+                or O.bodies[i].state.pos[0] < xmin + HOLD_DEPTH * rmax]
+        for k in held:
+            b = O.bodies[sc.ids[k]]
+            b.dynamic = False
+            b.state.vel = (0, 0, 0)
+            b.state.angVel = (0, 0, 0)
+        tmat = O.materials.append(FrictMat(young=spec.bond.young_Pa, poisson=1.0, density=1.0,
+                                           frictionAngle=math.atan(spec.tool.friction)))
+        assert tmat == TOOL_MAT
+        L, H = xmax - xmin, ymax - ymin
+        self.tip = (xmax + START_GAP * rmax, ymax - spec.feed_m)
+        rake_len = max(3.0 * spec.feed_m, 0.3 * H)
+        self.tool_ids, self.tool_pts = build(O, spec.tool, self.tip, rake_len, 0.3 * L, tmat,
+                                             (-spec.speed_m_s, 0, 0))
+        self.x0_tool = O.bodies[self.tool_ids[0]].state.pos[0]
+        self.O, self.sc, self.pk, self.held = O, sc, pk, held
+        self.bounds = (xmin, xmax, ymin, ymax)
+
+    def tool_force(self):
+        fx = fy = 0.0
+        f = self.O.forces.f
+        for i in self.tool_ids:
+            v = f(i)
+            fx += v[0]
+            fy += v[1]
+        return fx, fy
+
+    def tool_x(self):
+        return self.tip[0] + self.O.bodies[self.tool_ids[0]].state.pos[0] - self.x0_tool
+
+
 def task(spec: CutSpec, h):
-    from yade.wrapper import Ip2_FrictMat_FrictMat_FrictPhys, MatchMaker, FrictMat
-    from slipcast.scene import BondedSpecimen
-    from slipcast.specimen import ensure_packing
     O = h.O
-    pk = ensure_packing(spec.packing)
-    PARTICLE_MAT, TOOL_MAT = 0, 1     # material ids: particles first, then the tool
-    ip2 = Ip2_FrictMat_FrictMat_FrictPhys(
-        frictAngle=MatchMaker(matches=((PARTICLE_MAT, TOOL_MAT, math.atan(spec.tool.friction)),), algo="min"))
-    sc = BondedSpecimen(O, pk, spec.bond, damping=spec.damping, density_scaling=spec.mass_scaling,
-                        timestep_safety=spec.timestep_safety, monitor_period=spec.monitor_period, frict_ip2=ip2)
-    assert O.bodies[sc.ids[0]].material.id == PARTICLE_MAT
-    sc.install_bonds()
-    xmin, xmax, ymin, ymax = sc.extent()
+    cs = CutScene(spec, O)
+    sc, pk, held, tip, tool_pts, tool_ids = cs.sc, cs.pk, cs.held, cs.tip, cs.tool_pts, cs.tool_ids
+    xmin, xmax, ymin, ymax = cs.bounds
     rmax = pk.spec.r_max_m
-    held = [k for k, i in enumerate(sc.ids)
-            if O.bodies[i].state.pos[1] < ymin + HOLD_DEPTH * rmax or O.bodies[i].state.pos[0] < xmin + HOLD_DEPTH * rmax]
-    for k in held:
-        b = O.bodies[sc.ids[k]]
-        b.dynamic = False
-        b.state.vel = (0, 0, 0)
-        b.state.angVel = (0, 0, 0)
-    tmat = O.materials.append(FrictMat(young=spec.bond.young_Pa, poisson=1.0, density=1.0,
-                                       frictionAngle=math.atan(spec.tool.friction)))
-    assert tmat == TOOL_MAT
-    L, H, hfeed = xmax - xmin, ymax - ymin, spec.feed_m
-    tip = (xmax + START_GAP * rmax, ymax - hfeed)
-    rake_len = max(3.0 * hfeed, 0.3 * H)
-    clear_len = 0.3 * L
-    tool_ids, tool_pts = build(O, spec.tool, tip, rake_len, clear_len, tmat, (-spec.speed_m_s, 0, 0))
-    x0_tool = O.bodies[tool_ids[0]].state.pos[0]
+    hfeed = spec.feed_m
     t_scale = sc.thickness_m
     n_steps = int(math.ceil(spec.duration_s / O.dt))
     P = spec.monitor_period
@@ -109,22 +136,14 @@ def task(spec: CutSpec, h):
     rows, snaps = [], []
     per_mm = 1.0 / t_scale * MM      # N -> N/mm of width through the thickness convention
 
-    def tool_force():
-        fx = fy = 0.0
-        for i in tool_ids:
-            f = O.forces.f(i)
-            fx += f[0]
-            fy += f[1]
-        return fx, fy
-
     for k in range(n_chunks + 1):
         if k:
             sc.advance()
-        fx, fy = tool_force()
-        dx = O.bodies[tool_ids[0]].state.pos[0] - x0_tool
-        rows.append((O.time, fx * per_mm, fy * per_mm, sc.monitor.n_tensile, sc.monitor.n_shear, tip[0] + dx))
+        fx, fy = cs.tool_force()
+        tx = cs.tool_x()
+        rows.append((O.time, fx * per_mm, fy * per_mm, sc.monitor.n_tensile, sc.monitor.n_shear, tx))
         if k in snap_chunks:
-            snaps.append((snap_chunks[k], O.time, sc.positions(), list(sc.monitor.records), tip[0] + dx,
+            snaps.append((snap_chunks[k], O.time, sc.positions(), list(sc.monitor.records), tx,
                           set(sc.monitor.intact)))
             if spec.vtk:
                 from yade import export

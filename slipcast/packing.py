@@ -55,6 +55,11 @@ SHAPES = {
 }
 #: length scale of each preset relative to paper; particle radii are never scaled
 PRESET_SCALE = {"tiny": 0.2, "quick": 0.5, "paper": 1.0}
+#: exceptions to the proportional rule: the tiny cutting specimen is 1.5 x taller
+#: (0.4 x 0.3 mm) so that a chip of 1-2 particle diameters forms before the
+#: block fails globally at its held corner (measured: at 0.4 x 0.2 mm one seed
+#: broke at the corner on first contact)
+PRESET_SIZE_OVERRIDE = {("tiny", "cutting"): (0.4 * MM, 0.3 * MM)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -100,7 +105,8 @@ def preset(name: str, shape: str = "compression", seed: int = 1) -> PackingSpec:
         raise SpecError(f"unknown specimen shape '{shape}' (choose from {', '.join(SHAPES)})")
     w, h = SHAPES[shape]
     s = PRESET_SCALE[name]
-    return PackingSpec(width_m=w * s, height_m=h * s, seed=seed)
+    w, h = PRESET_SIZE_OVERRIDE.get((name, shape), (w * s, h * s))
+    return PackingSpec(width_m=w, height_m=h, seed=seed)
 
 
 def draw_radii(spec: PackingSpec):

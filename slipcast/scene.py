@@ -56,9 +56,24 @@ class BondedSpecimen:
         self.monitor = CrackMonitor(self.O, self.pairs, self.bond, self.monitor_period)
         return self.pairs
 
-    def advance(self, n=None):
-        """Run n steps (default one monitor period), then check for broken bonds."""
-        advance(self.O, n or self.monitor_period)
+    def advance(self, n=None, every=None, hook=None):
+        """Run n steps (default one monitor period), then check for broken bonds.
+
+        With *hook*, ``hook()`` is called every *every* steps inside the period
+        (a servo that must act more often than the monitor checks).
+        """
+        n = n or self.monitor_period
+        if hook and every and every < n:
+            done = 0
+            while done < n:
+                k = min(every, n - done)
+                advance(self.O, k)
+                hook()
+                done += k
+        else:
+            advance(self.O, n)
+            if hook:
+                hook()
         return self.monitor.check() if self.monitor else 0
 
     def bond_voigt_modulus(self) -> float:

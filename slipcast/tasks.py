@@ -15,6 +15,7 @@ TASKS = {
     "bending": ("calibration.bending", "BendingSpec", "task"),
     "cut": ("cutting.run", "CutSpec", "task"),
     "pair": ("slipcast.pair_task", "PairSpec", "task"),
+    "bench": ("slipcast.bench_task", "BenchSpec", "task"),
     "selftest": ("slipcast.selftest_task", "SelfTestSpec", "task"),
 }
 

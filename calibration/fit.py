@@ -1,0 +1,126 @@
+"""Automatic calibration of the micro-parameters to a material card.
+
+Physics-guided secant iteration in log space (one evaluation = the
+laboratory tests the card needs, run through the launcher and cached):
+
+==========  ===========  =============================================
+parameter   its target   why (first-order dependence)
+==========  ===========  =============================================
+Ec_Pa       E_GPa        E scales with Ec at fixed kn/ks (linear)
+kn_over_ks  nu           nu is governed by the stiffness ratio
+sigma_c_Pa  T_MPa        direct tension breaks bonds in tension
+cohesion_Pa UCS_MPa      compression fails where shear strength binds
+==========  ===========  =============================================
+
+Each parameter p_i is updated from its target's error,
+    log p_i <- log p_i + (log y*_j - log y_j) / s_ij,
+where s_ij = d log y_j / d log p_i starts at the physical guess of
+``INITIAL_SLOPES`` and is replaced by the secant of the last two evaluations
+once p_i has moved.  Steps are capped at ``MAX_STEP_FACTOR``.  MOR has no
+parameter of its own here (it follows sigma_c like T): it is reported, and
+named out of reach if it misses the tolerance.  A target is declared out of
+reach when its parameter sits at a bound while the error still pushes
+beyond it, or when ``STALL_EVALS`` evaluations bring no improvement; the
+closest set found is reported.  ``max_evals`` bounds the loop.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+from slipcast.bond import BondSpec
+
+PARAM_FOR = {"E_GPa": "Ec_Pa", "nu": "kn_over_ks", "T_MPa": "sigma_c_Pa", "UCS_MPa": "cohesion_Pa"}
+INITIAL_SLOPES = {"Ec_Pa": 1.0, "kn_over_ks": 0.5, "sigma_c_Pa": 1.0, "cohesion_Pa": 0.7}
+#: parameter bounds: cohesion relative to sigma_c is bounded above (beyond ~25x,
+#: shear no longer fails in compression), kn/ks >= 1 (ks <= kn)
+BOUNDS = {"Ec_Pa": (1e9, 1e12), "kn_over_ks": (1.0, 10.0), "sigma_c_Pa": (1e5, 1e10), "cohesion_Pa": (1e5, 1e11)}
+COHESION_MAX_OVER_SIGMA = 25.0
+MAX_STEP_FACTOR = 3.0
+STALL_EVALS = 3
+TEST_FOR = {"E_GPa": "biaxial", "nu": "biaxial", "UCS_MPa": "ucs", "T_MPa": "tension", "MOR_MPa": "bending"}
+
+
+def _bounds(name, bond):
+    lo, hi = BOUNDS[name]
+    if name == "cohesion_Pa":
+        hi = min(hi, COHESION_MAX_OVER_SIGMA * bond.sigma_c_Pa)
+    return lo, hi
+
+
+def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=print):
+    """Fit *start* to *targets* ({E_GPa, nu, UCS_MPa, T_MPa, MOR_MPa} subset).
+
+    *evaluate(bond) -> macro dict* runs the DEM tests.  Returns a dict with
+    params, achieved, relative_errors, n_evaluations, history, out_of_reach.
+    """
+    t0 = time.time()
+    bond = start
+    history = []
+    slopes = {}
+    prev = None
+    best = None
+    out_of_reach = {}
+    for k in range(max_evals):
+        macro = evaluate(bond)
+        errs = {t: (macro[t] - v) / v for t, v in targets.items()}
+        score = max(abs(e) for e in errs.values())
+        history.append({"evaluation": k + 1, "params": bond.to_dict(), "achieved": {t: macro[t] for t in targets},
+                        "relative_errors": errs, "max_abs_error": score})
+        log(f"[fit] eval {k + 1}: " + "  ".join(f"{t} {100 * e:+.1f}%" for t, e in errs.items()))
+        if best is None or score < best["max_abs_error"]:
+            best = history[-1]
+        if score <= tol:
+            break
+        # stall detection: no improvement of the best score in STALL_EVALS evaluations
+        if len(history) > STALL_EVALS and min(h["max_abs_error"] for h in history[-STALL_EVALS:]) >= \
+                best["max_abs_error"] and best is not history[-1]:
+            for t, e in best["relative_errors"].items():
+                if abs(e) > tol:
+                    out_of_reach.setdefault(t, "no improvement in %d evaluations" % STALL_EVALS)
+            break
+        new = {}
+        for t, name in PARAM_FOR.items():
+            if t not in targets:
+                continue
+            p = getattr(bond, name)
+            s = slopes.get(name, INITIAL_SLOPES[name])
+            if prev is not None:
+                dp = math.log(p) - math.log(getattr(prev[0], name))
+                if abs(dp) > 1e-6 and prev[1][t] > 0 and macro[t] > 0:
+                    sec = (math.log(macro[t]) - math.log(prev[1][t])) / dp
+                    if sec > 0.05:      # keep the physically signed, non-degenerate secant
+                        s = sec
+            slopes[name] = s
+            y = max(macro[t], 1e-12)
+            step = (math.log(targets[t]) - math.log(y)) / s
+            step = max(-math.log(MAX_STEP_FACTOR), min(math.log(MAX_STEP_FACTOR), step))
+            new[name] = p * math.exp(step)
+        cand = bond.replace(**new) if new else bond
+        clamped = {}
+        for name, v in new.items():
+            lo, hi = _bounds(name, cand)
+            c = min(max(v, lo), hi)
+            if c != v:
+                clamped[name] = c
+        if clamped:
+            cand = cand.replace(**clamped)
+            for t, name in PARAM_FOR.items():
+                if name in clamped and t in targets and abs(errs[t]) > tol and \
+                        math.isclose(getattr(bond, name), clamped[name], rel_tol=1e-9):
+                    out_of_reach[t] = f"{name} at its bound {clamped[name]:.4g} and {t} still {100 * errs[t]:+.1f}%"
+        if out_of_reach:
+            break
+        prev = (bond, macro)
+        bond = cand
+    final = best
+    for t, e in final["relative_errors"].items():
+        if abs(e) > tol and t not in out_of_reach and t not in PARAM_FOR:
+            out_of_reach[t] = f"no parameter of its own; {100 * e:+.1f}% at the best set"
+    return {"params": final["params"], "achieved": final["achieved"], "relative_errors": final["relative_errors"],
+            "n_evaluations": len(history), "wall_s": time.time() - t0, "history": history,
+            "converged": final["max_abs_error"] <= tol, "tolerance": tol,
+            "out_of_reach": out_of_reach,
+            "message": ("converged" if final["max_abs_error"] <= tol else
+                        "out of reach: " + "; ".join(f"{t} ({why})" for t, why in out_of_reach.items())
+                        if out_of_reach else f"not converged in {len(history)} evaluations")}

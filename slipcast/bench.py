@@ -1,0 +1,75 @@
+"""make bench: toolkit vs bare YADE, crack-monitor overhead, genesis times, paper-scale estimate.
+
+    python3 -m slipcast.bench --out bench [--paper] [--steps N]
+
+Writes bench/bench.json.  Runs are interleaved (bare, toolkit, nomonitor,
+repeated) so machine noise hits all modes alike; the best of the repeats is
+kept for each mode.  The paper-scale 1 ms wall time is extrapolated from the
+measured particle-steps/s and the step count 1 ms needs at the cut's dt,
+unless a full paper cut has been run (then its provenance wall time is used).
+"""
+import argparse
+import json
+from pathlib import Path
+
+from slipcast import launcher, packing
+from slipcast.bench_task import BenchSpec
+from slipcast.cli_util import main_guard
+from slipcast.io import atomic_write_json
+
+REPEATS = 2
+
+
+def measure(preset, steps, warmup):
+    best = {}
+    for rep in range(REPEATS):
+        for mode in ("bare", "toolkit", "nomonitor"):
+            d = launcher.run(BenchSpec(preset=preset, mode=mode, steps=steps, warmup_steps=warmup, repeat=rep),
+                             quiet=True, force=True)
+            r = json.loads((d / "summary.json").read_text())
+            if mode not in best or r["particle_steps_per_s"] > best[mode]["particle_steps_per_s"]:
+                best[mode] = r
+    return best
+
+
+def _main(argv=None):
+    ap = argparse.ArgumentParser(prog="slipcast.bench")
+    ap.add_argument("--out", default="bench")
+    ap.add_argument("--steps", type=int, default=4000)
+    ap.add_argument("--paper", action="store_true", help="also measure paper scale (slower)")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    res = {}
+    for preset in ("quick",) + (("paper",) if args.paper else ()):
+        b = measure(preset, args.steps, 500)
+        res[preset] = b
+        print(f"{preset}: bare {b['bare']['particle_steps_per_s']:.3g}  toolkit {b['toolkit']['particle_steps_per_s']:.3g}"
+              f"  no-monitor {b['nomonitor']['particle_steps_per_s']:.3g} particle-steps/s", flush=True)
+    gen = {}
+    for preset in ("tiny", "quick", "paper"):
+        d = launcher.run(packing.preset(preset, "cutting"), quiet=True)
+        prov = json.loads((d / "provenance.json").read_text())
+        gen[preset] = {"wall_s": prov["wall_s"], "particles": prov.get("particles")}
+    q = res["quick"]
+    summary = {
+        "quick_toolkit_over_bare": q["toolkit"]["particle_steps_per_s"] / q["bare"]["particle_steps_per_s"],
+        "quick_monitor_overhead": 1 - q["toolkit"]["particle_steps_per_s"] / q["nomonitor"]["particle_steps_per_s"],
+        "quick": q, "genesis": gen,
+    }
+    if "paper" in res:
+        p = res["paper"]
+        summary["paper_toolkit_over_bare"] = p["toolkit"]["particle_steps_per_s"] / p["bare"]["particle_steps_per_s"]
+        steps_1ms = 1e-3 / p["toolkit"]["dt_s"]
+        summary["paper_cut_wall_s"] = steps_1ms * p["toolkit"]["n_particles"] / p["toolkit"]["particle_steps_per_s"]
+        summary["paper_cut_wall_s_is"] = "extrapolated from measured particle-steps/s x steps for 1 ms"
+        summary["paper_settings"] = {"dt_s": p["toolkit"]["dt_s"], "threads": 1, "mass_scaling": 1.0,
+                                     "monitor_period": 50, "timestep_safety": 0.5}
+        summary["paper"] = p
+    atomic_write_json(out / "bench.json", summary)
+    print(json.dumps({k: v for k, v in summary.items() if not isinstance(v, dict)}, indent=1))
+
+
+main = main_guard(_main, "slipcast.bench")
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,58 @@
+"""The calibrator: pure logic on a synthetic response, and a real tiny-preset recovery."""
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from calibration.fit import fit
+from slipcast.bond import BondSpec
+from tests.conftest import REPO
+
+
+def synthetic(bond):
+    """A smooth made-up response with the physics' first-order dependencies."""
+    return {"E_GPa": 0.8 * bond.Ec_Pa / 1e9 * (1 + 0.1 / bond.kn_over_ks),
+            "nu": 0.1 + 0.1 * math.log(bond.kn_over_ks),
+            "T_MPa": 0.7 * bond.sigma_c_Pa / 1e6,
+            "UCS_MPa": 3.0 * (bond.cohesion_Pa / 1e6) ** 0.8 * (bond.sigma_c_Pa / 40e6) ** 0.2}
+
+
+def test_fit_recovers_synthetic_truth():
+    truth = BondSpec(Ec_Pa=35e9, kn_over_ks=2.2, sigma_c_Pa=30e6, cohesion_Pa=250e6)
+    card = {k: v for k, v in synthetic(truth).items()}
+    res = fit(card, synthetic, BondSpec(), tol=0.01, max_evals=20, log=lambda *_: None)
+    assert res["converged"] and res["n_evaluations"] <= 20
+    for k in ("Ec_Pa", "kn_over_ks", "sigma_c_Pa", "cohesion_Pa"):
+        assert res["params"][k] == pytest.approx(getattr(truth, k), rel=0.05)
+
+
+def test_fit_reports_unreachable_target():
+    card = {"T_MPa": 20.0, "UCS_MPa": 1e6}     # UCS/T = 5e4: beyond the cohesion bound
+    res = fit(card, synthetic, BondSpec(), tol=0.03, max_evals=20, log=lambda *_: None)
+    assert not res["converged"] and "UCS_MPa" in res["out_of_reach"]
+    assert "out of reach" in res["message"] and res["n_evaluations"] < 20
+
+
+@pytest.mark.yade
+@pytest.mark.slow
+def test_fit_recovers_known_parameters_with_yade(tmp_path):
+    """A card made from a known parameter set (tiny preset, tension + UCS) is recovered."""
+    from calibration import suite
+    known = BondSpec(sigma_c_Pa=30e6, cohesion_Pa=150e6)
+    macro, _ = suite.run_suite("tiny", known, only=("ucs", "tension"))
+    card = tmp_path / "card.json"
+    card.write_text(json.dumps({"targets": {"T_MPa": macro["T_MPa"], "UCS_MPa": macro["UCS_MPa"]}}))
+    start = tmp_path / "start.json"
+    start.write_text(json.dumps({**known.to_dict(), "sigma_c_Pa": 45e6, "cohesion_Pa": 250e6}))
+    out = tmp_path / "fit"
+    r = subprocess.run([sys.executable, "-m", "calibration", "fit", "--card", str(card), "--params", str(start),
+                        "--preset", "tiny", "--max-evals", "10", "--out", str(out)],
+                       cwd=REPO, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((out / "fit.json").read_text())
+    assert res["converged"], res["message"]
+    assert res["params"]["sigma_c_Pa"] == pytest.approx(30e6, rel=0.15)
+    assert res["params"]["cohesion_Pa"] == pytest.approx(150e6, rel=0.25)
+    assert (out / "convergence.png").is_file() and (out / "fitted_params.json").is_file()
