@@ -1,0 +1,186 @@
+"""Measured dynamometer data: a campaign folder, validated, averaged, compared.
+
+Folder layout::
+
+    campaign.json     {"material": str, "units": {"force": "N", "time": "s"},
+                       "sample_rate_Hz": float, "notes": str}
+    tests.csv         test_id, feed_mm, speed_m_min, width_mm, rake_deg, clearance_deg
+                      [, edge_radius_um, cut_order, tool_id]
+    forces/<id>.csv   time_s, Fc_N, Ft_N           (histories; and/or)
+    averages.csv      test_id, Fc_N, Ft_N [, Fc_std_N, Ft_std_N]
+
+Every problem is a SpecError naming the file (and line/column/test).
+
+Steady averaging of a history: the tool is engaged where Fc exceeds
+``ENGAGE_FRACTION`` of its 90th percentile; the steady window runs from the
+first to the last engaged sample, trimmed by ``TRIM_FRACTION`` of its length
+at both ends (entry and exit transients).  Drift: the linear trend of Fc over
+the window, as a fraction of its mean over the window's duration; more than
+``DRIFT_LIMIT`` is flagged (a charge amplifier drifts linearly).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from slipcast.errors import SpecError
+from .campaign import load_campaign
+
+ENGAGE_FRACTION = 0.3
+TRIM_FRACTION = 0.1
+DRIFT_LIMIT = 0.10
+MIN_SAMPLES = 50
+#: a time column whose sample interval disagrees with campaign.json's rate by
+#: more than this factor is a unit mix-up (ms vs s gives 1000)
+RATE_MISMATCH_FACTOR = 5.0
+HISTORY_COLUMNS = ["time_s", "Fc_N", "Ft_N"]
+AVERAGE_COLUMNS = ["test_id", "Fc_N", "Ft_N"]
+AVERAGE_OPTIONAL = ["Fc_std_N", "Ft_std_N"]
+
+
+def _read_numeric_csv(path, required, optional=(), id_col=None):
+    with open(path, newline="") as fh:
+        rd = csv.DictReader(fh)
+        cols = rd.fieldnames or []
+        for c in required:
+            base = c.rsplit("_", 1)[0] + "_"
+            other = [x for x in cols if x != c and x.startswith(base) and x not in optional]
+            if c not in cols and other:
+                raise SpecError(f"{path}: column '{other[0]}' has the wrong unit: expected '{c}' (SI)")
+            if c not in cols:
+                raise SpecError(f"{path}: missing column '{c}'")
+        for c in cols:
+            if c not in required and c not in optional:
+                raise SpecError(f"{path}: unknown column '{c}' (expected {', '.join(list(required) + list(optional))})")
+        out = {c: [] for c in cols}
+        for n, row in enumerate(rd, start=2):
+            for c in cols:
+                v = (row[c] or "").strip()
+                if c == id_col:
+                    out[c].append(v)
+                    continue
+                try:
+                    x = float(v)
+                except ValueError:
+                    raise SpecError(f"{path}: line {n}: column '{c}' is not a number ({v!r})") from None
+                if not math.isfinite(x):
+                    raise SpecError(f"{path}: line {n}: column '{c}' is NaN or infinite")
+                out[c].append(x)
+    return out
+
+
+def load(folder):
+    folder = Path(folder)
+    meta_path = folder / "campaign.json"
+    if not meta_path.is_file():
+        raise SpecError(f"{meta_path}: file not found")
+    try:
+        meta = json.loads(meta_path.read_text())
+    except json.JSONDecodeError as exc:
+        raise SpecError(f"{meta_path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+    for k in ("material", "units", "sample_rate_Hz"):
+        if k not in meta:
+            raise SpecError(f"{meta_path}: missing field '{k}'")
+    units = meta["units"]
+    if not isinstance(units, dict) or units.get("force") != "N" or units.get("time") != "s":
+        raise SpecError(f"{meta_path}: field 'units' must be {{\"force\": \"N\", \"time\": \"s\"}} (got {units!r})")
+    rate = meta["sample_rate_Hz"]
+    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not rate > 0:
+        raise SpecError(f"{meta_path}: field 'sample_rate_Hz' must be > 0 (got {rate!r})")
+    tests = load_campaign(folder / "tests.csv")
+    for r in tests:
+        for c in ("feed_mm", "speed_m_min", "width_mm"):
+            if not r[c] > 0:
+                raise SpecError(f"{folder / 'tests.csv'}: test '{r['test_id']}': column '{c}' must be > 0 (got {r[c]})")
+    ids = {r["test_id"] for r in tests}
+    histories = {}
+    fdir = folder / "forces"
+    if fdir.is_dir():
+        for p in sorted(fdir.glob("*.csv")):
+            tid = p.stem
+            if tid not in ids:
+                raise SpecError(f"{p}: unknown test id '{tid}' (not in tests.csv)")
+            d = _read_numeric_csv(p, HISTORY_COLUMNS)
+            t = np.array(d["time_s"])
+            if len(t) < MIN_SAMPLES:
+                raise SpecError(f"{p}: history too short to average ({len(t)} samples < {MIN_SAMPLES})")
+            if np.any(np.diff(t) <= 0):
+                k = int(np.argmax(np.diff(t) <= 0)) + 3
+                raise SpecError(f"{p}: line {k}: time_s is not increasing")
+            dt = float(np.median(np.diff(t)))
+            ratio = dt * rate
+            if ratio > RATE_MISMATCH_FACTOR or ratio < 1 / RATE_MISMATCH_FACTOR:
+                raise SpecError(f"{p}: column 'time_s': sample interval {dt:.3g} s disagrees with sample_rate_Hz "
+                                f"{rate:g} of campaign.json by x{ratio:.3g} (time in ms?)")
+            histories[tid] = {"time_s": t, "Fc_N": np.array(d["Fc_N"]), "Ft_N": np.array(d["Ft_N"])}
+    averages = {}
+    ap = folder / "averages.csv"
+    if ap.is_file():
+        d = _read_numeric_csv(ap, AVERAGE_COLUMNS, AVERAGE_OPTIONAL, id_col="test_id")
+        seen = set()
+        for k, tid in enumerate(d["test_id"]):
+            if tid not in ids:
+                raise SpecError(f"{ap}: line {k + 2}: unknown test id '{tid}'")
+            if tid in seen:
+                raise SpecError(f"{ap}: line {k + 2}: duplicate test id '{tid}'")
+            seen.add(tid)
+            averages[tid] = {c: d[c][k] for c in d if c != "test_id"}
+    missing = sorted(ids - set(histories) - set(averages))
+    if missing:
+        raise SpecError(f"{folder}: test '{missing[0]}' has neither forces/{missing[0]}.csv nor a row in averages.csv")
+    return {"meta": meta, "tests": tests, "histories": histories, "averages": averages, "folder": str(folder)}
+
+
+def steady_average(h):
+    """Mean/std of Fc, Ft over the steady window, with the window and the drift."""
+    t, fc, ft = h["time_s"], h["Fc_N"], h["Ft_N"]
+    thr = ENGAGE_FRACTION * np.percentile(fc, 90)
+    eng = np.flatnonzero(fc > thr)
+    if len(eng) < MIN_SAMPLES // 2:
+        raise SpecError("history: too few engaged samples to average")
+    a, b = eng[0], eng[-1]
+    trim = int(TRIM_FRACTION * (b - a))
+    a, b = a + trim, b - trim
+    sel = slice(a, b + 1)
+    slope = np.polyfit(t[sel], fc[sel], 1)[0]
+    mean_fc = float(fc[sel].mean())
+    drift = float(slope * (t[b] - t[a]) / mean_fc) if mean_fc else 0.0
+    return {"Fc_N": mean_fc, "Ft_N": float(ft[sel].mean()), "Fc_std_N": float(fc[sel].std()),
+            "Ft_std_N": float(ft[sel].std()), "window_s": [float(t[a]), float(t[b])],
+            "drift_fraction": drift, "drift_flag": abs(drift) > DRIFT_LIMIT}
+
+
+def measured_means(campaign):
+    """{test_id: {Fc_N, Ft_N, ...}} from histories (preferred) or averages."""
+    out = {}
+    for r in campaign["tests"]:
+        tid = r["test_id"]
+        out[tid] = steady_average(campaign["histories"][tid]) if tid in campaign["histories"] else \
+            dict(campaign["averages"][tid])
+    return out
+
+
+def compare(measured, simulated):
+    """Per-test residuals (sim - meas) in N and %, MAPE and max |%| of Fc and Ft."""
+    rows = []
+    for tid, m in measured.items():
+        if tid not in simulated:
+            continue
+        s = simulated[tid]
+        row = {"test_id": tid}
+        for k in ("Fc_N", "Ft_N"):
+            row[f"{k}_measured"] = m[k]
+            row[f"{k}_simulated"] = s[k]
+            row[f"{k}_residual"] = s[k] - m[k]
+            row[f"{k}_error_pct"] = 100.0 * (s[k] - m[k]) / m[k]
+        rows.append(row)
+    metrics = {}
+    for k in ("Fc", "Ft"):
+        e = np.abs([r[f"{k}_N_error_pct"] for r in rows])
+        metrics[f"{k}_mape"] = float(e.mean()) if len(e) else float("nan")
+        metrics[f"{k}_max_pct"] = float(e.max()) if len(e) else float("nan")
+    return rows, metrics

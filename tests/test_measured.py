@@ -1,0 +1,68 @@
+"""Measured-data import, validation, steady averaging, comparison (pure Python)."""
+import json
+
+import numpy as np
+import pytest
+
+from cutting import measured
+from slipcast.errors import SpecError
+
+TESTS = "test_id,feed_mm,speed_m_min,width_mm,rake_deg,clearance_deg\nT1,0.05,60,2.5,5,7\nT2,0.1,60,2.5,5,7\n"
+
+
+def history(mean=100.0, rate=10000.0, n=2000, drift=0.0, seed=0):
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / rate
+    f = np.zeros(n)
+    a, b = n // 5, 4 * n // 5
+    f[a:b] = mean * (1 + drift * (t[a:b] - t[a]) / (t[b] - t[a])) + rng.normal(0, 0.05 * mean, b - a)
+    return t, f, 0.4 * f
+
+
+def write(tmp_path, rate=10000.0, time_scale=1.0, hist_cols="time_s,Fc_N,Ft_N", tests=TESTS, extra=None):
+    (tmp_path / "campaign.json").write_text(json.dumps({"material": "SCFS", "units": {"force": "N", "time": "s"},
+                                                        "sample_rate_Hz": rate, "notes": "synthetic"}))
+    (tmp_path / "tests.csv").write_text(tests)
+    (tmp_path / "forces").mkdir(exist_ok=True)
+    for tid, m in (("T1", 50.0), ("T2", 100.0)):
+        t, fc, ft = history(m, rate)
+        lines = [hist_cols] + [f"{a * time_scale},{b},{c}" for a, b, c in zip(t, fc, ft)]
+        (tmp_path / "forces" / f"{tid}.csv").write_text("\n".join(lines) + "\n")
+    if extra:
+        extra(tmp_path)
+    return tmp_path
+
+
+def test_load_and_average(tmp_path):
+    c = measured.load(write(tmp_path))
+    means = measured.measured_means(c)
+    assert means["T1"]["Fc_N"] == pytest.approx(50.0, rel=0.02)
+    assert means["T2"]["Ft_N"] == pytest.approx(40.0, rel=0.02)
+    assert not means["T1"]["drift_flag"]
+    rows, metrics = measured.compare(means, {"T1": {"Fc_N": 55.0, "Ft_N": 20.0}, "T2": {"Fc_N": 100.0, "Ft_N": 40.0}})
+    assert rows[0]["Fc_N_error_pct"] == pytest.approx(10.0, rel=0.05)
+    assert metrics["Fc_mape"] == pytest.approx(5.0, abs=0.5)
+
+
+def test_drift_is_flagged():
+    t, fc, ft = history(100.0, drift=0.3)
+    r = measured.steady_average({"time_s": t, "Fc_N": fc, "Ft_N": ft})
+    assert r["drift_flag"] and r["drift_fraction"] > 0.15
+
+
+@pytest.mark.parametrize("mutate,needle", [
+    (dict(hist_cols="time_s,Fc_N,Ft_kN"), "Ft_kN"),
+    (dict(time_scale=1000.0), "time in ms"),
+    (dict(tests=TESTS + "T2,0.2,60,2.5,5,7\n"), "duplicate test_id 'T2'"),
+    (dict(tests=TESTS.replace("T2,0.1,60,2.5", "T2,0.1,60,-2.5")), "width_mm"),
+    (dict(extra=lambda p: (p / "forces" / "T9.csv").write_text("time_s,Fc_N,Ft_N\n0,1,1\n")), "unknown test id 'T9'"),
+    (dict(extra=lambda p: (p / "forces" / "T1.csv").write_text("time_s,Fc_N,Ft_N\n0,1,1\n1e-4,nan,1\n")), "NaN"),
+    (dict(extra=lambda p: (p / "forces" / "T1.csv").write_text(
+        "time_s,Fc_N,Ft_N\n" + "".join(f"{1e-4 * (k if k != 30 else 3)},1,1\n" for k in range(60)))), "not increasing"),
+    (dict(extra=lambda p: (p / "forces" / "T1.csv").write_text(
+        "time_s,Fc_N,Ft_N\n" + "".join(f"{1e-4 * k},1,1\n" for k in range(10)))), "too short"),
+])
+def test_validation_errors(tmp_path, mutate, needle):
+    with pytest.raises(SpecError) as e:
+        measured.load(write(tmp_path, **mutate))
+    assert needle in str(e.value) and "\n" not in str(e.value)
