@@ -5,8 +5,9 @@ APT_PKGS := yade python3-numpy python3-pandas python3-matplotlib python3-scipy p
 STAMP   := .setup.stamp
 PRESET  ?= quick
 OUT     ?= out
+TABLE   ?= sweeps/tension_sigma.table
 
-.PHONY: setup test test-fast demo pack calibration-tests signature ratecheck cut bench clean
+.PHONY: setup test test-fast demo pack calibration-tests signature ratecheck cut bench sweep calibrate clean
 
 setup: $(STAMP)
 $(STAMP):
@@ -42,6 +43,12 @@ cut: setup
 
 bench: setup
 	$(PY) -m slipcast.bench --out bench --paper
+
+sweep: setup
+	$(PY) -m slipcast sweep $(TABLE)
+
+calibrate: setup
+	$(PY) -m calibration fit --card calibration/materials/scfs.json --preset quick --save-params calibration/params/fitted.json --out $(OUT)/fit-quick
 
 clean:
 	rm -rf $(OUT) .pytest_cache

@@ -2,6 +2,7 @@
 
     python3 -m slipcast pack --preset {tiny,quick,paper} [--shape compression|cutting|beam]
                              [--seed N] [--spec FILE] [--force] --out DIR
+    python3 -m slipcast sweep TABLE [--backend local|dask] [--workers N] [--scheduler ADDR]
 """
 import json
 from pathlib import Path
@@ -22,7 +23,22 @@ def _main(argv=None):
     p.add_argument("--spec", help="packing spec JSON (fields of PackingSpec)")
     p.add_argument("--force", action="store_true", help="regenerate even if cached")
     p.add_argument("--out", required=True)
+    sw = sub.add_parser("sweep", help="run a yade-batch table's missing rows and collect all results")
+    sw.add_argument("table")
+    sw.add_argument("--backend", choices=["local", "dask"], default="local")
+    sw.add_argument("--workers", type=int, default=2)
+    sw.add_argument("--scheduler", default=None, help="dask scheduler address (default: a LocalCluster)")
     args = ap.parse_args(argv)
+    if args.cmd == "sweep":
+        from . import sweep
+        from .io import atomic_write_text
+        res = sweep.run_table(args.table, workers=args.workers, backend=args.backend, scheduler=args.scheduler)
+        df = sweep.collect(args.table)
+        atomic_write_text(sweep.results_dir(args.table) / "collected.csv", df.to_csv(index=False))
+        print(df.to_string(index=False))
+        print(f"ran {len(res['ran'])} rows, {len(res['failed'])} failed; collected {len(df)} -> "
+              f"{sweep.results_dir(args.table) / 'collected.csv'}")
+        return 1 if res["failed"] else 0
     if args.cmd == "pack":
         if args.spec:
             spec = packing.PackingSpec.load(args.spec)
