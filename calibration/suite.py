@@ -62,14 +62,10 @@ def macro_from(res):
 
 
 def load_card(path):
+    from slipcast.io import load_json_file
     path = Path(path)
-    try:
-        card = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise SpecError(f"{path}: material card not found") from None
-    except json.JSONDecodeError as exc:
-        raise SpecError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
-    t = card.get("targets")
+    card = load_json_file(path, "material card")
+    t = card.get("targets") if isinstance(card, dict) else None
     if not isinstance(t, dict):
         raise SpecError(f"{path}: missing field 'targets'")
     out = {}

@@ -75,13 +75,11 @@ def _read_numeric_csv(path, required, optional=(), id_col=None):
 
 def load(folder):
     folder = Path(folder)
+    from slipcast.io import load_json_file
     meta_path = folder / "campaign.json"
-    if not meta_path.is_file():
-        raise SpecError(f"{meta_path}: file not found")
-    try:
-        meta = json.loads(meta_path.read_text())
-    except json.JSONDecodeError as exc:
-        raise SpecError(f"{meta_path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+    meta = load_json_file(meta_path, "campaign.json")
+    if not isinstance(meta, dict):
+        raise SpecError(f"{meta_path}: must be a JSON object")
     for k in ("material", "units", "sample_rate_Hz"):
         if k not in meta:
             raise SpecError(f"{meta_path}: missing field '{k}'")

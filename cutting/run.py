@@ -30,6 +30,7 @@ from slipcast.spec import Spec, require
 from slipcast.units import MM
 from .tool import ToolSpec, build
 from . import post
+from slipcast.engine import run_with_hook
 
 #: depth of the held boundary layers, in units of Rmax
 HOLD_DEPTH = 2.0
@@ -136,9 +137,12 @@ def task(spec: CutSpec, h):
     rows, snaps = [], []
     per_mm = 1.0 / t_scale * MM      # N -> N/mm of width through the thickness convention
 
-    for k in range(n_chunks + 1):
+    state = {"k": 0}
+
+    def record():
+        k = state["k"]
         if k:
-            sc.advance()
+            sc.monitor.check()
         fx, fy = cs.tool_force()
         tx = cs.tool_x()
         rows.append((O.time, fx * per_mm, fy * per_mm, sc.monitor.n_tensile, sc.monitor.n_shear, tx))
@@ -152,6 +156,11 @@ def task(spec: CutSpec, h):
             h.check_state(sc.ids, sc.v_max)
         if k % PROGRESS_EVERY == 0:
             h.progress(O.iter, O.time, "Fc_N_per_mm", fx * per_mm, k / n_chunks)
+        state["k"] = k + 1
+
+    record()
+    # one O.run for the whole cut; the monitor and recorder run every period
+    run_with_hook(O, n_chunks * P, P, record)
     cols = ["time_s", "Fc_N_per_mm", "Ft_N_per_mm", "cracks_tensile", "cracks_shear", "tool_x_m"]
     h.write_history(cols, rows)
     sc.monitor.write(h.run_dir / "cracks.csv")

@@ -2,8 +2,8 @@
 
 Modes (each on a fresh cut scene of the given preset, same spec):
   bare      O.run(steps) with the cut's engines, no Python in the loop
-  toolkit   the cutting run's loop: advance one monitor period, crack monitor,
-            tool forces and position recorded each period
+  toolkit   the cutting run's loop: one O.run with a PyRunner hook every monitor
+            period: crack monitor, tool forces and position recorded
   nomonitor the toolkit loop without the crack monitor (its overhead)
 Reports particle-steps per second.
 """
@@ -48,15 +48,16 @@ def task(spec: BenchSpec, h):
     if spec.mode == "bare":
         O.run(spec.steps, True)
     else:
+        from slipcast.engine import run_with_hook
         P = sc.monitor_period
         n = spec.steps // P
-        for _ in range(n):
+
+        def hook():
             if spec.mode == "toolkit":
-                sc.advance()
-            else:
-                advance(O, P)
+                sc.monitor.check()
             fx, fy = cs.tool_force()
             rows.append((O.time, fx, fy, sc.monitor.n_tensile, sc.monitor.n_shear, cs.tool_x()))
+        run_with_hook(O, n * P, P, hook)
     wall = time.perf_counter() - t0
     steps = spec.steps if spec.mode == "bare" else (spec.steps // sc.monitor_period) * sc.monitor_period
     h.meta(particles=len(sc.ids), steps=int(O.iter), seed=1)

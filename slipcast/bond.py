@@ -96,16 +96,8 @@ class BondSpec(Spec):
 
 def load_params(path) -> BondSpec:
     """A bond parameter file (JSON object of BondSpec fields; '_comment' keys allowed)."""
-    import json
-    from pathlib import Path
-    from .errors import SpecError
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise SpecError(f"{path}: params file not found") from None
-    except json.JSONDecodeError as exc:
-        raise SpecError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+    from .io import load_json_file
+    data = load_json_file(path, "params file")
     if isinstance(data, dict):
         data = {k: v for k, v in data.items() if not k.startswith("_")}
     return BondSpec.from_dict(data, source=str(path))

@@ -34,8 +34,10 @@ def _main(argv=None):
     macro, dirs = suite.run_suite(args.preset, bond, quiet=False)
     rows = suite.macro_table(macro, suite.load_card(suite.DEFAULT_CARD))
     print("[demo] 3/3 orthogonal cut", flush=True)
-    cut_dir = launcher.run(cut_spec(args.preset, feed_mm=0.025, speed_m_min=180.0,
-                                    duration_ms=0.035 if args.preset == "tiny" else None), quiet=False)
+    # 120 m/min: at much higher speeds the impact stress rho c v alone breaks bonds
+    cut_dir = launcher.run(cut_spec(args.preset, feed_mm=0.025 if args.preset == "tiny" else 0.05,
+                                    speed_m_min=120.0, duration_ms=0.1 if args.preset == "tiny" else None),
+                           quiet=False)
     cut = json.loads((cut_dir / "summary.json").read_text())
     lines = ["# slipcast demo report", "",
              f"Preset `{args.preset}`; wall time {time.time() - t0:.0f} s (cached runs are reused).", "",

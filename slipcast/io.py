@@ -48,3 +48,15 @@ def atomic_save_figure(fig, path, **kw):
 
 def read_json(path):
     return json.loads(Path(path).read_text())
+
+
+def load_json_file(path, what="file"):
+    """Parse a JSON input file; a missing or malformed file is a one-line SpecError."""
+    from .errors import SpecError
+    path = Path(path)
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise SpecError(f"{path}: {what} not found") from None
+    except json.JSONDecodeError as exc:
+        raise SpecError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None

@@ -76,14 +76,8 @@ class Spec:
 
     @classmethod
     def load(cls, path):
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise SpecError(f"{path}: file not found") from None
-        except json.JSONDecodeError as exc:
-            raise SpecError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
-        return cls.from_dict(data, source=str(path))
+        from .io import load_json_file
+        return cls.from_dict(load_json_file(path, "spec file"), source=str(path))
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
