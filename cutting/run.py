@@ -55,7 +55,10 @@ class CutSpec(Spec):
     damping: float = 0.7
     mass_scaling: float = 1.0
     timestep_safety: float = 0.5
-    monitor_period: int = 50
+    #: steps between crack checks and force records: 100 keeps the monitor's
+    #: cost near 3 % at quick scale (make bench) and still samples the forces
+    #: every ~35 ns, far above any dynamometer's rate
+    monitor_period: int = 100
     vtk: bool = False
 
     def check(self):

@@ -38,6 +38,9 @@ class CrackMonitor:
         # broke in tension and the particles touched again within the period
         self.intact = {p: O.interactions[p[0], p[1]].iterMadeReal for p in pairs}
         self.n_bonds0 = len(self.intact)
+        #: bonded particles have the lowest ids (added before any boundary body),
+        #: so a pair above this id is a boundary contact with no cohesion flag
+        self.max_id = max((max(p) for p in pairs), default=-1)
         self.records = []          # (step, time_s, x_m, y_m, id1, id2, type)
         self.n_tensile = 0
         self.n_shear = 0
@@ -50,9 +53,22 @@ class CrackMonitor:
         return self.n_tensile + self.n_shear
 
     def check(self):
+        """Find and type the bonds broken since the last call.
+
+        One pass over all interactions (C++ iteration, cheaper than one lookup
+        per bond) collects the pairs still bonded; only the few pairs missing
+        from it are looked up individually to tell shear from tensile.
+        """
         O = self.O
+        still = set()
+        hi = self.max_id
+        for i in O.interactions:
+            if i.id1 <= hi and i.id2 <= hi and not i.phys.cohesionBroken:
+                still.add((i.id1, i.id2))
         broken = []
         for pair, made in self.intact.items():
+            if pair in still:
+                continue
             i = O.interactions[pair[0], pair[1]] if O.interactions.has(pair[0], pair[1]) else None
             if i is None or not i.isReal or i.iterMadeReal != made:
                 broken.append((pair, TENSILE, None))
