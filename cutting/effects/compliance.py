@@ -1,0 +1,25 @@
+"""Machine/tool compliance: the actual feed is below nominal, the more the larger the force.
+
+h_eff = h - C Ft (the thrust pushes the tool away).  Linearised: dF = -C Ft dF/dh,
+with dF/dh from the baseline simulations across feeds (least-squares slope).
+Signature amplitude A = C (mm/N) >= 0.  Re-simulated with the reduced feed.
+"""
+import numpy as np
+
+from . import Effect
+
+
+def features(tests, base, ctx):
+    h = np.array([t["feed_mm"] for t in tests])
+    fc = np.array([base[t["test_id"]]["Fc_N"] for t in tests])
+    ft = np.array([base[t["test_id"]]["Ft_N"] for t in tests])
+    if len(set(h)) < 2:
+        return np.zeros((len(tests), 2))
+    dfc = np.polyfit(h, fc, 1)[0]
+    dft = np.polyfit(h, ft, 1)[0]
+    return np.column_stack([-ft * dfc, -ft * dft])
+
+
+EFFECT = Effect("compliance", "compliance_mm_per_N", "mm/N", (0.0, 1e-2), features,
+                lambda row, v: {"feed_mm": max(row["feed_mm"] * 0.05, row["feed_mm"] - v * row.get("_Ft_N", 0.0))},
+                "machine/tool compliance reducing the actual feed")

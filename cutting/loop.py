@@ -1,0 +1,235 @@
+"""Closing the loop: residual -> candidate missing effect -> effect added -> error before/after.
+
+The loop works on per-test mean forces through a ``simulate(tests, effects,
+strength_scale) -> {test_id: {"Fc_N", "Ft_N"}}`` callable: :func:`dem_simulator`
+runs the DEM cuts (geometric effects re-simulated through their
+``cut_kwargs``); tests use analytic stand-ins.
+
+1. Model updating: one strength scale s (bond tensile strength and cohesion
+   together, as the reference study updated them) fitted on the training
+   tests by a log-space secant; held-out errors by leave-one-condition-out
+   (each test predicted with s fitted on the others, using the per-test
+   power law F ~ s^beta measured from the two updating simulations).
+2. Ranking: the residual r = measured - simulated (Fc and Ft of every test,
+   weighted by 1/sigma^2, sigma = max(NOISE_FLOOR x |measured|, measured
+   std)) is projected on each effect's signature f; evidence = AIC(no effect)
+   - AIC(effect), AIC = n ln(RSS/n) + 2k.  An amplitude of unphysical sign
+   counts as no evidence.
+3. The best candidate with evidence > ``EVIDENCE_MIN`` is added: its physical
+   parameter is found by re-simulation (secant on the signature amplitude,
+   assumed proportional to the parameter), the strength scale is re-fitted,
+   and the ranking repeats (at most ``MAX_EFFECTS``).
+4. Verdict: effects found; or "no significant missing effect" when the
+   weighted residual is consistent with noise (chi2/dof < ``CHI2_STRUCTURE``);
+   or "residual has structure no candidate explains" otherwise.
+History-only effects (dynamometer ringing, amplifier drift) have no mean
+signature; :func:`history_checks` reports them from the measured histories.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .effects import all_effects
+
+NOISE_FLOOR = 0.03
+EVIDENCE_MIN = 10.0
+MAX_EFFECTS = 2
+CHI2_STRUCTURE = 3.0
+#: fraction of the fluctuation power in one spectral peak that flags ringing
+RINGING_POWER_FRACTION = 0.3
+
+
+def _vec(tests, forces):
+    return np.array([[forces[t["test_id"]]["Fc_N"], forces[t["test_id"]]["Ft_N"]] for t in tests]).ravel()
+
+
+def _sigma(tests, measured):
+    out = []
+    for t in tests:
+        m = measured[t["test_id"]]
+        for k in ("Fc", "Ft"):
+            out.append(max(NOISE_FLOOR * abs(m[f"{k}_N"]), m.get(f"{k}_std_N_of_mean", 0.0), 1e-9))
+    return np.array(out)
+
+
+def errors(tests, measured, sim):
+    rows = []
+    for t in tests:
+        m, s = measured[t["test_id"]], sim[t["test_id"]]
+        rows.append({"test_id": t["test_id"], **{f"{k}_error_pct": 100 * (s[f"{k}_N"] - m[f"{k}_N"]) / m[f"{k}_N"]
+                                                 for k in ("Fc", "Ft")}})
+    mape = {f"{k}_mape": float(np.mean([abs(r[f"{k}_error_pct"]) for r in rows])) for k in ("Fc", "Ft")}
+    return rows, mape
+
+
+def rank(tests, measured, sim, ctx=None):
+    r = _vec(tests, measured) - _vec(tests, sim)
+    w = 1.0 / _sigma(tests, measured) ** 2
+    n = len(r)
+    rss0 = float(np.sum(w * r * r))
+    out = []
+    for eff in all_effects():
+        f = np.asarray(eff.features(tests, sim, ctx or {}), dtype=float).ravel()
+        ff = float(np.sum(w * f * f))
+        if ff <= 0:
+            continue
+        theta = float(np.sum(w * f * r) / ff)
+        if eff.sign and theta * eff.sign < 0:
+            theta = 0.0
+        rss1 = float(np.sum(w * (r - theta * f) ** 2))
+        evidence = (n * math.log(max(rss0, 1e-300) / n) - (n * math.log(max(rss1, 1e-300) / n) + 2.0)) if theta else 0.0
+        se = math.sqrt(rss1 / max(n - 1, 1) / ff)
+        out.append({"name": eff.name, "effect": eff, "amplitude": theta, "amplitude_se": se, "evidence": evidence,
+                    "features": f})
+    out.sort(key=lambda d: -d["evidence"])
+    return out, rss0 / n
+
+
+def fit_strength(tests, measured, simulate, effects, s0=1.0):
+    """Strength scale s on *tests* by a log-space secant on mean log(Fc_meas/Fc_sim); 2-3 simulations."""
+    def misfit(sim):
+        return float(np.mean([math.log(measured[t["test_id"]]["Fc_N"] / sim[t["test_id"]]["Fc_N"]) for t in tests]))
+    s1, sim1 = s0, simulate(tests, effects, s0)
+    e1 = misfit(sim1)
+    s2 = s1 * math.exp(e1)                       # first guess: F proportional to s
+    sim2 = simulate(tests, effects, s2)
+    e2 = misfit(sim2)
+    beta = (e1 - e2) / math.log(s2 / s1) if abs(math.log(s2 / s1)) > 1e-9 else 1.0
+    beta = beta if beta > 0.05 else 1.0
+    s3 = s2 * math.exp(e2 / beta)
+    sim3 = simulate(tests, effects, s3)
+    # per-test exponents for leave-one-out predictions
+    betas = {}
+    for t in tests:
+        a, b = sim2[t["test_id"]]["Fc_N"], sim3[t["test_id"]]["Fc_N"]
+        betas[t["test_id"]] = math.log(b / a) / math.log(s3 / s2) if abs(math.log(s3 / s2)) > 1e-9 and a > 0 and b > 0 else beta
+    return s3, sim3, betas
+
+
+def loo_errors(tests, measured, sim, s, betas):
+    """Leave-one-condition-out: each test predicted with s fitted on the others (power law F ~ s^beta)."""
+    rows = []
+    for t in tests:
+        others = [o for o in tests if o["test_id"] != t["test_id"]]
+        if not others:
+            continue
+        lg = np.mean([math.log(measured[o["test_id"]]["Fc_N"] / sim[o["test_id"]]["Fc_N"]) / betas[o["test_id"]]
+                      for o in others])
+        scale = math.exp(lg * betas[t["test_id"]])
+        pred = {k: sim[t["test_id"]][k] * scale for k in ("Fc_N", "Ft_N")}
+        m = measured[t["test_id"]]
+        rows.append({"test_id": t["test_id"], "Fc_error_pct": 100 * (pred["Fc_N"] - m["Fc_N"]) / m["Fc_N"],
+                     "Ft_error_pct": 100 * (pred["Ft_N"] - m["Ft_N"]) / m["Ft_N"]})
+    return rows, {f"{k}_mape": float(np.mean([abs(r[f"{k}_error_pct"]) for r in rows])) if rows else float("nan")
+                  for k in ("Fc", "Ft")}
+
+
+def fit_effect_parameter(cand, tests, measured, simulate, effects, s):
+    """Physical value of the candidate by re-simulation.
+
+    The signature amplitude is taken proportional to the parameter's change:
+    one trial simulation at current + step gives the proportionality, from
+    which the value that cancels the amplitude follows.  Returns (value,
+    ci_low, ci_high), or None when the model does not respond to the effect.
+    """
+    eff = cand["effect"]
+    lo, hi = eff.bounds
+    cur = effects.get(eff.name, 0.0 if lo <= 0 <= hi else lo)
+    base = simulate(tests, effects, s)
+    f = cand["features"]
+    w = 1.0 / _sigma(tests, measured) ** 2
+    ff = float(np.sum(w * f * f))
+    step = 0.25 * (hi - lo) * (1 if cand["amplitude"] >= 0 or eff.sign == 0 else -1)
+    if eff.sign == 0 and cand["amplitude"] < 0:
+        step = -step
+    trial = min(max(cur + step, lo), hi)
+    if trial == cur:
+        return None
+    sim_t = simulate(tests, {**effects, eff.name: trial}, s)
+    resp = float(np.sum(w * f * (_vec(tests, sim_t) - _vec(tests, base))) / ff) / (trial - cur)
+    if not resp or resp * cand["amplitude"] * (trial - cur) == 0:
+        return None
+    value = min(max(cur + cand["amplitude"] / resp, lo), hi)
+    half = 1.96 * cand["amplitude_se"] / abs(resp)
+    return value, value - half, value + half
+
+
+#: refinement passes (parameter re-estimated after the strength scale is re-fitted)
+REFINE_PASSES = 3
+
+
+def run_loop(tests, measured, simulate, train_ids=None, log=print):
+    train = [t for t in tests if (train_ids is None or t["test_id"] in train_ids)]
+    effects, found = {}, []
+    s, sim_train, betas = fit_strength(train, measured, simulate, effects)
+    sim = simulate(tests, effects, s)
+    base_rows, base_mape = errors(tests, measured, sim)
+    base_loo_rows, base_loo = loo_errors(tests, measured, sim, s, betas)
+    log(f"[loop] updated strength scale {s:.3f}: Fc MAPE {base_mape['Fc_mape']:.1f} %, Ft MAPE {base_mape['Ft_mape']:.1f} %")
+    unrepresentable = []
+    for _ in range(MAX_EFFECTS):
+        ranking, chi2 = rank(tests, measured, sim)
+        ranking = [r for r in ranking if r["name"] not in effects and r["name"] not in unrepresentable]
+        best = next((r for r in ranking if r["evidence"] > EVIDENCE_MIN), None)
+        if best is None:
+            break
+        res = fit_effect_parameter(best, tests, measured, simulate, effects, s)
+        if res is None:        # the DEM model does not respond to it: say so, try the next
+            unrepresentable.append(best["name"])
+            log(f"[loop] {best['name']} has evidence {best['evidence']:.1f} but the model does not respond to it")
+            continue
+        evidence = best["evidence"]
+        for _p in range(REFINE_PASSES):
+            effects[best["name"]] = res[0]
+            s, _, betas = fit_strength(train, measured, simulate, effects, s)
+            sim = simulate(tests, effects, s)
+            again = [r for r in rank(tests, measured, sim)[0] if r["name"] == best["name"]]
+            if not again or abs(again[0]["amplitude"]) <= again[0]["amplitude_se"]:
+                break
+            nxt = fit_effect_parameter(again[0], tests, measured, simulate, effects, s)
+            if nxt is None:
+                break
+            res = (nxt[0], res[1] + nxt[0] - res[0], res[2] + nxt[0] - res[0])
+        effects[best["name"]] = res[0]
+        s, _, betas = fit_strength(train, measured, simulate, effects, s)
+        sim = simulate(tests, effects, s)
+        value, lo, hi = res
+        found.append({"name": best["name"], "parameter": best["effect"].parameter, "value": value,
+                      "ci_low": lo, "ci_high": hi, "evidence": evidence, "unit": best["effect"].unit})
+        log(f"[loop] effect {best['name']}: {best['effect'].parameter} = {value:.4g} "
+            f"[{lo:.4g}, {hi:.4g}], evidence dAIC {evidence:.1f}")
+    after_rows, after_mape = errors(tests, measured, sim)
+    after_loo_rows, after_loo = loo_errors(tests, measured, sim, s, betas)
+    final_rank, chi2 = rank(tests, measured, sim)
+    if found:
+        verdict = "missing effect(s) found: " + ", ".join(f["name"] for f in found)
+    elif chi2 < CHI2_STRUCTURE:
+        verdict = "no significant missing effect"
+    else:
+        verdict = f"residual has structure no candidate explains (chi2/dof {chi2:.1f})"
+    return {"baseline": {**base_mape, "per_test": base_rows, "held_out": base_loo, "held_out_per_test": base_loo_rows},
+            "after": {**after_mape, "per_test": after_rows, "held_out": after_loo, "held_out_per_test": after_loo_rows},
+            "effects_found": found, "strength_scale": s, "unrepresentable": unrepresentable, "verdict": verdict, "chi2_per_dof_after": chi2,
+            "ranking_after": [{"name": r["name"], "evidence": r["evidence"], "amplitude": r["amplitude"]}
+                              for r in final_rank]}
+
+
+def history_checks(histories):
+    """Measurement-side effects from the histories: drift (linear trend) and ringing (spectral peak)."""
+    from .measured import steady_average
+    out = {}
+    for tid, h in histories.items():
+        avg = steady_average(h)
+        a, b = np.searchsorted(h["time_s"], avg["window_s"])
+        x = h["Fc_N"][a:b] - np.polyval(np.polyfit(h["time_s"][a:b], h["Fc_N"][a:b], 1), h["time_s"][a:b])
+        p = np.abs(np.fft.rfft(x)) ** 2
+        p[0] = 0
+        k = int(np.argmax(p))
+        dt = float(np.median(np.diff(h["time_s"])))
+        frac = float(p[max(k - 1, 0):k + 2].sum() / p.sum()) if p.sum() > 0 else 0.0
+        out[tid] = {"drift_fraction": avg["drift_fraction"], "drift": avg["drift_flag"],
+                    "peak_frequency_Hz": k / (len(x) * dt), "peak_power_fraction": frac,
+                    "ringing": frac > RINGING_POWER_FRACTION}
+    return out
