@@ -12,8 +12,12 @@ from .bending import BendingSpec
 from .tension import TensionSpec
 from .ucs import UCSSpec
 
-#: loading settings shared by the suite; the rate check (``ratecheck``) shows
-#: that halving the velocity changes each peak by < 2 % at these settings
+#: loading settings shared by the suite (platen velocity 0.05 m/s, masses x 100).
+#: ``python3 -m calibration ratecheck`` measures the peak change when the
+#: velocity is halved.  Measured at tiny scale: biaxial -0.5 %, UCS -4.6 %,
+#: tension -5.9 %, bending -28 %: only the biaxial test is quasi-static at
+#: these settings (see the README's known limitations); slower settings are
+#: chosen per run with ``--velocity-m-s``.
 LOADING = {"velocity_m_s": 0.05, "density_scaling": 100.0}
 DEFAULT_PARAMS = Path(__file__).parent / "params" / "flatjoint.json"
 DEFAULT_CARD = Path(__file__).parent / "materials" / "scfs.json"

@@ -4,6 +4,7 @@
         [--rake-deg A --clearance-deg G --edge-radius-um R --wear-land-um VB --friction MU
          --width-mm B --params FILE --seed N --duration-ms T --mass-scaling F --vtk --force] --out DIR
     python3 -m cutting campaign --campaign FILE.csv --preset P [--params FILE --seed N] --out DIR
+    python3 -m cutting loop --experiments DIR --preset P [--train T1,T2] --out DIR
 """
 import json
 from pathlib import Path
@@ -41,8 +42,25 @@ def _main(argv=None):
     c = sub.add_parser("campaign", help="a campaign CSV of cuts")
     _add_common(c)
     c.add_argument("--campaign", required=True)
+    lp = sub.add_parser("loop", help="update, find the missing effect, report before/after")
+    _add_common(lp)
+    lp.add_argument("--experiments", required=True, help="measured campaign folder")
+    lp.add_argument("--train", default=None, help="comma-separated test ids used for updating (default all)")
     args = ap.parse_args(argv)
     out = Path(args.out)
+    if args.cmd == "loop":
+        from . import loop, measured
+        camp_data = measured.load(args.experiments)          # validated before any DEM run
+        means = measured.measured_means(camp_data)
+        sim = loop.dem_simulator(args.preset, params=args.params, seed=args.seed, duration_ms=args.duration_ms,
+                                 quiet=False)
+        train = set(args.train.split(",")) if args.train else None
+        rep = loop.run_loop(camp_data["tests"], means, sim, train_ids=train)
+        rep["history_checks"] = loop.history_checks(camp_data["histories"]) if camp_data["histories"] else {}
+        loop.write_report(rep, out, camp_data["tests"], means)
+        print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "
+              f"Ft MAPE {rep['baseline']['Ft_mape']:.1f} -> {rep['after']['Ft_mape']:.1f} %")
+        return 0
     if args.cmd == "run":
         spec = cut_spec(args.preset, feed_mm=args.feed_mm, speed_m_min=args.speed_m_min, rake_deg=args.rake_deg,
                         clearance_deg=args.clearance_deg, edge_radius_um=args.edge_radius_um,

@@ -233,3 +233,74 @@ def history_checks(histories):
                     "peak_frequency_Hz": k / (len(x) * dt), "peak_power_fraction": frac,
                     "ringing": frac > RINGING_POWER_FRACTION}
     return out
+
+
+# --------------------------------------------------------------------------- DEM backend
+def dem_simulator(preset, params=None, seed=1, duration_ms=None, quiet=True):
+    """simulate(tests, effects, strength_scale) running DEM cuts (cached by spec hash).
+
+    Effects enter through their modules' ``cut_kwargs`` (geometric effects
+    re-simulated); the strength scale multiplies sigma_c and c.
+    """
+    import json as _json
+    from slipcast import launcher
+    from slipcast.bond import load_params
+    from .campaign import spec_for_row
+    from .spec_build import default_params
+    from .effects import all_effects
+    by_name = {e.name: e for e in all_effects()}
+    bond0 = load_params(params or default_params())
+
+    def simulate(tests, effects, s):
+        bond = bond0.replace(sigma_c_Pa=bond0.sigma_c_Pa * s, cohesion_Pa=bond0.cohesion_Pa * s)
+        out = {}
+        for t in tests:
+            row = dict(t)
+            for name, v in effects.items():
+                kw = by_name[name].cut_kwargs(row, v) if by_name[name].cut_kwargs else {}
+                factor = kw.pop("_strength_factor", None)
+                row.update(kw)
+                if factor:
+                    bond = bond.replace(sigma_c_Pa=bond.sigma_c_Pa * factor, cohesion_Pa=bond.cohesion_Pa * factor)
+            spec = spec_for_row(row, preset, seed=seed, duration_ms=duration_ms, bond=bond)
+            d = launcher.run(spec, quiet=quiet)
+            summ = _json.loads((d / "summary.json").read_text())
+            out[t["test_id"]] = {"Fc_N": summ["Fc_mean_N"], "Ft_N": summ["Ft_mean_N"]}
+        return out
+    return simulate
+
+
+def write_report(rep, out, tests, measured):
+    """loop_report.json, loop_report.md and the figures."""
+    from pathlib import Path
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from slipcast.io import atomic_write_json, atomic_write_text, atomic_save_figure
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(out / "loop_report.json", rep)
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
+    h = [t["feed_mm"] for t in tests]
+    for ax, k in zip(axes, ("Fc", "Ft")):
+        ax.plot(h, [r[f"{k}_error_pct"] for r in rep["baseline"]["per_test"]], "o-", label="before")
+        ax.plot(h, [r[f"{k}_error_pct"] for r in rep["after"]["per_test"]], "s-", label="after")
+        ax.axhline(0, color="k", lw=0.6)
+        ax.set_xlabel("feed h (mm)")
+        ax.set_ylabel(f"{k} error (%)")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    atomic_save_figure(fig, out / "residual_vs_feed.png", dpi=110)
+    plt.close(fig)
+    lines = ["# Loop report", "", f"**Verdict:** {rep['verdict']}", "",
+             f"Updated strength scale s = {rep['strength_scale']:.3f} (sigma_c and c x s).", "",
+             "| | Fc MAPE % | Ft MAPE % | Fc held-out % | Ft held-out % |", "|---|---|---|---|---|",
+             f"| before | {rep['baseline']['Fc_mape']:.1f} | {rep['baseline']['Ft_mape']:.1f} | "
+             f"{rep['baseline']['held_out']['Fc_mape']:.1f} | {rep['baseline']['held_out']['Ft_mape']:.1f} |",
+             f"| after | {rep['after']['Fc_mape']:.1f} | {rep['after']['Ft_mape']:.1f} | "
+             f"{rep['after']['held_out']['Fc_mape']:.1f} | {rep['after']['held_out']['Ft_mape']:.1f} |", ""]
+    for e in rep["effects_found"]:
+        lines.append(f"- {e['name']}: {e['parameter']} = {e['value']:.4g} {e['unit']} "
+                     f"(95 % CI {e['ci_low']:.4g} to {e['ci_high']:.4g}), evidence dAIC {e['evidence']:.1f}")
+    lines += ["", "![residuals](residual_vs_feed.png)", ""]
+    atomic_write_text(out / "loop_report.md", "\n".join(lines) + "\n")
