@@ -12,27 +12,31 @@ from .bending import BendingSpec
 from .tension import TensionSpec
 from .ucs import UCSSpec
 
-#: loading settings shared by the suite (platen velocity 0.05 m/s, masses x 100).
-#: ``python3 -m calibration ratecheck`` measures the peak change when the
-#: velocity is halved.  Measured at tiny scale: biaxial -0.5 %, UCS -4.6 %,
-#: tension -5.9 %, bending -28 %: only the biaxial test is quasi-static at
-#: these settings (see the README's known limitations); slower settings are
-#: chosen per run with ``--velocity-m-s``.
-LOADING = {"velocity_m_s": 0.05, "density_scaling": 100.0}
+#: loading settings of the suite: masses x 100 and a platen velocity per test.
+#: Density scaling f and velocity v enter only through v sqrt(f) (measured: f 25,
+#: v 0.025 and f 100, v 0.0125 give identical runs), so halving v is the
+#: quasi-static check of both.  Peak change when v is halved once more from
+#: these settings, measured at tiny scale (``python3 -m calibration ratecheck``):
+#: biaxial -0.54 %, UCS -0.21 %, tension -0.35 %, bending -1.78 % (all < 2 %).
+LOADING = {"density_scaling": 100.0}
+VELOCITY_BY_TEST = {"biaxial": 0.05, "ucs": 0.0125, "tension": 0.00625, "bending": 0.0125}
 DEFAULT_PARAMS = Path(__file__).parent / "params" / "flatjoint.json"
 DEFAULT_CARD = Path(__file__).parent / "materials" / "scfs.json"
 MACRO_KEYS = ["E_GPa", "nu", "UCS_MPa", "T_MPa", "MOR_MPa", "UCS_over_T", "tensile_crack_fraction_ucs"]
 
 
 def suite_specs(preset: str, bond: BondSpec, seed: int = 1, loading=None, confining_stress_Pa=1e6):
-    ld = {**LOADING, **(loading or {})}
+    """The four test specs; *loading* may override density_scaling and (for all tests) velocity_m_s."""
     comp = packing.preset(preset, "compression", seed)
     beam = packing.preset(preset, "beam", seed)
+
+    def ld(test):
+        return {**LOADING, "velocity_m_s": VELOCITY_BY_TEST[test], **(loading or {})}
     return {
-        "biaxial": BiaxialSpec(packing=comp, bond=bond, confining_stress_Pa=confining_stress_Pa, **ld),
-        "ucs": UCSSpec(packing=comp, bond=bond, **ld),
-        "tension": TensionSpec(packing=comp, bond=bond, **ld),
-        "bending": BendingSpec(packing=beam, bond=bond, **ld),
+        "biaxial": BiaxialSpec(packing=comp, bond=bond, confining_stress_Pa=confining_stress_Pa, **ld("biaxial")),
+        "ucs": UCSSpec(packing=comp, bond=bond, **ld("ucs")),
+        "tension": TensionSpec(packing=comp, bond=bond, **ld("tension")),
+        "bending": BendingSpec(packing=beam, bond=bond, **ld("bending")),
     }
 
 

@@ -23,16 +23,18 @@ def main():
     from slipcast.harness import Harness
     from slipcast.io import atomic_write_json
     from slipcast.tasks import resolve
-    from calibration.suite import suite_specs, LOADING
-    defaults = {"kind": "tension", "preset": "tiny", "seed": 1, "velocity_m_s": LOADING["velocity_m_s"],
+    from calibration.suite import suite_specs
+    # velocity_m_s 0 = the suite's own per-test velocity (calibration/suite.py)
+    defaults = {"kind": "tension", "preset": "tiny", "seed": 1, "velocity_m_s": 0.0,
                 **BondSpec().to_dict()}
     utils.readParamsFromTable(noTableOk=False, **defaults)
     from yade.params import table
     description = O.tags["description"]   # read before the task resets the scene
     params = {k: getattr(table, k) for k in defaults}
     bond = BondSpec.from_dict({k: params[k] for k in BondSpec().to_dict()}, source=os.environ["YADE_BATCH"])
+    v = float(params["velocity_m_s"])
     spec = suite_specs(params["preset"], bond, int(params["seed"]),
-                       loading={"velocity_m_s": float(params["velocity_m_s"])})[params["kind"]]
+                       loading={"velocity_m_s": v} if v else None)[params["kind"]]
     tfile, line = os.environ["YADE_BATCH"].rsplit(":", 1)
     out = Path(tfile + ".results") / f"l{line}"
     out.mkdir(parents=True, exist_ok=True)
