@@ -136,25 +136,26 @@ def task(spec: CutSpec, h):
     n_steps = int(math.ceil(spec.duration_s / O.dt))
     P = spec.monitor_period
     n_chunks = max(1, n_steps // P)
-    snap_chunks = {int(round(f * n_chunks)): f for f in SNAPSHOT_FRACTIONS}
+    snap_todo = list(SNAPSHOT_FRACTIONS)      # taken when the simulated time reaches f x duration
+    t_start = O.time
     rows, snaps = [], []
     per_mm = 1.0 / t_scale * MM      # N -> N/mm of width through the thickness convention
 
     state = {"k": 0}
 
-    def record():
+    def record(final=False):
         k = state["k"]
         if k:
             sc.monitor.check()
         fx, fy = cs.tool_force()
         tx = cs.tool_x()
         rows.append((O.time, fx * per_mm, fy * per_mm, sc.monitor.n_tensile, sc.monitor.n_shear, tx))
-        if k in snap_chunks:
-            snaps.append((snap_chunks[k], O.time, sc.positions(), list(sc.monitor.records), tx,
-                          set(sc.monitor.intact)))
+        while snap_todo and (O.time - t_start >= snap_todo[0] * n_chunks * P * O.dt * (1 - 1e-9) or final):
+            frac = snap_todo.pop(0)
+            snaps.append((frac, O.time, sc.positions(), list(sc.monitor.records), tx, set(sc.monitor.intact)))
             if spec.vtk:
                 from yade import export
-                export.VTKExporter(str(h.run_dir / f"vtk_{int(100 * snap_chunks[k]):03d}")).exportSpheres()
+                export.VTKExporter(str(h.run_dir / f"vtk_{int(100 * frac):03d}")).exportSpheres()
         if k % STATE_CHECK_EVERY == 0 and k:
             h.check_state(sc.ids, sc.v_max)
         if k % PROGRESS_EVERY == 0:
@@ -164,6 +165,8 @@ def task(spec: CutSpec, h):
     record()
     # one O.run for the whole cut; the monitor and recorder run every period
     run_with_hook(O, n_chunks * P, P, record)
+    if snap_todo:
+        record(final=True)     # the last snapshot(s) at the final state
     cols = ["time_s", "Fc_N_per_mm", "Ft_N_per_mm", "cracks_tensile", "cracks_shear", "tool_x_m"]
     h.write_history(cols, rows)
     sc.monitor.write(h.run_dir / "cracks.csv")

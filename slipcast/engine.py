@@ -35,6 +35,7 @@ def run_with_hook(O, n: int, every: int, hook):
     from yade.wrapper import PyRunner
     main = sys.modules["__main__"].__dict__
     runner = PyRunner(iterPeriod=int(every), command=HOOK_NAME + "()", label="slipcastHook")
+    runner.iterLast = O.iter      # first call after *every* steps, not on the first step
     main[HOOK_NAME] = hook
     O.engines = O.engines + [runner]
     try:
