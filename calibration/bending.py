@@ -38,7 +38,6 @@ def task(spec: BendingSpec, h):
     from yade import utils
     O = h.O
     pk, sc = make_specimen(spec, h)
-    sc.install_bonds()   # first: boundaries are placed on the bonded contact geometry
     xmin, xmax, ymin, ymax = sc.extent()
     L, d, t = xmax - xmin, ymax - ymin, sc.thickness_m
     S = SPAN_FRACTION * L

@@ -78,7 +78,6 @@ def task(spec: BiaxialSpec, h):
     from yade import utils
     O = h.O
     pk, sc = make_specimen(spec, h)
-    sc.install_bonds()   # first: boundaries are placed on the bonded contact geometry
     E_voigt = sc.bond_voigt_modulus()
     xmin, xmax, ymin, ymax = sc.extent()
     mat = boundary_material(O, 0.0, spec.bond.young_Pa)

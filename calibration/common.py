@@ -47,11 +47,14 @@ class QuasiStaticSpec(Spec):
 
 
 def make_specimen(spec: QuasiStaticSpec, h):
+    """The bonded specimen of a test, bonds installed: boundaries are then placed on the
+    bonded contact geometry (``sc.extent()``)."""
     from slipcast.scene import BondedSpecimen
     from slipcast.specimen import ensure_packing
     pk = ensure_packing(spec.packing)
     sc = BondedSpecimen(h.O, pk, spec.bond, damping=spec.damping, density_scaling=spec.density_scaling,
                         monitor_period=spec.monitor_period)
+    sc.install_bonds()
     return pk, sc
 
 

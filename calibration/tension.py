@@ -26,7 +26,6 @@ class TensionSpec(QuasiStaticSpec):
 def task(spec: TensionSpec, h):
     O = h.O
     pk, sc = make_specimen(spec, h)
-    sc.install_bonds()   # first: boundaries are placed on the bonded contact geometry
     xmin, xmax, ymin, ymax = sc.extent()
     g = GRIP_DEPTH * pk.spec.r_max_m
     top = [i for i in sc.ids if O.bodies[i].state.pos[1] > ymax - g]

@@ -24,7 +24,6 @@ def task(spec: UCSSpec, h):
     from yade import utils
     O = h.O
     pk, sc = make_specimen(spec, h)
-    sc.install_bonds()   # first: boundaries are placed on the bonded contact geometry
     xmin, xmax, ymin, ymax = sc.extent()
     mat = boundary_material(O, 0.0, spec.bond.young_Pa)
     bot = O.bodies.append(utils.wall((0, ymin, 0), 1, material=mat))

@@ -11,6 +11,7 @@ import math
 from pathlib import Path
 
 from slipcast.errors import SpecError
+from slipcast.io import parse_number
 
 REQUIRED = ["test_id", "feed_mm", "speed_m_min", "width_mm", "rake_deg", "clearance_deg"]
 OPTIONAL = ["edge_radius_um", "wear_land_um", "cut_order", "tool_id"]
@@ -46,13 +47,7 @@ def load_campaign(path):
                 v = (r[c] or "").strip()
                 if v == "" and c in OPTIONAL:
                     continue
-                try:
-                    x = float(v)
-                except ValueError:
-                    raise SpecError(f"{path}: line {n}: column '{c}' is not a number ({v!r})") from None
-                if not math.isfinite(x):
-                    raise SpecError(f"{path}: line {n}: column '{c}' is not finite")
-                row[c] = x
+                row[c] = parse_number(v, path, n, c)
             if r.get("tool_id"):
                 row["tool_id"] = r["tool_id"].strip()
             rows.append(row)

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from slipcast.errors import SpecError
+from slipcast.io import parse_number
 from .campaign import load_campaign
 
 ENGAGE_FRACTION = 0.3
@@ -63,13 +64,7 @@ def _read_numeric_csv(path, required, optional=(), id_col=None):
                 if c == id_col:
                     out[c].append(v)
                     continue
-                try:
-                    x = float(v)
-                except ValueError:
-                    raise SpecError(f"{path}: line {n}: column '{c}' is not a number ({v!r})") from None
-                if not math.isfinite(x):
-                    raise SpecError(f"{path}: line {n}: column '{c}' is NaN or infinite")
-                out[c].append(x)
+                out[c].append(parse_number(v, path, n, c))
     return out
 
 

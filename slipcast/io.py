@@ -60,3 +60,16 @@ def load_json_file(path, what="file"):
         raise SpecError(f"{path}: {what} not found") from None
     except json.JSONDecodeError as exc:
         raise SpecError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+
+
+def parse_number(text, path, line, column):
+    """A finite float from a table cell, or a one-line SpecError naming file, line and column."""
+    import math
+    from .errors import SpecError
+    try:
+        x = float(text)
+    except ValueError:
+        raise SpecError(f"{path}: line {line}: column '{column}' is not a number ({text!r})") from None
+    if not math.isfinite(x):
+        raise SpecError(f"{path}: line {line}: column '{column}' is NaN or infinite")
+    return x
