@@ -55,10 +55,11 @@ class CutSpec(Spec):
     damping: float = 0.7
     mass_scaling: float = 1.0
     timestep_safety: float = 0.5
-    #: steps between crack checks and force records: 100 keeps the monitor's
-    #: cost near 3 % at quick scale (make bench) and still samples the forces
-    #: every ~35 ns, far above any dynamometer's rate
-    monitor_period: int = 100
+    #: steps between crack checks and force records.  One check is a Python pass
+    #: over all interactions (~12 ms at quick scale, measured): every 100 steps
+    #: cost 7.4 % (make bench), every 200 steps halves that; forces are still
+    #: sampled every ~70 ns, far above any dynamometer's rate
+    monitor_period: int = 200
     vtk: bool = False
 
     def check(self):
