@@ -18,7 +18,7 @@ from __future__ import annotations
 import dataclasses
 
 from slipcast.scene import boundary_material
-from .common import QuasiStaticSpec, make_specimen, load_until_failure, peak_info, write_outputs
+from .common import QuasiStaticSpec, finish, make_specimen, load_until_failure, peak_info, write_outputs
 
 #: support span as a fraction of the beam length (overhang 10 % each side)
 SPAN_FRACTION = 0.8
@@ -69,12 +69,5 @@ def task(spec: BendingSpec, h):
     info = peak_info(rows, "flexural_stress_Pa", "deflection_over_span")
     write_outputs(h, rows, COLUMNS, sc, "four-point bending", "deflection_over_span", "flexural_stress_Pa",
                   "mid-span deflection / span", "flexural stress F S/(b d^2) (MPa)")
-    mon = sc.monitor
-    h.meta(seed=spec.packing.seed, particles=len(sc.ids), steps=int(O.iter),
-           density_scaling=spec.density_scaling, dt_s=O.dt)
-    return {"MOR_MPa": info["peak"] / 1e6, "peak_force_N": max(r["force_N"] for r in rows),
-            "span_m": S, "depth_m": d, "post_peak_min_fraction": info["post_peak_min_fraction"],
-            "cracks_tensile": mon.n_tensile, "cracks_shear": mon.n_shear,
-            "tensile_crack_fraction": mon.n_tensile / mon.n_total if mon.n_total else float("nan"),
-            "n_particles": len(sc.ids), "steps": int(O.iter), "dt_s": O.dt,
-            "density_scaling": spec.density_scaling, "velocity_m_s": spec.velocity_m_s}
+    return {**finish(h, spec, sc), "MOR_MPa": info["peak"] / 1e6, "peak_force_N": max(r["force_N"] for r in rows),
+            "span_m": S, "depth_m": d, "post_peak_min_fraction": info["post_peak_min_fraction"]}

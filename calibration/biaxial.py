@@ -36,7 +36,7 @@ import numpy as np
 
 from slipcast.scene import boundary_material
 from slipcast.spec import require
-from .common import QuasiStaticSpec, make_specimen, load_until_failure, peak_info, secant_modulus, write_outputs
+from .common import QuasiStaticSpec, finish, make_specimen, load_until_failure, peak_info, secant_modulus, write_outputs
 
 SERVO_ALPHA = 1.0
 #: steps between servo updates
@@ -157,10 +157,7 @@ def task(spec: BiaxialSpec, h):
     linear_range = q <= 0.5 * info["peak"]
     write_outputs(h, rows, COLUMNS, sc, f"biaxial compression (sigma_0 = {s0 / 1e6:g} MPa)", "axial_strain",
                   "deviatoric_stress_Pa", "axial strain", "deviatoric stress (MPa)")
-    mon = sc.monitor
-    h.meta(seed=spec.packing.seed, particles=len(sc.ids), steps=int(O.iter),
-           density_scaling=spec.density_scaling, dt_s=O.dt)
-    return {"E_GPa": E / 1e9, "nu": nu, "peak_deviatoric_MPa": info["peak"] / 1e6,
+    return {**finish(h, spec, sc), "E_GPa": E / 1e9, "nu": nu, "peak_deviatoric_MPa": info["peak"] / 1e6,
             "confining_stress_MPa": s0 / 1e6, "consolidated": consolidated,
             "confinement_max_rel_error_pre_peak": float(err_pre.max()),
             "confinement_mean_rel_error_pre_peak": float(err_pre.mean()),
@@ -168,8 +165,4 @@ def task(spec: BiaxialSpec, h):
             "confinement_max_rel_error_linear_range_instantaneous": float(err_pre[linear_range].max()),
             "E_voigt_GPa": E_voigt / 1e9, "initial_slope_Pa": float(np.polyfit(ea[:5], q[:5], 1)[0]) if len(q) >= 5 else float("nan"),
             "strain_at_peak": info["strain_at_peak"], "post_peak_min_fraction": info["post_peak_min_fraction"],
-            "cracks_during_consolidation": cracks_before,
-            "cracks_tensile": mon.n_tensile, "cracks_shear": mon.n_shear,
-            "tensile_crack_fraction": mon.n_tensile / mon.n_total if mon.n_total else float("nan"),
-            "n_particles": len(sc.ids), "steps": int(O.iter), "dt_s": O.dt,
-            "density_scaling": spec.density_scaling, "velocity_m_s": spec.velocity_m_s}
+            "cracks_during_consolidation": cracks_before}

@@ -86,6 +86,17 @@ def load_until_failure(sc, h, spec, measure, strain_of, stress_key, max_steps=No
     return rows
 
 
+def finish(h, spec, sc):
+    """Provenance of a finished test and the summary keys every test shares."""
+    O, mon = sc.O, sc.monitor
+    h.meta(seed=spec.packing.seed, particles=len(sc.ids), steps=int(O.iter),
+           density_scaling=spec.density_scaling, dt_s=O.dt)
+    return {"cracks_tensile": mon.n_tensile, "cracks_shear": mon.n_shear,
+            "tensile_crack_fraction": mon.n_tensile / mon.n_total if mon.n_total else float("nan"),
+            "n_particles": len(sc.ids), "steps": int(O.iter), "dt_s": O.dt,
+            "density_scaling": spec.density_scaling, "velocity_m_s": spec.velocity_m_s}
+
+
 def peak_info(rows, stress_key, strain_key):
     import numpy as np
     s = np.array([r[stress_key] for r in rows])

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from .common import QuasiStaticSpec, make_specimen, load_until_failure, peak_info, secant_modulus, write_outputs
+from .common import QuasiStaticSpec, finish, make_specimen, load_until_failure, peak_info, secant_modulus, write_outputs
 
 #: grip depth in units of Rmax: two particle layers, enough that the grips themselves do not fail
 GRIP_DEPTH = 2.0
@@ -50,12 +50,5 @@ def task(spec: TensionSpec, h):
     info = peak_info(rows, "axial_stress_Pa", "axial_strain")
     write_outputs(h, rows, COLUMNS, sc, "direct tension", "axial_strain", "axial_stress_Pa",
                   "axial strain", "tensile stress (MPa)")
-    mon = sc.monitor
-    h.meta(seed=spec.packing.seed, particles=len(sc.ids), steps=int(O.iter),
-           density_scaling=spec.density_scaling, dt_s=O.dt)
-    return {"T_MPa": info["peak"] / 1e6, "E_tension_GPa": secant_modulus(rows, "axial_stress_Pa", "axial_strain") / 1e9,
-            "strain_at_peak": info["strain_at_peak"], "post_peak_min_fraction": info["post_peak_min_fraction"],
-            "cracks_tensile": mon.n_tensile, "cracks_shear": mon.n_shear,
-            "tensile_crack_fraction": mon.n_tensile / mon.n_total if mon.n_total else float("nan"),
-            "n_particles": len(sc.ids), "steps": int(O.iter), "dt_s": O.dt,
-            "density_scaling": spec.density_scaling, "velocity_m_s": spec.velocity_m_s}
+    return {**finish(h, spec, sc), "T_MPa": info["peak"] / 1e6, "E_tension_GPa": secant_modulus(rows, "axial_stress_Pa", "axial_strain") / 1e9,
+            "strain_at_peak": info["strain_at_peak"], "post_peak_min_fraction": info["post_peak_min_fraction"]}

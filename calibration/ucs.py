@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 
 from slipcast.scene import boundary_material
-from .common import QuasiStaticSpec, make_specimen, load_until_failure, peak_info, secant_modulus, write_outputs
+from .common import QuasiStaticSpec, finish, make_specimen, load_until_failure, peak_info, secant_modulus, write_outputs
 
 COLUMNS = ["step", "time_s", "axial_strain", "axial_stress_Pa", "cracks_tensile", "cracks_shear"]
 
@@ -43,14 +43,7 @@ def task(spec: UCSSpec, h):
     E = secant_modulus(rows, "axial_stress_Pa", "axial_strain")
     write_outputs(h, rows, COLUMNS, sc, "unconfined compression", "axial_strain", "axial_stress_Pa",
                   "axial strain", "axial stress (MPa)")
-    mon = sc.monitor
-    h.meta(seed=spec.packing.seed, particles=len(sc.ids), steps=int(O.iter),
-           density_scaling=spec.density_scaling, dt_s=O.dt)
-    return {"UCS_MPa": info["peak"] / 1e6, "E_GPa": E / 1e9, "E_voigt_GPa": E_voigt / 1e9,
+    return {**finish(h, spec, sc), "UCS_MPa": info["peak"] / 1e6, "E_GPa": E / 1e9, "E_voigt_GPa": E_voigt / 1e9,
             "strain_at_peak": info["strain_at_peak"], "post_peak_min_fraction": info["post_peak_min_fraction"],
-            "cracks_tensile": mon.n_tensile, "cracks_shear": mon.n_shear,
-            "tensile_crack_fraction": mon.n_tensile / mon.n_total if mon.n_total else float("nan"),
             "n_bonds": len(sc.pairs), "bond_coordination": 2 * len(sc.pairs) / len(sc.ids),
-            "n_particles": len(sc.ids), "steps": int(O.iter), "dt_s": O.dt,
-            "density_scaling": spec.density_scaling, "velocity_m_s": spec.velocity_m_s,
             "thickness_m": t}
