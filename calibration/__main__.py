@@ -8,7 +8,6 @@
 ``--seeds N`` (run, fit) repeats over packing seeds 1..N: mean +- std of every
 macro-property (the fit then works on the seed means).
 """
-import json
 from pathlib import Path
 
 from slipcast.bond import load_params
@@ -74,7 +73,6 @@ def _main(argv=None):
         print(_fmt_table(rows))
     elif args.cmd == "fit":
         from .fit import fit
-        import math
         def evaluate(b):
             only = {fitmod.TEST_FOR[t] for t in targets}
             if args.seeds > 1:

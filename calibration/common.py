@@ -14,8 +14,6 @@ The factor used is recorded in summary.json and provenance.
 from __future__ import annotations
 
 import dataclasses
-import math
-
 from slipcast.bond import BondSpec
 from slipcast.packing import PackingSpec
 from slipcast.spec import Spec, require

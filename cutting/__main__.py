@@ -10,7 +10,6 @@ import json
 from pathlib import Path
 
 from slipcast.cli_util import OneLineParser, main_guard, publish
-from slipcast.io import atomic_write_json
 from . import campaign as camp
 from .spec_build import cut_spec, RESULT_FILES
 

@@ -21,8 +21,6 @@ the window, as a fraction of its mean over the window's duration; more than
 from __future__ import annotations
 
 import csv
-import json
-import math
 from pathlib import Path
 
 import numpy as np

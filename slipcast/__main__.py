@@ -9,7 +9,6 @@ from pathlib import Path
 
 from . import launcher, packing
 from .cli_util import OneLineParser, main_guard, publish
-from .errors import SpecError
 from .io import atomic_write_json
 
 

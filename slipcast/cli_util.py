@@ -28,7 +28,6 @@ def publish(src_dir, out_dir, names):
     """Copy result files of a cached run into *out_dir* atomically (file by file)."""
     import shutil
     from pathlib import Path
-    from .io import atomic_write_text
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     for n in names:

@@ -20,8 +20,6 @@ flat-joint-like residual rotation resistance) and friction ``mu``.
 """
 from __future__ import annotations
 
-import math
-
 TENSILE = "tensile"
 SHEAR = "shear"
 #: steps between checks: ~2 steps' worth of Python work per check at quick

@@ -17,7 +17,6 @@ import hashlib
 import json
 import math
 import typing
-from pathlib import Path
 
 from .errors import SpecError
 

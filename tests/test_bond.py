@@ -1,7 +1,5 @@
 """The flat-joint-like bond on a real YADE pair: strengths, stiffness, rolling after breakage."""
 import json
-import math
-
 import pytest
 
 from slipcast import launcher

@@ -1,5 +1,4 @@
 """Sweeps: yade-batch tables run locally, on a dask LocalCluster and by yade-batch itself."""
-import shutil
 import subprocess
 
 import pytest

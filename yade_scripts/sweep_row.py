@@ -5,7 +5,6 @@ plain ``yade-batch TABLE yade_scripts/sweep_row.py``.  Columns: ``kind``
 (biaxial | ucs | tension | bending), ``preset``, ``seed``, ``velocity_m_s``
 and any BondSpec field; unknown columns are rejected by YADE.
 """
-import json
 import os
 import sys
 from pathlib import Path
