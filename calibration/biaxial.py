@@ -120,13 +120,15 @@ def task(spec: BiaxialSpec, h):
     lateral = [(right, 0, 1.0, lambda W, H: H), (left, 0, -1.0, lambda W, H: H)]
     axial = [(top, 1, 1.0, lambda W, H: W), (bot, 1, -1.0, lambda W, H: W)]
     # phase 1: isotropic consolidation to sigma_0
-    consolidated = False
-    for k in range(CONSOLIDATION_MAX_PERIODS):
-        sc.advance(every=S, hook=lambda: servo(lateral + axial, s0))
+    state = {"consolidated": False}
+
+    def is_consolidated():
         W, H, sa, sl = stresses()
-        if abs(sa - s0) < CONSOLIDATION_TOL * s0 and abs(sl - s0) < CONSOLIDATION_TOL * s0:
-            consolidated = True
-            break
+        state["consolidated"] = abs(sa - s0) < CONSOLIDATION_TOL * s0 and abs(sl - s0) < CONSOLIDATION_TOL * s0
+        return state["consolidated"]
+    sc.run_periods(is_consolidated, every=S, hook=lambda: servo(lateral + axial, s0),
+                   max_periods=CONSOLIDATION_MAX_PERIODS)
+    consolidated = state["consolidated"]
     for w in (top, bot):
         O.bodies[w].state.vel = (0, 0, 0)
     O.bodies[top].state.vel = (0, -spec.velocity_m_s, 0)

@@ -57,30 +57,34 @@ def make_specimen(spec: QuasiStaticSpec, h):
 
 
 def load_until_failure(sc, h, spec, measure, strain_of, stress_key, max_steps=None, every=None, hook=None):
-    """Advance chunk by chunk, recording ``measure()`` rows, until post-peak drop.
+    """Load (one O.run, see BondedSpecimen.run_periods), recording ``measure()`` rows
+    every monitor period, until the post-peak drop.
 
     Stops when the stress has fallen below ``stop_fraction`` x peak after the
     peak, or when the strain reaches ``max_strain``.  Returns the rows.
     """
-    rows, peak, k = [], 0.0, 0
-    while True:
-        sc.advance(every=every, hook=hook)
-        k += 1
+    rows = []
+    st = {"peak": 0.0, "k": 0}
+
+    def on_period():
+        st["k"] += 1
+        k = st["k"]
         row = measure()
         row["cracks_tensile"] = sc.monitor.n_tensile
         row["cracks_shear"] = sc.monitor.n_shear
         rows.append(row)
         s = row[stress_key]
-        peak = max(peak, s)
+        st["peak"] = max(st["peak"], s)
         eps = strain_of(row)
         if k % STATE_CHECK_EVERY == 0:
             h.check_state(sc.ids, sc.v_max)
         if k % PROGRESS_EVERY == 0:
             h.progress(sc.O.iter, sc.O.time, stress_key, s, min(1.0, eps / spec.max_strain))
-        if peak > 0 and s < spec.stop_fraction * peak and sc.monitor.n_total > 0:
-            break
-        if eps >= spec.max_strain or (max_steps and sc.O.iter >= max_steps):
-            break
+        if st["peak"] > 0 and s < spec.stop_fraction * st["peak"] and sc.monitor.n_total > 0:
+            return True
+        return eps >= spec.max_strain or bool(max_steps and sc.O.iter >= max_steps)
+
+    sc.run_periods(on_period, every=every, hook=hook)
     return rows
 
 
@@ -91,6 +95,7 @@ def finish(h, spec, sc):
            density_scaling=spec.density_scaling, dt_s=O.dt)
     return {"cracks_tensile": mon.n_tensile, "cracks_shear": mon.n_shear,
             "tensile_crack_fraction": mon.n_tensile / mon.n_total if mon.n_total else float("nan"),
+            "cracks_bending": mon.n_bending,
             "n_particles": len(sc.ids), "steps": int(O.iter), "dt_s": O.dt,
             "density_scaling": spec.density_scaling, "velocity_m_s": spec.velocity_m_s}
 

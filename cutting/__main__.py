@@ -4,7 +4,9 @@
         [--rake-deg A --clearance-deg G --edge-radius-um R --wear-land-um VB --friction MU
          --width-mm B --params FILE --seed N --duration-ms T --mass-scaling F --vtk --force] --out DIR
     python3 -m cutting campaign --campaign FILE.csv --preset P [--params FILE --seed N] --out DIR
-    python3 -m cutting loop --experiments DIR --preset P [--train T1,T2] --out DIR
+    python3 -m cutting loop --experiments DIR --preset P [--train T1,T2 --timestep-safety S] --out DIR
+    python3 -m cutting synth --campaign FILE.csv --preset P --hidden NAME=VALUE [...] --answer FILE
+        [--strength-scale S --noise F --sample-rate-hz R --ringing-hz F --drift-fraction D --rng-seed N] --out DIR
 """
 import json
 from pathlib import Path
@@ -20,6 +22,8 @@ def _add_common(p):
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--duration-ms", type=float, default=None)
     p.add_argument("--mass-scaling", type=float, default=1.0)
+    p.add_argument("--timestep-safety", type=float, default=None,
+                   help="explicit step as a fraction of the bond law's bound (default: the cut's 0.5)")
     p.add_argument("--force", action="store_true")
     p.add_argument("--out", required=True)
 
@@ -45,16 +49,45 @@ def _main(argv=None):
     _add_common(lp)
     lp.add_argument("--experiments", required=True, help="measured campaign folder")
     lp.add_argument("--train", default=None, help="comma-separated test ids used for updating (default all)")
+    sy = sub.add_parser("synth", help="a synthetic measured campaign from DEM cuts with a hidden effect")
+    _add_common(sy)
+    sy.add_argument("--campaign", required=True, help="declared conditions (campaign CSV)")
+    sy.add_argument("--hidden", action="append", default=[], help="NAME=VALUE of an undeclared effect (repeatable)")
+    sy.add_argument("--answer", required=True, help="where the hidden truth is written (outside --out)")
+    sy.add_argument("--strength-scale", type=float, default=1.0, help="true strength / nominal strength")
+    sy.add_argument("--noise", type=float, default=None)
+    sy.add_argument("--sample-rate-hz", type=float, default=None)
+    sy.add_argument("--ringing-hz", type=float, default=None)
+    sy.add_argument("--drift-fraction", type=float, default=0.0)
+    sy.add_argument("--rng-seed", type=int, default=0)
     args = ap.parse_args(argv)
     out = Path(args.out)
+    if args.cmd == "synth":
+        from . import synthetic
+        hidden = synthetic.parse_hidden(args.hidden)
+        rows = camp.load_campaign(args.campaign)
+        synthetic.generate(rows, args.preset, hidden, out, args.answer, strength_scale=args.strength_scale,
+                           seed=args.seed, duration_ms=args.duration_ms,
+                           noise=synthetic.DEFAULT_NOISE if args.noise is None else args.noise,
+                           sample_rate_hz=args.sample_rate_hz or synthetic.DEFAULT_SAMPLE_RATE_HZ,
+                           ringing_hz=args.ringing_hz, drift_fraction=args.drift_fraction, rng_seed=args.rng_seed,
+                           params=args.params, timestep_safety=args.timestep_safety, quiet=False)
+        print(f"synthetic campaign: {out} (answer: {args.answer})")
+        return 0
     if args.cmd == "loop":
         from . import loop, measured
         camp_data = measured.load(args.experiments)          # validated before any DEM run
         means = measured.measured_means(camp_data)
         sim = loop.dem_simulator(args.preset, params=args.params, seed=args.seed, duration_ms=args.duration_ms,
-                                 quiet=False)
+                                 timestep_safety=args.timestep_safety, quiet=True, log=print)
         train = set(args.train.split(",")) if args.train else None
+        import time
+        t0 = time.time()
         rep = loop.run_loop(camp_data["tests"], means, sim, train_ids=train)
+        rep["dem_cuts"] = sim.count["runs"]
+        rep["wall_s"] = time.time() - t0
+        rep["settings"] = {"preset": args.preset, "seed": args.seed, "duration_ms": args.duration_ms,
+                           "timestep_safety": args.timestep_safety, "experiments": str(args.experiments)}
         rep["history_checks"] = loop.history_checks(camp_data["histories"]) if camp_data["histories"] else {}
         loop.write_report(rep, out, camp_data["tests"], means)
         print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "
@@ -65,7 +98,8 @@ def _main(argv=None):
                         clearance_deg=args.clearance_deg, edge_radius_um=args.edge_radius_um,
                         wear_land_um=args.wear_land_um, friction=args.friction, width_mm=args.width_mm,
                         params=args.params, seed=args.seed, duration_ms=args.duration_ms,
-                        mass_scaling=args.mass_scaling, vtk=args.vtk, source="command line")
+                        mass_scaling=args.mass_scaling, vtk=args.vtk, source="command line",
+                        timestep_safety=args.timestep_safety)
         from slipcast import launcher
         d = launcher.run(spec, force=args.force)
         publish(d, out, RESULT_FILES + [p.name for p in d.glob("*.png")])
@@ -74,7 +108,8 @@ def _main(argv=None):
     else:
         rows = camp.load_campaign(args.campaign)
         table = camp.run_campaign(rows, args.preset, params=args.params, seed=args.seed,
-                                  duration_ms=args.duration_ms, mass_scaling=args.mass_scaling, out=out)
+                                  duration_ms=args.duration_ms, mass_scaling=args.mass_scaling, out=out,
+                                  timestep_safety=args.timestep_safety)
         print(camp.format_table(table))
 
 

@@ -56,20 +56,22 @@ def load_campaign(path):
 
 
 def spec_for_row(row, preset, params=None, seed=1, duration_ms=None, mass_scaling=1.0, source="campaign",
-                 bond=None):
+                 bond=None, timestep_safety=None):
     from .spec_build import cut_spec
     return cut_spec(preset, feed_mm=row["feed_mm"], speed_m_min=row["speed_m_min"], rake_deg=row["rake_deg"],
                     clearance_deg=row["clearance_deg"], edge_radius_um=row.get("edge_radius_um", 0.0),
                     wear_land_um=row.get("wear_land_um", 0.0), width_mm=row["width_mm"], params=params,
                     seed=seed, duration_ms=duration_ms, mass_scaling=mass_scaling,
-                    source=f"{source} test '{row['test_id']}'", bond=bond)
+                    source=f"{source} test '{row['test_id']}'", bond=bond, timestep_safety=timestep_safety)
 
 
-def run_campaign(rows, preset, params=None, seed=1, duration_ms=None, mass_scaling=1.0, out=None, quiet=False):
+def run_campaign(rows, preset, params=None, seed=1, duration_ms=None, mass_scaling=1.0, out=None, quiet=False,
+                 timestep_safety=None):
     """Run every row (cached by spec hash); return a list of result dicts."""
     from slipcast import launcher
     from slipcast.io import atomic_write_json, atomic_write_text
-    specs = [spec_for_row(r, preset, params, seed, duration_ms, mass_scaling) for r in rows]  # validate all first
+    specs = [spec_for_row(r, preset, params, seed, duration_ms, mass_scaling, timestep_safety=timestep_safety)
+             for r in rows]  # validate all first
     table = []
     for r, s in zip(rows, specs):
         d = launcher.run(s, quiet=quiet)

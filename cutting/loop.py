@@ -37,6 +37,9 @@ NOISE_FLOOR = 0.03
 EVIDENCE_MIN = 10.0
 MAX_EFFECTS = 2
 CHI2_STRUCTURE = 3.0
+#: smallest credible exponent of F ~ s^beta (forces must grow with strength);
+#: a smaller secant estimate is noise, and 1 (F proportional to s) is used
+MIN_BETA = 0.05
 #: fraction of the fluctuation power in one spectral peak that flags ringing
 RINGING_POWER_FRACTION = 0.3
 
@@ -87,24 +90,36 @@ def rank(tests, measured, sim, ctx=None):
     return out, rss0 / n
 
 
-def fit_strength(tests, measured, simulate, effects, s0=1.0):
-    """Strength scale s on *tests* by a log-space secant on mean log(Fc_meas/Fc_sim); 2-3 simulations."""
+def fit_strength(tests, measured, simulate, effects, s0=1.0, betas0=None):
+    """Strength scale s on *tests*: log-space secant on mean log(Fc_meas/Fc_sim).
+
+    Without *betas0*: three simulations (s0, a first guess F ~ s, the secant
+    step), and the per-test exponents beta of F ~ s^beta are measured from the
+    last two.  With *betas0* (exponents from an earlier fit): two simulations,
+    s0 and one Newton step with the known mean exponent; the exponents are kept.
+    """
     def misfit(sim):
         return float(np.mean([math.log(measured[t["test_id"]]["Fc_N"] / sim[t["test_id"]]["Fc_N"]) for t in tests]))
     s1, sim1 = s0, simulate(tests, effects, s0)
     e1 = misfit(sim1)
+    if betas0:
+        beta = float(np.mean([betas0[t["test_id"]] for t in tests if t["test_id"] in betas0]))
+        s2 = s1 * math.exp(e1 / beta)
+        return s2, simulate(tests, effects, s2), dict(betas0)
     s2 = s1 * math.exp(e1)                       # first guess: F proportional to s
     sim2 = simulate(tests, effects, s2)
     e2 = misfit(sim2)
     beta = (e1 - e2) / math.log(s2 / s1) if abs(math.log(s2 / s1)) > 1e-9 else 1.0
-    beta = beta if beta > 0.05 else 1.0
+    beta = beta if beta > MIN_BETA else 1.0
     s3 = s2 * math.exp(e2 / beta)
     sim3 = simulate(tests, effects, s3)
     # per-test exponents for leave-one-out predictions
     betas = {}
     for t in tests:
         a, b = sim2[t["test_id"]]["Fc_N"], sim3[t["test_id"]]["Fc_N"]
-        betas[t["test_id"]] = math.log(b / a) / math.log(s3 / s2) if abs(math.log(s3 / s2)) > 1e-9 and a > 0 and b > 0 else beta
+        ok = abs(math.log(s3 / s2)) > 1e-9 and a > 0 and b > 0
+        bt = math.log(b / a) / math.log(s3 / s2) if ok else beta
+        betas[t["test_id"]] = bt if bt > MIN_BETA else beta
     return s3, sim3, betas
 
 
@@ -183,7 +198,7 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print):
         evidence = best["evidence"]
         for _p in range(REFINE_PASSES):
             effects[best["name"]] = res[0]
-            s, _, betas = fit_strength(train, measured, simulate, effects, s)
+            s, _, betas = fit_strength(train, measured, simulate, effects, s, betas)
             sim = simulate(tests, effects, s)
             again = [r for r in rank(tests, measured, sim)[0] if r["name"] == best["name"]]
             if not again or abs(again[0]["amplitude"]) <= again[0]["amplitude_se"]:
@@ -193,7 +208,7 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print):
                 break
             res = (nxt[0], res[1] + nxt[0] - res[0], res[2] + nxt[0] - res[0])
         effects[best["name"]] = res[0]
-        s, _, betas = fit_strength(train, measured, simulate, effects, s)
+        s, _, betas = fit_strength(train, measured, simulate, effects, s, betas)
         sim = simulate(tests, effects, s)
         value, lo, hi = res
         found.append({"name": best["name"], "parameter": best["effect"].parameter, "value": value,
@@ -236,37 +251,62 @@ def history_checks(histories):
 
 
 # --------------------------------------------------------------------------- DEM backend
-def dem_simulator(preset, params=None, seed=1, duration_ms=None, quiet=True):
+def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety=None, quiet=True, log=None,
+                  workers=2):
     """simulate(tests, effects, strength_scale) running DEM cuts (cached by spec hash).
 
     Effects enter through their modules' ``cut_kwargs`` (geometric effects
-    re-simulated); the strength scale multiplies sigma_c and c.
+    re-simulated); the strength scale multiplies sigma_c and c.  The simulated
+    mean forces are taken from each run's history (N for the test's width)
+    with :func:`cutting.measured.steady_average`, the very averaging applied
+    to the measured histories, so that both sides use the same window rule.
+    The cuts of one call run *workers* YADE processes side by side (two on
+    this 2-core machine, as the sweep runner); the packing is made first so
+    the processes never race for it.
     """
-    import json as _json
+    import pandas as pd
     from slipcast import launcher
     from slipcast.bond import load_params
     from .campaign import spec_for_row
+    from .measured import steady_average
     from .spec_build import default_params
     from .effects import all_effects
     by_name = {e.name: e for e in all_effects()}
     bond0 = load_params(params or default_params())
+    count = {"runs": 0}
+
+    def spec_for(t, effects, s):
+        bond = bond0.replace(sigma_c_Pa=bond0.sigma_c_Pa * s, cohesion_Pa=bond0.cohesion_Pa * s)
+        row = dict(t)
+        for name, v in effects.items():
+            kw = dict(by_name[name].cut_kwargs(row, v)) if by_name[name].cut_kwargs else {}
+            factor = kw.pop("_strength_factor", None)
+            row.update(kw)
+            if factor:
+                bond = bond.replace(sigma_c_Pa=bond.sigma_c_Pa * factor, cohesion_Pa=bond.cohesion_Pa * factor)
+        return spec_for_row(row, preset, seed=seed, duration_ms=duration_ms, bond=bond,
+                            timestep_safety=timestep_safety)
 
     def simulate(tests, effects, s):
-        bond = bond0.replace(sigma_c_Pa=bond0.sigma_c_Pa * s, cohesion_Pa=bond0.cohesion_Pa * s)
+        from concurrent.futures import ThreadPoolExecutor
+        specs = [spec_for(t, effects, s) for t in tests]
+        fresh = [sp for sp in specs if not launcher.is_complete(launcher.run_dir_for(sp), sp)]
+        if fresh:
+            launcher.run(fresh[0].packing, quiet=True)
+        with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+            dirs = list(pool.map(lambda sp: launcher.run(sp, quiet=quiet), specs))
+        count["runs"] += len(fresh)
         out = {}
-        for t in tests:
-            row = dict(t)
-            for name, v in effects.items():
-                kw = by_name[name].cut_kwargs(row, v) if by_name[name].cut_kwargs else {}
-                factor = kw.pop("_strength_factor", None)
-                row.update(kw)
-                if factor:
-                    bond = bond.replace(sigma_c_Pa=bond.sigma_c_Pa * factor, cohesion_Pa=bond.cohesion_Pa * factor)
-            spec = spec_for_row(row, preset, seed=seed, duration_ms=duration_ms, bond=bond)
-            d = launcher.run(spec, quiet=quiet)
-            summ = _json.loads((d / "summary.json").read_text())
-            out[t["test_id"]] = {"Fc_N": summ["Fc_mean_N"], "Ft_N": summ["Ft_mean_N"]}
+        for t, d in zip(tests, dirs):
+            hist = pd.read_csv(d / "history.csv")
+            b = t["width_mm"]
+            avg = steady_average({"time_s": hist["time_s"].to_numpy(), "Fc_N": hist["Fc_N_per_mm"].to_numpy() * b,
+                                  "Ft_N": hist["Ft_N_per_mm"].to_numpy() * b})
+            out[t["test_id"]] = {"Fc_N": avg["Fc_N"], "Ft_N": avg["Ft_N"], "run_dir": str(d)}
+        if log:
+            log(f"[loop] {len(tests)} cuts ({len(fresh)} new) at strength scale {s:.4g}, effects {effects or 'none'}")
         return out
+    simulate.count = count
     return simulate
 
 

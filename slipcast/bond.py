@@ -36,7 +36,15 @@ equal to Ec A / L for equal radii.
 Failure, as coded in the law: tension ``-Fn > normalAdhesion`` erases the
 interaction (``fragile``); shear ``|Fs| > shearAdhesion + Fn tan(phi)`` sets
 ``cohesionBroken`` (contact lives on, frictional).  Bending never breaks a bond
-in this law (a difference from the flat joint, whose moment loads its edge).
+in this law.  ``bending_breaks`` adds PFC's parallel-bond criterion on top
+(Potyondy & Cundall 2004): the largest normal stress on the joint edge,
+``sigma = -Fn/A + |M| r / I`` with the 2D joint of width 2r and thickness t
+(A = 2 r t, I = t (2r)^3 / 12), reaches sigma_c, i.e.
+``-Fn + 3 |M| / r >= sigma_c A`` (t drops out).  The crack monitor checks it
+at every check and breaks such a bond (typed tensile: the edge opens).  It is
+off in the flat-joint-like set: a flat joint under bending opens on one side
+only and keeps carrying load through its compressed side and, once broken,
+through the rolling limit below.
 
 Rolling after breakage: intact bonds get ``maxRollPl = -1`` (elastic in
 bending, no rolling limit); when the crack monitor sees a bond break it sets
@@ -66,6 +74,7 @@ BONDING_STRENGTH_PA = 1e30
 @dataclasses.dataclass(frozen=True)
 class BondSpec(Spec):
     KIND = "bond"
+    LATER_FIELDS = ("bending_breaks",)
     Ec_Pa: float = 28.0e9
     kn_over_ks: float = 3.0
     mu: float = 0.2
@@ -76,6 +85,10 @@ class BondSpec(Spec):
     alpha_kr: float = 1.0
     eta_roll: float = 0.5
     rolling_after_break: bool = True
+    #: PFC parallel-bond failure: the bending moment loads the bond's edge
+    #: (``-Fn + 3|M|/r >= sigma_c A``, checked by the crack monitor); off for the
+    #: flat joint, whose compressed side keeps the joint closed under bending
+    bending_breaks: bool = False
 
     def check(self):
         require(self.Ec_Pa > 0, "Ec_Pa", f"must be > 0 (got {self.Ec_Pa})")

@@ -17,6 +17,12 @@ period is a new interaction (``iterMadeReal`` differs; a new CohFrictPhys has
 ``cohesionBroken`` True by default): it is counted as tensile, not shear.  When a bond breaks the monitor also gives the broken
 contact its post-breakage properties: rolling limit ``eta_roll * r`` (the
 flat-joint-like residual rotation resistance) and friction ``mu``.
+
+With ``bond.bending_breaks`` (the parallel-bond-like variant) the monitor also
+applies the bending criterion of :mod:`slipcast.bond` to every intact bond at
+each check, ``-Fn + 3 |M| / r >= normalAdhesion``, and breaks the bonds that
+meet it (typed tensile): the law itself never breaks a bond in bending.  A bond
+may therefore be overloaded in bending for up to one period before it breaks.
 """
 from __future__ import annotations
 
@@ -45,6 +51,11 @@ class CrackMonitor:
         self.tan_mu = bond.mu
         self.eta_roll = bond.eta_roll
         self.rolling = bond.rolling_after_break
+        self.bending = bond.bending_breaks
+        # pair -> 3 / r, r the joint's half-width (smaller radius), for the bending criterion
+        self.bend_lever = ({p: 3.0 / min(O.bodies[p[0]].shape.radius, O.bodies[p[1]].shape.radius)
+                            for p in pairs} if self.bending else {})
+        self.n_bending = 0    # of the tensile cracks, how many the bending criterion made
 
     @property
     def n_total(self):
@@ -60,10 +71,34 @@ class CrackMonitor:
         O = self.O
         still = set()
         hi = self.max_id
-        for i in O.interactions:
-            if i.id1 <= hi and i.id2 <= hi and not i.phys.cohesionBroken:
-                still.add((i.id1, i.id2))
+        bent = []
+        if self.bending:
+            lever = self.bend_lever
+            for i in O.interactions:
+                if i.id1 <= hi and i.id2 <= hi and not i.phys.cohesionBroken:
+                    pair = (i.id1, i.id2)
+                    ph = i.phys
+                    fn = ph.normalForce.dot(i.geom.normal)      # > 0 compression
+                    if pair in lever and -fn + lever[pair] * ph.moment_bending.norm() >= ph.normalAdhesion:
+                        bent.append((pair, i))
+                    else:
+                        still.add(pair)
+        else:
+            for i in O.interactions:
+                if i.id1 <= hi and i.id2 <= hi and not i.phys.cohesionBroken:
+                    still.add((i.id1, i.id2))
         broken = []
+        for pair, inter in bent:
+            if pair not in self.intact:
+                continue
+            ph = inter.phys
+            ph.cohesionBroken = True
+            ph.normalAdhesion = 0.0
+            ph.shearAdhesion = 0.0
+            ph.moment_bending = (0, 0, 0)
+            self.n_bending += 1
+            broken.append((pair, TENSILE, inter))
+            still.add(pair)        # typed here, not by the lookup below
         for pair, made in self.intact.items():
             if pair in still:
                 continue
@@ -80,11 +115,12 @@ class CrackMonitor:
             w = r1 / (r1 + r2)   # contact point on the centre line
             x = p1[0] + w * (p2[0] - p1[0])
             y = p1[1] + w * (p2[1] - p1[1])
-            if kind == SHEAR:
-                self.n_shear += 1
+            if kind == SHEAR or inter is not None:
                 ph = inter.phys
                 ph.maxRollPl = self.eta_roll * min(r1, r2) if self.rolling else 0.0
                 ph.tangensOfFrictionAngle = self.tan_mu
+            if kind == SHEAR:
+                self.n_shear += 1
             else:
                 self.n_tensile += 1
             self.records.append((O.iter, O.time, x, y, pair[0], pair[1], kind))

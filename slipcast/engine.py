@@ -1,9 +1,12 @@
-"""Advancing a YADE scene from a Python driver loop.
+"""Advancing a YADE scene from Python.
 
-Measured here (tiny packing, 2023.02a): ``O.run(n, True)`` costs ~40 ms per
-call on top of the steps (its wait polls), while ``O.step()`` costs ~0.03 ms
-per step of Python overhead.  So short chunks step one by one and long ones
-use ``O.run``; the break-even is near 1 400 steps.
+Measured here (2023.02a, module mode): ``O.run(n, True)`` costs ~40 ms per
+call on top of the steps (its wait polls).  Long runs are therefore one
+``O.run`` with a PyRunner hook (:func:`run_with_hook`), which also stops the
+run when the hook raises; :func:`advance` is kept for short set-up phases.
+(A tiny UCS test driven by 50-step ``O.step`` loops and by one O.run gave the
+same UCS to 4 digits and the same speed within machine noise, 1.6-1.7e6
+particle-steps/s.)
 """
 #: chunk length above which one O.run call is cheaper than repeated O.step
 RUN_CHUNK_MIN_STEPS = 1500
@@ -36,10 +39,22 @@ def run_with_hook(O, n: int, every: int, hook):
     main = sys.modules["__main__"].__dict__
     runner = PyRunner(iterPeriod=int(every), command=HOOK_NAME + "()", label="slipcastHook")
     runner.iterLast = O.iter      # first call after *every* steps, not on the first step
-    main[HOOK_NAME] = hook
+    raised = []
+
+    def guarded():
+        # an exception inside a PyRunner is printed by YADE and the run goes on:
+        # stop the run instead and re-raise it here
+        try:
+            hook()
+        except BaseException as exc:        # noqa: BLE001 - re-raised below
+            raised.append(exc)
+            O.pause()
+    main[HOOK_NAME] = guarded
     O.engines = O.engines + [runner]
     try:
         O.run(int(n), True)
     finally:
         O.engines = [e for e in O.engines if e is not runner and getattr(e, "label", "") != "slipcastHook"]
         main.pop(HOOK_NAME, None)
+    if raised:
+        raise raised[0]

@@ -6,6 +6,8 @@ Modes
   stiffness a small normal stretch, kn from force / stretch
   rolling   shear break under a small compression, then particle 2 spun about z:
             the moment carried by the broken contact is recorded
+  bending   particle 2 spun about z from the intact state: the edge load
+            -Fn + 3|M|/r of the bending criterion is recorded up to the break
 
 Particle 1 is fixed, particle 2 is non-dynamic with an imposed velocity.
 The crack monitor runs every step here, so the recorded type is exact.
@@ -20,7 +22,7 @@ from .cracks import CrackMonitor
 from .spec import Spec, require
 from .units import out_of_plane_thickness
 
-MODES = ("tension", "shear", "stiffness", "rolling")
+MODES = ("tension", "shear", "stiffness", "rolling", "bending")
 #: imposed displacement per step as a fraction of the break displacement:
 #: 1/2000 keeps the force resolution at 0.05 % of the strength
 STEPS_TO_BREAK = 2000
@@ -120,6 +122,23 @@ def task(spec: PairSpec, h):
         out["moment_after_break_Nm"] = float(i.phys.moment_bending.norm()) if out["in_contact_after_break"] else 0.0
         out["normal_force_after_break_N"] = float(i.phys.normalForce.norm()) if out["in_contact_after_break"] else 0.0
         out["rolling_limit_Nm"] = bond.eta_roll * min(spec.r1_m, spec.r2_m) * out["normal_force_after_break_N"]
+    elif spec.mode == "bending":
+        # spin so the edge load reaches sigma_c A in STEPS_TO_BREAK steps: M = kr theta
+        kr = inter.phys.kr
+        r = min(spec.r1_m, spec.r2_m)
+        body2.state.angVel = (0, 0, Ft_pred * r / 3.0 / kr / (STEPS_TO_BREAK * O.dt))
+        peak = 0.0
+        for _ in range(3 * STEPS_TO_BREAK):
+            O.step()
+            i = O.interactions[id1, id2] if O.interactions.has(id1, id2) else None
+            if i is not None and i.isReal and not i.phys.cohesionBroken:
+                load = -i.phys.normalForce.dot(i.geom.normal) + 3.0 * i.phys.moment_bending.norm() / r
+                peak = max(peak, load)
+            if mon.check():
+                break
+        body2.state.angVel = (0, 0, 0)
+        out["peak_edge_load_N"] = peak
+        out["broke"] = mon.n_total > 0
     out["cracks_tensile"] = mon.n_tensile
     out["cracks_shear"] = mon.n_shear
     h.meta(particles=2, steps=int(O.iter), seed=None)

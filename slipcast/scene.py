@@ -9,7 +9,10 @@ import math
 
 from . import bond as bondlaw
 from .cracks import CrackMonitor, DEFAULT_PERIOD
-from .engine import advance
+from .engine import advance, run_with_hook
+
+#: steps per O.run call of run_periods (a run stops earlier when told to)
+RUN_STEPS_MAX = 10 ** 9
 
 #: explicit step as a fraction of bond.critical_timestep (measured stable here)
 DEFAULT_TIMESTEP_SAFETY = 0.5
@@ -75,6 +78,34 @@ class BondedSpecimen:
             if hook:
                 hook()
         return self.monitor.check() if self.monitor else 0
+
+    def run_periods(self, on_period, every=None, hook=None, max_periods=None):
+        """Run until ``on_period()`` returns True (or *max_periods* monitor periods).
+
+        One ``O.run`` with a PyRunner: ``hook()`` every *every* steps (a servo
+        acting more often than the monitor checks; default once a period);
+        every monitor period the crack monitor checks, then ``on_period()``.
+        Same order as :meth:`advance` in a loop, without O.step's per-call cost.
+        """
+        P = self.monitor_period
+        sub = every if (hook and every and every < P) else P
+        per = max(1, round(P / sub))
+        count = {"ticks": 0, "periods": 0}
+
+        def tick():
+            count["ticks"] += 1
+            if hook:
+                hook()
+            if count["ticks"] % per:
+                return
+            if self.monitor:
+                self.monitor.check()
+            count["periods"] += 1
+            if on_period() or (max_periods and count["periods"] >= max_periods):
+                self.O.pause()
+        steps = max_periods * per * sub if max_periods else RUN_STEPS_MAX
+        run_with_hook(self.O, steps, sub, tick)
+        return count["periods"]
 
     def bond_voigt_modulus(self) -> float:
         """Affine (Voigt) estimate of the 2D Young's modulus from the installed bonds.

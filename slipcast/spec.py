@@ -48,6 +48,9 @@ class Spec:
 
     #: short name of the kind of spec; part of the hash
     KIND: typing.ClassVar[str] = "spec"
+    #: fields added after runs of this kind already existed: left out of the
+    #: identity while at their default, so those runs keep their hash (and cache)
+    LATER_FIELDS: typing.ClassVar[tuple] = ()
 
     # ------------------------------------------------------------ building
     @classmethod
@@ -96,8 +99,18 @@ class Spec:
             out[f.name] = v.to_dict() if isinstance(v, Spec) else v
         return out
 
+    def identity_dict(self) -> dict:
+        """to_dict() less the LATER_FIELDS still at their default (recursively)."""
+        out = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name in self.LATER_FIELDS and v == f.default:
+                continue
+            out[f.name] = v.identity_dict() if isinstance(v, Spec) else v
+        return out
+
     def canonical(self) -> str:
-        return canonical_json({"kind": self.KIND, "schema": SCHEMA_VERSION, "spec": self.to_dict()})
+        return canonical_json({"kind": self.KIND, "schema": SCHEMA_VERSION, "spec": self.identity_dict()})
 
     @property
     def hash(self) -> str:

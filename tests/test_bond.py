@@ -47,3 +47,15 @@ def test_rolling_resistance_after_breakage_on_and_off():
     assert on["moment_after_break_Nm"] > 0
     assert on["moment_after_break_Nm"] <= on["rolling_limit_Nm"] * 1.001
     assert off["moment_after_break_Nm"] == 0.0
+
+
+def test_bending_criterion_breaks_only_the_parallel_bond_variant():
+    """Spinning one particle loads the bond in bending: with ``bending_breaks`` it breaks
+    in tension when -Fn + 3|M|/r reaches sigma_c A; the flat-joint set does not break then."""
+    pb = run_pair(mode="bending", bond={"bending_breaks": True})
+    fj = run_pair(mode="bending", bond={"bending_breaks": False})
+    assert pb["broke"] and (pb["cracks_tensile"], pb["cracks_shear"]) == (1, 0)
+    assert pb["peak_edge_load_N"] == pytest.approx(pb["tensile_strength_pred_N"], rel=0.02)
+    # the flat-joint set carries the same spin past that load (it ends in shear or not at all)
+    assert fj["cracks_tensile"] == 0
+    assert fj["peak_edge_load_N"] > 1.2 * fj["tensile_strength_pred_N"]

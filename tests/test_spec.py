@@ -75,3 +75,12 @@ def test_cli_bad_spec_one_line_no_output(tmp_path):
     assert len(lines) == 1 and "r_max_m" in lines[0] and "bad.json" in lines[0]
     assert "Traceback" not in r.stderr
     assert not out.exists()
+
+
+def test_later_field_at_default_keeps_the_hash():
+    from slipcast.bond import BondSpec
+    import json
+    b = BondSpec()
+    d = b.to_dict()
+    assert "bending_breaks" in d and "bending_breaks" not in json.loads(b.canonical())["spec"]
+    assert b.replace(bending_breaks=True).hash != b.hash

@@ -1,0 +1,162 @@
+"""Synthetic measured campaigns from the project's own DEM cuts, with an undeclared effect.
+
+    python3 -m cutting synth --campaign FILE.csv --preset tiny --hidden edge_radius=30 \
+        --out DIR --answer FILE.json [--strength-scale S --noise 0.02 --ringing-hz F ...]
+
+Each test of the campaign is cut in YADE with the *hidden* effects applied
+through the effect modules' ``cut_kwargs`` (an edge radius, a wear land
+growing with cut order, a strength factor ...), exactly as the loop would
+re-simulate them.  The DEM history (forces per mm) is turned into what a
+dynamometer would give:
+
+* forces in N for the declared width of cut;
+* resampled at ``sample_rate_Hz`` on a uniform time base;
+* optionally passed through a second-order sensor (natural frequency
+  ``ringing_hz``, damping ratio ``ringing_damping``): ringing that changes the
+  histories and the peaks, not the means;
+* optionally a linear charge-amplifier drift (``drift_fraction`` of the mean
+  Fc over the cut);
+* white noise of ``noise`` x the mean force, from ``rng_seed``.
+
+The campaign folder holds what a laboratory would hand over: ``campaign.json``
+(marked synthetic), ``tests.csv`` with the *declared* conditions only (a sharp,
+unworn tool) and ``forces/<test_id>.csv``.  What was hidden is written only to
+the separate ``answer`` file, which the loop never reads; the answer file must
+lie outside the campaign folder.
+
+Time base: a DEM cut lasts 0.1-1 ms, so a synthetic "dynamometer" samples at
+MHz rates to give the histories enough samples; real campaigns sample at kHz
+over seconds.  campaign.json says so.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from slipcast.errors import SpecError
+
+#: default sample rate: 100 samples per 0.05 ms of DEM time
+DEFAULT_SAMPLE_RATE_HZ = 2.0e6
+#: default relative noise (dynamometer + amplifier), as a fraction of the mean force
+DEFAULT_NOISE = 0.02
+DECLARED_COLUMNS = ["test_id", "feed_mm", "speed_m_min", "width_mm", "rake_deg", "clearance_deg", "cut_order"]
+
+
+def parse_hidden(items):
+    """['edge_radius=30', 'wear_land=2'] -> {'edge_radius': 30.0, ...}, checked against the effect library."""
+    from .effects import all_effects
+    known = {e.name: e for e in all_effects()}
+    out = {}
+    for it in items or []:
+        name, sep, val = it.partition("=")
+        name = name.strip()
+        if not sep or name not in known:
+            raise SpecError(f"--hidden: '{it}' must be NAME=VALUE with NAME one of {sorted(known)}")
+        if known[name].cut_kwargs is None:
+            raise SpecError(f"--hidden: '{name}' lives on the measurement side; use its own option "
+                            "(--ringing-hz, --drift-fraction)")
+        try:
+            v = float(val)
+        except ValueError:
+            raise SpecError(f"--hidden: value of '{name}' is not a number ({val!r})") from None
+        lo, hi = known[name].bounds
+        if not lo <= v <= hi:
+            raise SpecError(f"--hidden: '{name}' = {v} outside its bounds [{lo}, {hi}]")
+        out[name] = v
+    return out
+
+
+def sensor(signal, dt, f_n, zeta):
+    """Second-order sensor response (unit static gain) by exact discretisation of
+    x'' + 2 zeta w x' + w^2 x = w^2 u with u held over each sample."""
+    from scipy.signal import cont2discrete, lfilter
+    w = 2 * np.pi * f_n
+    num, den, _ = cont2discrete(([w * w], [1.0, 2 * zeta * w, w * w]), dt, method="zoh")
+    y0 = signal[0]
+    return lfilter(np.ravel(num), den, signal - y0) + y0
+
+
+def dynamometer_history(time_s, fc_n, ft_n, sample_rate_hz, noise, rng, ringing_hz=None, ringing_damping=0.05,
+                        drift_fraction=0.0):
+    """What a dynamometer would record of a DEM force history (all in N, s)."""
+    t = np.arange(time_s[0], time_s[-1], 1.0 / sample_rate_hz)
+    fc = np.interp(t, time_s, fc_n)
+    ft = np.interp(t, time_s, ft_n)
+    if ringing_hz:
+        fc = sensor(fc, 1.0 / sample_rate_hz, ringing_hz, ringing_damping)
+        ft = sensor(ft, 1.0 / sample_rate_hz, ringing_hz, ringing_damping)
+    scale_c, scale_t = float(np.mean(np.abs(fc))), float(np.mean(np.abs(ft)))
+    if drift_fraction:
+        fc = fc + drift_fraction * scale_c * (t - t[0]) / (t[-1] - t[0])
+    fc = fc + rng.normal(0.0, noise * scale_c, len(t))
+    ft = ft + rng.normal(0.0, noise * scale_t, len(t))
+    return t, fc, ft
+
+
+def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, duration_ms=None, noise=DEFAULT_NOISE,
+             sample_rate_hz=DEFAULT_SAMPLE_RATE_HZ, ringing_hz=None, ringing_damping=0.05, drift_fraction=0.0,
+             rng_seed=0, params=None, timestep_safety=None, quiet=True, log=print):
+    """Run the hidden-effect cuts and write the campaign folder *out* and the *answer* file."""
+    import pandas as pd
+    from slipcast import launcher
+    from slipcast.bond import load_params
+    from slipcast.io import atomic_write_json, atomic_write_text
+    from .campaign import spec_for_row
+    from .effects import all_effects
+    from .spec_build import default_params
+    out, answer = Path(out), Path(answer)
+    if answer.resolve().is_relative_to(out.resolve()):
+        raise SpecError(f"{answer}: the answer file must lie outside the campaign folder {out}")
+    if not strength_scale > 0:
+        raise SpecError(f"strength_scale must be > 0 (got {strength_scale})")
+    by_name = {e.name: e for e in all_effects()}
+    bond0 = load_params(params or default_params())
+    bond0 = bond0.replace(sigma_c_Pa=bond0.sigma_c_Pa * strength_scale, cohesion_Pa=bond0.cohesion_Pa * strength_scale)
+    rows = [dict(r, cut_order=r.get("cut_order", k + 1)) for k, r in enumerate(rows)]
+    specs = []
+    for r in rows:                     # every spec built (and validated) before any run
+        row, bond = dict(r), bond0
+        for name, v in hidden.items():
+            kw = dict(by_name[name].cut_kwargs(row, v))
+            factor = kw.pop("_strength_factor", None)
+            row.update(kw)
+            if factor:
+                bond = bond.replace(sigma_c_Pa=bond.sigma_c_Pa * factor, cohesion_Pa=bond.cohesion_Pa * factor)
+        specs.append(spec_for_row(row, preset, seed=seed, duration_ms=duration_ms, bond=bond, source="synthetic",
+                                  timestep_safety=timestep_safety))
+    rng = np.random.default_rng(rng_seed)
+    histories, run_dirs = {}, {}
+    for k, (r, spec) in enumerate(zip(rows, specs)):
+        log(f"[synth] {k + 1}/{len(rows)} {r['test_id']} (h {r['feed_mm']} mm, cut {r['cut_order']})")
+        d = launcher.run(spec, quiet=quiet)
+        hist = pd.read_csv(d / "history.csv")
+        b = r["width_mm"]
+        histories[r["test_id"]] = dynamometer_history(
+            hist["time_s"].to_numpy(), hist["Fc_N_per_mm"].to_numpy() * b, hist["Ft_N_per_mm"].to_numpy() * b,
+            sample_rate_hz, noise, rng, ringing_hz, ringing_damping, drift_fraction)
+        run_dirs[r["test_id"]] = str(d)
+    # everything computed: write the folder (each file atomically), then the answer
+    (out / "forces").mkdir(parents=True, exist_ok=True)
+    atomic_write_json(out / "campaign.json", {
+        "material": "synthetic SCFS (slipcast DEM)", "units": {"force": "N", "time": "s"},
+        "sample_rate_Hz": sample_rate_hz,
+        "synthetic": True,
+        "notes": (f"SYNTHETIC campaign made by cutting.synthetic from slipcast DEM cuts (preset {preset}, "
+                  f"packing seed {seed}); the time base is the DEM's (sub-ms cuts sampled at MHz rates). "
+                  "Conditions in tests.csv are as declared to the user; anything else is not stated here.")})
+    lines = [",".join(DECLARED_COLUMNS)]
+    for r in rows:
+        lines.append(",".join(str(r[c]) for c in DECLARED_COLUMNS))
+    atomic_write_text(out / "tests.csv", "\n".join(lines) + "\n")
+    for tid, (t, fc, ft) in histories.items():
+        atomic_write_text(out / "forces" / f"{tid}.csv", "time_s,Fc_N,Ft_N\n" + "".join(
+            f"{a:.9e},{c:.6e},{e:.6e}\n" for a, c, e in zip(t, fc, ft)))
+    atomic_write_json(answer, {"campaign": str(out), "hidden_effects": hidden, "strength_scale": strength_scale,
+                               "packing_seed": seed, "preset": preset, "noise": noise, "rng_seed": rng_seed,
+                               "ringing_Hz": ringing_hz, "ringing_damping": ringing_damping,
+                               "drift_fraction": drift_fraction, "sample_rate_Hz": sample_rate_hz,
+                               "timestep_safety": timestep_safety, "duration_ms": duration_ms,
+                               "run_dirs": run_dirs})
+    return out
