@@ -40,6 +40,9 @@ CHI2_STRUCTURE = 3.0
 #: smallest credible exponent of F ~ s^beta (forces must grow with strength);
 #: a smaller secant estimate is noise, and 1 (F proportional to s) is used
 MIN_BETA = 0.05
+#: mean |log(Fc_meas / Fc_sim)| below which the strength scale is left as it is
+#: (1 %, a third of NOISE_FLOOR: a smaller update is below what the data resolve)
+STRENGTH_TOL = 0.01
 #: fraction of the fluctuation power in one spectral peak that flags ringing
 RINGING_POWER_FRACTION = 0.3
 
@@ -102,6 +105,8 @@ def fit_strength(tests, measured, simulate, effects, s0=1.0, betas0=None):
         return float(np.mean([math.log(measured[t["test_id"]]["Fc_N"] / sim[t["test_id"]]["Fc_N"]) for t in tests]))
     s1, sim1 = s0, simulate(tests, effects, s0)
     e1 = misfit(sim1)
+    if abs(e1) < STRENGTH_TOL:                   # already fitted: no run needed
+        return s1, sim1, dict(betas0) if betas0 else {t["test_id"]: 1.0 for t in tests}
     if betas0:
         beta = float(np.mean([betas0[t["test_id"]] for t in tests if t["test_id"] in betas0]))
         s2 = s1 * math.exp(e1 / beta)

@@ -148,7 +148,7 @@ def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, dura
                   "Conditions in tests.csv are as declared to the user; anything else is not stated here.")})
     lines = [",".join(DECLARED_COLUMNS)]
     for r in rows:
-        lines.append(",".join(str(r[c]) for c in DECLARED_COLUMNS))
+        lines.append(",".join(str(int(r[c])) if c == "cut_order" else str(r[c]) for c in DECLARED_COLUMNS))
     atomic_write_text(out / "tests.csv", "\n".join(lines) + "\n")
     for tid, (t, fc, ft) in histories.items():
         atomic_write_text(out / "forces" / f"{tid}.csv", "time_s,Fc_N,Ft_N\n" + "".join(

@@ -44,7 +44,10 @@ in this law.  ``bending_breaks`` adds PFC's parallel-bond criterion on top
 at every check and breaks such a bond (typed tensile: the edge opens).  It is
 off in the flat-joint-like set: a flat joint under bending opens on one side
 only and keeps carrying load through its compressed side and, once broken,
-through the rolling limit below.
+through the rolling limit below.  With kn/ks = 3 and alpha_kr = 1 the bending
+stiffness kr = ks R1 R2 equals PFC's parallel-bond value kn I / A = kn r^2 / 3
+for equal radii, so the two variants differ only in their failure and
+post-failure rules.
 
 Rolling after breakage: intact bonds get ``maxRollPl = -1`` (elastic in
 bending, no rolling limit); when the crack monitor sees a bond break it sets

@@ -1,0 +1,64 @@
+"""The synthetic-campaign generator's measurement side (pure numpy/scipy, no YADE)."""
+import numpy as np
+import pytest
+
+from cutting import synthetic
+from cutting.loop import history_checks
+from slipcast.errors import SpecError
+
+
+def step_history(n=400, dt=1e-7, level=10.0):
+    t = np.arange(n) * dt
+    f = np.where(t > 0.2 * t[-1], level, 0.0)
+    return t, f, 0.3 * f
+
+
+def test_sensor_has_unit_gain_and_rings_at_its_frequency():
+    dt, fn = 1e-7, 2e5
+    x = np.ones(2000)
+    x[:100] = 0.0
+    y = synthetic.sensor(x, dt, fn, 0.05)
+    assert y[-200:].mean() == pytest.approx(1.0, rel=0.01)       # means unchanged
+    assert y.max() > 1.5                                          # overshoot of a lightly damped sensor
+    zero = np.flatnonzero(np.diff(np.sign(y[100:] - 1.0)) != 0)   # crossings of the final value
+    period = 2 * np.median(np.diff(zero)) * dt
+    assert 1 / period == pytest.approx(fn * np.sqrt(1 - 0.05 ** 2), rel=0.05)
+
+
+def test_dynamometer_history_resamples_and_adds_noise_and_drift():
+    t, fc, ft = step_history()
+    rng = np.random.default_rng(1)
+    ts, c, e = synthetic.dynamometer_history(t, fc, ft, 5e6, 0.02, rng, drift_fraction=0.4)
+    assert np.allclose(np.diff(ts), 2e-7)
+    late = ts > 0.5 * ts[-1]
+    slope = np.polyfit(ts[late], c[late], 1)[0]
+    assert slope > 0                                  # the drift is a rising trend
+    checks = history_checks({"A": {"time_s": ts, "Fc_N": c, "Ft_N": e}})
+    assert checks["A"]["drift"]
+
+
+def test_ringing_is_flagged_by_the_history_checks():
+    t, fc, ft = step_history(n=4000, dt=2.5e-8)
+    rng = np.random.default_rng(2)
+    clean = synthetic.dynamometer_history(t, fc, ft, 4e7, 0.01, rng)
+    ring = synthetic.dynamometer_history(t, fc, ft, 4e7, 0.01, rng, ringing_hz=3e5, ringing_damping=0.01)
+    c = history_checks({"clean": dict(zip(("time_s", "Fc_N", "Ft_N"), clean)),
+                        "ring": dict(zip(("time_s", "Fc_N", "Ft_N"), ring))})
+    assert c["ring"]["ringing"] and not c["clean"]["ringing"]
+    assert c["ring"]["peak_frequency_Hz"] == pytest.approx(3e5, rel=0.1)
+
+
+@pytest.mark.parametrize("item,needle", [("edge_radius", "NAME=VALUE"), ("magic=3", "NAME=VALUE"),
+                                         ("edge_radius=abc", "not a number"), ("edge_radius=500", "outside"),
+                                         ("dynamometer=1e5", "measurement side")])
+def test_hidden_effect_parsing_errors(item, needle):
+    with pytest.raises(SpecError, match=needle):
+        synthetic.parse_hidden([item])
+
+
+def test_answer_file_must_be_outside_the_campaign(tmp_path):
+    rows = [{"test_id": "A", "feed_mm": 0.03, "speed_m_min": 120.0, "width_mm": 2.5, "rake_deg": 5.0,
+             "clearance_deg": 7.0}]
+    with pytest.raises(SpecError, match="outside the campaign folder"):
+        synthetic.generate(rows, "tiny", {}, tmp_path / "c", tmp_path / "c" / "answer.json")
+    assert not (tmp_path / "c").exists()
