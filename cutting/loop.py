@@ -275,20 +275,13 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
     from .campaign import spec_for_row
     from .measured import steady_average
     from .spec_build import default_params
-    from .effects import all_effects
-    by_name = {e.name: e for e in all_effects()}
+    from .effects import apply as apply_effects
     bond0 = load_params(params or default_params())
     count = {"runs": 0}
 
     def spec_for(t, effects, s):
         bond = bond0.replace(sigma_c_Pa=bond0.sigma_c_Pa * s, cohesion_Pa=bond0.cohesion_Pa * s)
-        row = dict(t)
-        for name, v in effects.items():
-            kw = dict(by_name[name].cut_kwargs(row, v)) if by_name[name].cut_kwargs else {}
-            factor = kw.pop("_strength_factor", None)
-            row.update(kw)
-            if factor:
-                bond = bond.replace(sigma_c_Pa=bond.sigma_c_Pa * factor, cohesion_Pa=bond.cohesion_Pa * factor)
+        row, bond = apply_effects(t, bond, effects)
         return spec_for_row(row, preset, seed=seed, duration_ms=duration_ms, bond=bond,
                             timestep_safety=timestep_safety)
 

@@ -104,26 +104,19 @@ def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, dura
     from slipcast.bond import load_params
     from slipcast.io import atomic_write_json, atomic_write_text
     from .campaign import spec_for_row
-    from .effects import all_effects
+    from .effects import apply as apply_effects
     from .spec_build import default_params
     out, answer = Path(out), Path(answer)
     if answer.resolve().is_relative_to(out.resolve()):
         raise SpecError(f"{answer}: the answer file must lie outside the campaign folder {out}")
     if not strength_scale > 0:
         raise SpecError(f"strength_scale must be > 0 (got {strength_scale})")
-    by_name = {e.name: e for e in all_effects()}
     bond0 = load_params(params or default_params())
     bond0 = bond0.replace(sigma_c_Pa=bond0.sigma_c_Pa * strength_scale, cohesion_Pa=bond0.cohesion_Pa * strength_scale)
     rows = [dict(r, cut_order=r.get("cut_order", k + 1)) for k, r in enumerate(rows)]
     specs = []
     for r in rows:                     # every spec built (and validated) before any run
-        row, bond = dict(r), bond0
-        for name, v in hidden.items():
-            kw = dict(by_name[name].cut_kwargs(row, v))
-            factor = kw.pop("_strength_factor", None)
-            row.update(kw)
-            if factor:
-                bond = bond.replace(sigma_c_Pa=bond.sigma_c_Pa * factor, cohesion_Pa=bond.cohesion_Pa * factor)
+        row, bond = apply_effects(r, bond0, hidden)
         specs.append(spec_for_row(row, preset, seed=seed, duration_ms=duration_ms, bond=bond, source="synthetic",
                                   timestep_safety=timestep_safety))
     rng = np.random.default_rng(rng_seed)

@@ -37,3 +37,24 @@ class Effect:
 
 def all_effects():
     return [importlib.import_module(f"{__name__}.{m}").EFFECT for m in MODULES]
+
+
+def apply(row: dict, bond, values: dict):
+    """(row, bond) of a cut with the effects *values* ({name: parameter}) added.
+
+    Geometric effects change the cut's conditions through their ``cut_kwargs``
+    (edge radius, wear land, ...); a ``_strength_factor`` entry scales the bond
+    strengths (sigma_c and c).  Effects without ``cut_kwargs`` (measurement
+    side) leave both unchanged.  Used alike by the synthetic-campaign generator
+    and by the loop's DEM simulator.
+    """
+    by_name = {e.name: e for e in all_effects()}
+    row = dict(row)
+    for name, v in values.items():
+        eff = by_name[name]
+        kw = dict(eff.cut_kwargs(row, v)) if eff.cut_kwargs else {}
+        factor = kw.pop("_strength_factor", None)
+        row.update(kw)
+        if factor:
+            bond = bond.replace(sigma_c_Pa=bond.sigma_c_Pa * factor, cohesion_Pa=bond.cohesion_Pa * factor)
+    return row, bond
