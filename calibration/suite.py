@@ -40,15 +40,24 @@ def suite_specs(preset: str, bond: BondSpec, seed: int = 1, loading=None, confin
     }
 
 
-def run_suite(preset, bond, seed=1, loading=None, quiet=True, force=False, only=None):
-    """Run the tests (cached by spec hash); return (macro dict, {test: run dir})."""
+#: YADE processes run side by side by a suite: this machine has 2 cores and one
+#: thread per process is the fastest setting (../shared/yade-notes.md)
+SUITE_WORKERS = 2
+#: longest tests first, so that two workers finish close together
+RUN_ORDER = ["ucs", "biaxial", "bending", "tension"]
+
+
+def run_suite(preset, bond, seed=1, loading=None, quiet=True, force=False, only=None, workers=SUITE_WORKERS):
+    """Run the tests (cached by spec hash, *workers* at a time); return (macro dict, {test: run dir})."""
+    from concurrent.futures import ThreadPoolExecutor
     specs = suite_specs(preset, bond, seed, loading)
-    dirs, res = {}, {}
-    for name, spec in specs.items():
-        if only and name not in only:
-            continue
-        dirs[name] = launcher.run(spec, quiet=quiet, force=force)
-        res[name] = json.loads((dirs[name] / "summary.json").read_text())
+    names = [n for n in RUN_ORDER if n in specs and (not only or n in only)]
+    for pk in {specs[n].packing.hash: specs[n].packing for n in names}.values():
+        launcher.run(pk, quiet=True)          # packings first: the test processes never race for one
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        runs = list(pool.map(lambda n: launcher.run(specs[n], quiet=quiet, force=force), names))
+    dirs = {n: d for n, d in zip(names, runs)}
+    res = {n: json.loads((d / "summary.json").read_text()) for n, d in dirs.items()}
     return macro_from(res), dirs
 
 
