@@ -28,7 +28,8 @@ from slipcast.bond import BondSpec
 from slipcast.packing import PackingSpec
 from slipcast.spec import Spec, require
 from slipcast.units import MM
-from .tool import ToolSpec, build
+from slipcast.errors import SpecError
+from .tool import ToolSpec, build, profile
 from . import post
 from slipcast.engine import run_with_hook
 
@@ -36,6 +37,8 @@ from slipcast.engine import run_with_hook
 HOLD_DEPTH = 2.0
 #: initial gap between tool edge and specimen, in units of Rmax
 START_GAP = 2.0
+#: a cut must travel at least this far (in Rmax) inside the specimen to have a history to average
+MIN_ENGAGED_TRAVEL_RMAX = 4.0
 #: snapshot times as fractions of the duration (reference study: 0, .1, .3, .7, 1 ms of 1 ms)
 SNAPSHOT_FRACTIONS = (0.0, 0.1, 0.3, 0.7, 1.0)
 STATE_CHECK_EVERY = 50
@@ -45,6 +48,9 @@ PROGRESS_EVERY = 200
 @dataclasses.dataclass(frozen=True)
 class CutSpec(Spec):
     KIND = "cut"
+    #: 2: the start gap is measured from the tool's leading point (a rounded edge
+    #: started inside the specimen before, by up to r_e - START_GAP Rmax)
+    KIND_VERSION = 2
     packing: PackingSpec = PackingSpec(width_m=2 * MM, height_m=1 * MM)
     bond: BondSpec = BondSpec()
     tool: ToolSpec = ToolSpec()
@@ -105,8 +111,15 @@ class CutScene:
                                            frictionAngle=math.atan(spec.tool.friction)))
         assert tmat == TOOL_MAT
         L, H = xmax - xmin, ymax - ymin
-        self.tip = (xmax + START_GAP * rmax, ymax - spec.feed_m)
         rake_len = max(3.0 * spec.feed_m, 0.3 * H)
+        # a rounded edge reaches ahead (-x) of its lowest point: the gap is kept
+        # from the tool's leading point, so the tool never starts inside the specimen
+        lead = min(0.0, min(x for x, _ in profile(spec.tool, rake_len, 0.3 * L)))
+        self.tip = (xmax + START_GAP * rmax - lead, ymax - spec.feed_m)
+        travel = spec.speed_m_s * spec.duration_s
+        if travel <= START_GAP * rmax + MIN_ENGAGED_TRAVEL_RMAX * rmax:
+            raise SpecError(f"duration_s: the tool travels {travel * 1e6:.1f} um in {spec.duration_s:g} s and does "
+                            f"not engage the specimen (gap {START_GAP * rmax * 1e6:.1f} um): cut longer or faster")
         self.tool_ids, self.tool_pts = build(O, spec.tool, self.tip, rake_len, 0.3 * L, tmat,
                                              (-spec.speed_m_s, 0, 0))
         self.x0_tool = O.bodies[self.tool_ids[0]].state.pos[0]

@@ -51,6 +51,9 @@ class Spec:
     #: fields added after runs of this kind already existed: left out of the
     #: identity while at their default, so those runs keep their hash (and cache)
     LATER_FIELDS: typing.ClassVar[tuple] = ()
+    #: bumped when a code fix changes the results of existing specs of this kind
+    #: (their cached runs must not be reused); part of the identity when > 1
+    KIND_VERSION: typing.ClassVar[int] = 1
 
     # ------------------------------------------------------------ building
     @classmethod
@@ -110,7 +113,10 @@ class Spec:
         return out
 
     def canonical(self) -> str:
-        return canonical_json({"kind": self.KIND, "schema": SCHEMA_VERSION, "spec": self.identity_dict()})
+        ident = {"kind": self.KIND, "schema": SCHEMA_VERSION, "spec": self.identity_dict()}
+        if self.KIND_VERSION > 1:
+            ident["kind_version"] = self.KIND_VERSION
+        return canonical_json(ident)
 
     @property
     def hash(self) -> str:

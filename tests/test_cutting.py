@@ -91,3 +91,11 @@ def test_campaign_validation(tmp_path):
         load_campaign(p)
     rows = load_campaign(REPO / "cutting" / "campaigns" / "reference.csv")
     assert [r["feed_mm"] for r in rows] == [0.05, 0.10, 0.15, 0.20]
+
+
+def test_rounded_tool_starts_outside_the_specimen():
+    """The first recorded force of a cut is zero whatever the edge radius (the tool starts
+    START_GAP x Rmax from the specimen, measured from its leading point)."""
+    s, d = cut(feed_mm=0.025, seed=1, edge_radius_um=40.0, duration_ms=0.03)
+    hist = pd.read_csv(d / "history.csv")
+    assert (hist.Fc_N_per_mm.iloc[:2].abs() < 1e-9).all() and (hist.Ft_N_per_mm.iloc[:2].abs() < 1e-9).all()
