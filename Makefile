@@ -7,7 +7,7 @@ PRESET  ?= quick
 OUT     ?= out
 TABLE   ?= sweeps/tension_sigma.table
 
-.PHONY: setup test test-fast demo pack calibration-tests signature ratecheck cut bench sweep calibrate clean
+.PHONY: setup test test-fast demo example-campaign loop-check pack calibration-tests signature ratecheck cut bench sweep calibrate clean
 
 setup: $(STAMP)
 $(STAMP):
@@ -25,6 +25,16 @@ test-fast: setup
 
 demo: setup
 	$(PY) -m slipcast.demo --out $(OUT)/demo
+
+# the shipped synthetic example campaign (hidden: a 30 um edge radius; truth in the answer file)
+SYNTH_CUT := --preset tiny --duration-ms 0.1 --timestep-safety 1.0
+example-campaign: setup
+	$(PY) -m cutting synth --campaign cutting/campaigns/synthetic_tiny.csv $(SYNTH_CUT) \
+	  --hidden edge_radius=30 --answer examples/synthetic_tiny.answer.json --out examples/synthetic_tiny
+
+# the loop on generated campaigns with and without a hidden effect (DEM, ~1 h here)
+loop-check: setup
+	$(PY) -m cutting.loopcheck $(SYNTH_CUT) --out $(OUT)/loop-check
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)

@@ -116,6 +116,8 @@ def fit_strength(tests, measured, simulate, effects, s0=1.0, betas0=None):
     e2 = misfit(sim2)
     beta = (e1 - e2) / math.log(s2 / s1) if abs(math.log(s2 / s1)) > 1e-9 else 1.0
     beta = beta if beta > MIN_BETA else 1.0
+    if abs(e2) < STRENGTH_TOL:                   # the first guess is already fitted
+        return s2, sim2, {t["test_id"]: beta for t in tests}
     s3 = s2 * math.exp(e2 / beta)
     sim3 = simulate(tests, effects, s3)
     # per-test exponents for leave-one-out predictions
@@ -180,7 +182,8 @@ def fit_effect_parameter(cand, tests, measured, simulate, effects, s):
 REFINE_PASSES = 3
 
 
-def run_loop(tests, measured, simulate, train_ids=None, log=print):
+def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=MAX_EFFECTS,
+             refine_passes=REFINE_PASSES):
     train = [t for t in tests if (train_ids is None or t["test_id"] in train_ids)]
     effects, found = {}, []
     s, sim_train, betas = fit_strength(train, measured, simulate, effects)
@@ -189,7 +192,7 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print):
     base_loo_rows, base_loo = loo_errors(tests, measured, sim, s, betas)
     log(f"[loop] updated strength scale {s:.3f}: Fc MAPE {base_mape['Fc_mape']:.1f} %, Ft MAPE {base_mape['Ft_mape']:.1f} %")
     unrepresentable = []
-    for _ in range(MAX_EFFECTS):
+    for _ in range(max_effects):
         ranking, chi2 = rank(tests, measured, sim)
         ranking = [r for r in ranking if r["name"] not in effects and r["name"] not in unrepresentable]
         best = next((r for r in ranking if r["evidence"] > EVIDENCE_MIN), None)
@@ -201,7 +204,7 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print):
             log(f"[loop] {best['name']} has evidence {best['evidence']:.1f} but the model does not respond to it")
             continue
         evidence = best["evidence"]
-        for _p in range(REFINE_PASSES):
+        for _p in range(refine_passes):
             effects[best["name"]] = res[0]
             s, _, betas = fit_strength(train, measured, simulate, effects, s, betas)
             sim = simulate(tests, effects, s)

@@ -1,65 +1,135 @@
-"""The demo: packing -> bonded specimen tests -> a cut, with a Markdown report.
+"""The demo: the whole pipeline on the shipped synthetic example campaign, one Markdown report.
 
-    python3 -m slipcast.demo --out DIR [--preset tiny]
+    python3 -m slipcast.demo --out DIR [--preset tiny] [--campaign examples/synthetic_tiny]
+
+1. packings (compression and cutting specimens);
+2. parameters: the fitted set when ``calibration/params/fitted.json`` exists,
+   the shipped flat-joint-like set otherwise; the four laboratory tests give
+   their macro-properties beside the SCFS card;
+3. reference cuts of the campaign's declared conditions;
+4. the measured campaign (synthetic: made by ``python3 -m cutting synth``
+   from this project's DEM cuts with an effect it does not declare; the
+   answer file beside it is NOT read here) compared with the reference cuts;
+5. model updating and the residual loop (``cutting.loop``);
+6. ``report.md`` with every figure copied next to it.
 
 Every number in the report comes from the YADE runs it launches (cached by
-spec hash, so a second run is instant).
+spec hash, so a second run is instant).  The demo runs at tiny scale: at
+quick scale one cut takes ~20 min on this 2-core machine.
 """
 import argparse
 import json
+import shutil
 import time
 from pathlib import Path
 
 from slipcast.cli_util import main_guard
 from slipcast.io import atomic_write_text
 
+REPO = Path(__file__).resolve().parent.parent
+EXAMPLE = REPO / "examples" / "synthetic_tiny"
+#: the example campaign's cut settings (its answer file records the same ones)
+EXAMPLE_CUT = {"duration_ms": 0.1, "timestep_safety": 1.0}
+#: the demo's loop budget: one effect, one refinement pass (the full loop allows more)
+DEMO_LOOP = {"max_effects": 1, "refine_passes": 1}
+
+
+def _fig(src, figs, name):
+    """Copy a figure next to the report; return its relative path."""
+    figs.mkdir(parents=True, exist_ok=True)
+    dst = figs / name
+    shutil.copyfile(src, dst)
+    return f"{figs.name}/{name}"
+
 
 def _main(argv=None):
     ap = argparse.ArgumentParser(prog="slipcast.demo")
     ap.add_argument("--out", required=True)
     ap.add_argument("--preset", default="tiny", choices=["tiny", "quick"])
+    ap.add_argument("--campaign", default=str(EXAMPLE))
     args = ap.parse_args(argv)
     from calibration import suite
-    from cutting.spec_build import cut_spec
+    from cutting import loop, measured
+    from cutting.spec_build import default_params
     from slipcast import launcher, packing
     from slipcast.bond import load_params
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    figs = out / "figures"
     t0 = time.time()
-    print(f"[demo] 1/3 packing ({args.preset})", flush=True)
+
+    def say(msg):
+        print(f"[demo {time.time() - t0:6.0f} s] {msg}", flush=True)
+
+    camp = measured.load(args.campaign)              # validated before any run
+    means = measured.measured_means(camp)
+    out.mkdir(parents=True, exist_ok=True)
+    say(f"1/6 packings ({args.preset})")
     pk_dir = launcher.run(packing.preset(args.preset, "compression"))
+    launcher.run(packing.preset(args.preset, "cutting"))
     pk = json.loads((pk_dir / packing.PACKING_JSON).read_text())
-    print("[demo] 2/3 calibration tests (biaxial, UCS, tension, bending)", flush=True)
-    bond = load_params(suite.DEFAULT_PARAMS)
+    params = default_params()
+    say(f"2/6 laboratory tests with {params.relative_to(REPO)} (two at a time)")
+    bond = load_params(params)
     macro, dirs = suite.run_suite(args.preset, bond, quiet=False)
     rows = suite.macro_table(macro, suite.load_card(suite.DEFAULT_CARD))
-    print("[demo] 3/3 orthogonal cut", flush=True)
-    # 120 m/min: at much higher speeds the impact stress rho c v alone breaks bonds
-    cut_dir = launcher.run(cut_spec(args.preset, feed_mm=0.025 if args.preset == "tiny" else 0.05,
-                                    speed_m_min=120.0, duration_ms=0.1 if args.preset == "tiny" else None),
-                           quiet=False)
-    cut = json.loads((cut_dir / "summary.json").read_text())
+    say("3/6 reference cuts of the campaign's declared conditions")
+    sim = loop.dem_simulator(args.preset, params=params, log=say, **EXAMPLE_CUT)
+    ref = sim(camp["tests"], {}, 1.0)
+    say("4/6 measured vs reference cuts (before updating)")
+    cmp_rows, cmp_metrics = measured.compare(means, ref)
+    say("5/6 model updating and the residual loop")
+    rep = loop.run_loop(camp["tests"], means, sim, log=say, **DEMO_LOOP)
+    rep["history_checks"] = loop.history_checks(camp["histories"]) if camp["histories"] else {}
+    rep["dem_cuts"] = sim.count["runs"]
+    loop.write_report(rep, out / "loop", camp["tests"], means)
+    say("6/6 report")
     lines = ["# slipcast demo report", "",
-             f"Preset `{args.preset}`; wall time {time.time() - t0:.0f} s (cached runs are reused).", "",
+             f"Preset `{args.preset}`; wall time {time.time() - t0:.0f} s (cached runs are reused); "
+             f"{sim.count['runs']} new DEM cuts.", "",
              "## Packing", "",
              f"{pk['n_particles']} particles, porosity {pk['porosity']:.4f}, mean coordination "
              f"{pk['mean_coordination']:.2f}; locked-in contact stress before bonding "
              f"{pk['residual_contact_stress_Pa'] / 1e6:.0f} MPa ({pk['residual_stress_over_strength']:.1f} x the "
              "SCFS tensile strength; removed from the contact geometry at bonding).", "",
-             "## Macro-properties (shipped flat-joint-like parameters) vs the SCFS card", "",
+             f"## Macro-properties ({params.name}) vs the SCFS card", "",
              "| property | achieved | target | error |", "|---|---|---|---|"]
     for r in rows:
         err = "" if r["relative_error"] is None else f"{100 * r['relative_error']:+.0f} %"
         lines.append(f"| {r['property']} | {r['achieved']:.4g} | {'' if r['target'] is None else r['target']} | {err} |")
     lines += [""]
     for name, d in dirs.items():
-        lines += [f"### {name}", "", f"![{name} curve]({d / 'curve.png'})", f"![{name} specimen]({d / 'specimen.png'})", ""]
-    lines += ["## Cut", "", f"h = {cut['feed_mm']} mm at {cut['speed_m_s']} m/s: Fc = {cut['Fc_mean_N_per_mm']:.2f} N/mm, "
-              f"Ft = {cut['Ft_mean_N_per_mm']:.2f} N/mm, tensile cracks {100 * cut['tensile_fraction']:.0f} %, "
-              f"{cut['n_chips']} chips, damage depth {cut['subsurface_damage_um']:.0f} um.", "",
-              f"![forces]({cut_dir / 'forces.png'})", f"![snapshot]({cut_dir / 'snapshot_100.png'})", ""]
+        lines += [f"### {name}", "", f"![{name} curve]({_fig(d / 'curve.png', figs, f'{name}_curve.png')})",
+                  f"![{name} specimen]({_fig(d / 'specimen.png', figs, f'{name}_specimen.png')})", ""]
+    lines += ["## Measured campaign", "",
+              f"`{args.campaign}` — {camp['meta'].get('notes', '')}", "",
+              "Before updating (reference cuts, shipped/fitted parameters):", "",
+              "| test | h mm | Fc meas N | Fc sim N | Fc err % | Ft meas N | Ft sim N | Ft err % |",
+              "|---|---|---|---|---|---|---|---|"]
+    feeds = {t["test_id"]: t["feed_mm"] for t in camp["tests"]}
+    for r in cmp_rows:
+        lines.append(f"| {r['test_id']} | {feeds[r['test_id']]} | {r['Fc_N_measured']:.2f} | {r['Fc_N_simulated']:.2f} | "
+                     f"{r['Fc_N_error_pct']:+.0f} | {r['Ft_N_measured']:.2f} | {r['Ft_N_simulated']:.2f} | "
+                     f"{r['Ft_N_error_pct']:+.0f} |")
+    lines += ["", f"Fc MAPE {cmp_metrics['Fc_mape']:.1f} % (max {cmp_metrics['Fc_max_pct']:.0f} %), "
+              f"Ft MAPE {cmp_metrics['Ft_mape']:.1f} % (max {cmp_metrics['Ft_max_pct']:.0f} %).", ""]
+    first = camp["tests"][0]["test_id"]
+    lines += [f"![forces of {first}]({_fig(Path(ref[first]['run_dir']) / 'forces.png', figs, 'reference_cut_forces.png')})",
+              f"![snapshot]({_fig(Path(ref[first]['run_dir']) / 'snapshot_100.png', figs, 'reference_cut_snapshot.png')})",
+              "", "## Updating and the loop", "", f"**Verdict:** {rep['verdict']}", "",
+              f"Strength scale after updating: {rep['strength_scale']:.3f} (sigma_c and c x s).", "",
+              "| | Fc MAPE % | Ft MAPE % | Fc held-out % | Ft held-out % |", "|---|---|---|---|---|",
+              f"| after updating only | {rep['baseline']['Fc_mape']:.1f} | {rep['baseline']['Ft_mape']:.1f} | "
+              f"{rep['baseline']['held_out']['Fc_mape']:.1f} | {rep['baseline']['held_out']['Ft_mape']:.1f} |",
+              f"| after the loop | {rep['after']['Fc_mape']:.1f} | {rep['after']['Ft_mape']:.1f} | "
+              f"{rep['after']['held_out']['Fc_mape']:.1f} | {rep['after']['held_out']['Ft_mape']:.1f} |", ""]
+    for e in rep["effects_found"]:
+        lines.append(f"- effect found: {e['name']}, {e['parameter']} = {e['value']:.4g} {e['unit']} "
+                     f"(95 % CI {e['ci_low']:.4g} to {e['ci_high']:.4g}), evidence dAIC {e['evidence']:.1f}")
+    lines += ["", f"![residuals]({_fig(out / 'loop' / 'residual_vs_feed.png', figs, 'residual_vs_feed.png')})", "",
+              "The campaign is synthetic; what was hidden in it is written in the answer file beside it "
+              "(`examples/synthetic_tiny.answer.json`), which neither the loop nor this demo reads.", ""]
     atomic_write_text(out / "report.md", "\n".join(lines) + "\n")
-    print(f"[demo] report: {out / 'report.md'}")
+    say(f"report: {out / 'report.md'}")
 
 
 main = main_guard(_main, "slipcast.demo")

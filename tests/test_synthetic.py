@@ -62,3 +62,15 @@ def test_answer_file_must_be_outside_the_campaign(tmp_path):
     with pytest.raises(SpecError, match="outside the campaign folder"):
         synthetic.generate(rows, "tiny", {}, tmp_path / "c", tmp_path / "c" / "answer.json")
     assert not (tmp_path / "c").exists()
+
+
+def test_loopcheck_scoring():
+    from cutting.loopcheck import score
+    found = lambda name, v: {"effects_found": [{"name": name, "value": v}]}
+    none = {"effects_found": []}
+    assert score({"edge_radius": 30.0}, found("edge_radius", 27.0))["outcome"] == "correct"
+    assert score({"edge_radius": 30.0}, found("edge_radius", 40.0))["outcome"] == "wrong"     # 33 % off
+    assert score({"edge_radius": 30.0}, found("wear_land", 3.0))["outcome"] == "wrong"
+    assert score({"edge_radius": 30.0}, none)["outcome"] == "missed"
+    assert score({}, none)["outcome"] == "correct"
+    assert score({}, found("friction", 0.3))["outcome"] == "false alarm"

@@ -1,0 +1,101 @@
+"""Detection check of the loop on generated campaigns: correct, wrong, missed, false alarm.
+
+    python3 -m cutting.loopcheck --preset tiny --duration-ms 0.1 --timestep-safety 1.0 --out DIR
+        [--cases edge_radius=30 wear_land=10 clean]
+
+For every case a synthetic campaign is generated from DEM cuts
+(:mod:`cutting.synthetic`, hidden effect as given, the true strength
+``CASE_STRENGTH`` x nominal so that updating has work to do), the loop is run
+on it without the answer, and the verdict is scored against the answer:
+
+* correct: the hidden effect is the first one named and its parameter is
+  within ``PARAM_TOL`` of the truth;
+* wrong: another effect is named first, or the right one with a parameter
+  outside the tolerance;
+* missed: an effect was hidden and none is named;
+* false alarm: nothing was hidden and an effect is named.
+
+Writes ``loopcheck.json`` and ``loopcheck.md`` (one row per case, with the
+errors before and after).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from slipcast.cli_util import main_guard
+
+#: relative tolerance on a recovered parameter (the issue's 25 %)
+PARAM_TOL = 0.25
+#: the generated material is this much stronger than the nominal one
+CASE_STRENGTH = 1.2
+DEFAULT_CASES = ["edge_radius=30", "wear_land=10", "clean"]
+CAMPAIGN = Path(__file__).resolve().parent / "campaigns" / "synthetic_tiny.csv"
+
+
+def score(hidden: dict, rep: dict) -> dict:
+    found = rep["effects_found"]
+    if not hidden:
+        return {"outcome": "false alarm" if found else "correct", "named": [f["name"] for f in found]}
+    (name, truth), = hidden.items()
+    if not found:
+        return {"outcome": "missed", "named": []}
+    first = found[0]
+    err = abs(first["value"] - truth) / truth if first["name"] == name and truth else None
+    ok = first["name"] == name and err is not None and err <= PARAM_TOL
+    return {"outcome": "correct" if ok else "wrong", "named": [f["name"] for f in found],
+            "value": first["value"], "truth": truth, "relative_error": err}
+
+
+def _main(argv=None):
+    from slipcast.io import atomic_write_json, atomic_write_text
+    from . import loop, measured, synthetic
+    from .campaign import load_campaign
+    ap = argparse.ArgumentParser(prog="cutting.loopcheck")
+    ap.add_argument("--preset", default="tiny", choices=["tiny", "quick", "paper"])
+    ap.add_argument("--duration-ms", type=float, default=None)
+    ap.add_argument("--timestep-safety", type=float, default=None)
+    ap.add_argument("--cases", nargs="*", default=DEFAULT_CASES)
+    ap.add_argument("--campaign", default=str(CAMPAIGN))
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    rows = load_campaign(args.campaign)
+    cases = [(c, {} if c == "clean" else synthetic.parse_hidden([c])) for c in args.cases]   # all checked first
+    results = []
+    for label, hidden in cases:
+        t0 = time.time()
+        tag = label.replace("=", "_")
+        camp_dir, answer = out / "campaigns" / tag, out / "answers" / f"{tag}.json"
+        synthetic.generate(rows, args.preset, hidden, camp_dir, answer, strength_scale=CASE_STRENGTH,
+                           duration_ms=args.duration_ms, timestep_safety=args.timestep_safety)
+        camp = measured.load(camp_dir)
+        means = measured.measured_means(camp)
+        sim = loop.dem_simulator(args.preset, duration_ms=args.duration_ms, timestep_safety=args.timestep_safety,
+                                 log=print)
+        rep = loop.run_loop(camp["tests"], means, sim)
+        loop.write_report(rep, out / "loops" / tag, camp["tests"], means)
+        res = {"case": label, "hidden": hidden, **score(hidden, rep), "verdict": rep["verdict"],
+               "before": {k: rep["baseline"][k] for k in ("Fc_mape", "Ft_mape")},
+               "after": {k: rep["after"][k] for k in ("Fc_mape", "Ft_mape")},
+               "dem_cuts": sim.count["runs"], "wall_s": time.time() - t0}
+        results.append(res)
+        print(f"[loopcheck] {label}: {res['outcome']} ({rep['verdict']})", flush=True)
+        atomic_write_json(out / "loopcheck.json", results)
+    lines = ["# Loop detection check", "", "| case | outcome | named | value / truth | Fc MAPE before -> after | "
+             "Ft MAPE before -> after | DEM cuts | wall s |", "|---|---|---|---|---|---|---|---|"]
+    for r in results:
+        vt = f"{r['value']:.3g} / {r['truth']:.3g}" if r.get("value") is not None else ""
+        lines.append(f"| {r['case']} | {r['outcome']} | {', '.join(r['named']) or '-'} | {vt} | "
+                     f"{r['before']['Fc_mape']:.1f} -> {r['after']['Fc_mape']:.1f} | "
+                     f"{r['before']['Ft_mape']:.1f} -> {r['after']['Ft_mape']:.1f} | {r['dem_cuts']} | {r['wall_s']:.0f} |")
+    atomic_write_text(out / "loopcheck.md", "\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+main = main_guard(_main, "cutting.loopcheck")
+
+if __name__ == "__main__":
+    raise SystemExit(main())
