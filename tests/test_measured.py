@@ -66,3 +66,14 @@ def test_validation_errors(tmp_path, mutate, needle):
     with pytest.raises(SpecError) as e:
         measured.load(write(tmp_path, **mutate))
     assert needle in str(e.value) and "\n" not in str(e.value)
+
+
+def test_demo_refuses_a_bad_campaign_before_running_anything(tmp_path):
+    import subprocess
+    import sys
+    from tests.conftest import REPO
+    out = tmp_path / "demo"
+    r = subprocess.run([sys.executable, "-m", "slipcast.demo", "--campaign", str(tmp_path / "missing"), "--out", str(out)],
+                       cwd=REPO, capture_output=True, text=True)
+    assert r.returncode != 0 and "campaign.json" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not out.exists()
