@@ -41,6 +41,8 @@ from slipcast.errors import SpecError
 DEFAULT_SAMPLE_RATE_HZ = 2.0e6
 #: default relative noise (dynamometer + amplifier), as a fraction of the mean force
 DEFAULT_NOISE = 0.02
+ANSWER_COMMENT = ("What cutting.synthetic hid in the campaign (run_dirs: the cut spec hashes). "
+                  "The loop and the demo never read this file.")
 DECLARED_COLUMNS = ["test_id", "feed_mm", "speed_m_min", "width_mm", "rake_deg", "clearance_deg", "cut_order"]
 
 
@@ -146,10 +148,11 @@ def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, dura
     for tid, (t, fc, ft) in histories.items():
         atomic_write_text(out / "forces" / f"{tid}.csv", "time_s,Fc_N,Ft_N\n" + "".join(
             f"{a:.9e},{c:.6e},{e:.6e}\n" for a, c, e in zip(t, fc, ft)))
-    atomic_write_json(answer, {"campaign": str(out), "hidden_effects": hidden, "strength_scale": strength_scale,
+    atomic_write_json(answer, {"_comment": ANSWER_COMMENT, "campaign": str(out), "hidden_effects": hidden,
+                               "strength_scale": strength_scale,
                                "packing_seed": seed, "preset": preset, "noise": noise, "rng_seed": rng_seed,
                                "ringing_Hz": ringing_hz, "ringing_damping": ringing_damping,
                                "drift_fraction": drift_fraction, "sample_rate_Hz": sample_rate_hz,
                                "timestep_safety": timestep_safety, "duration_ms": duration_ms,
-                               "run_dirs": run_dirs})
+                               "run_dirs": {k: Path(v).name for k, v in run_dirs.items()}})
     return out
