@@ -96,30 +96,42 @@ def rank(tests, measured, sim, ctx=None):
 def fit_strength(tests, measured, simulate, effects, s0=1.0, betas0=None):
     """Strength scale s on *tests*: log-space secant on mean log(Fc_meas/Fc_sim).
 
-    Without *betas0*: three simulations (s0, a first guess F ~ s, the secant
-    step), and the per-test exponents beta of F ~ s^beta are measured from the
-    last two.  With *betas0* (exponents from an earlier fit): two simulations,
-    s0 and one Newton step with the known mean exponent; the exponents are kept.
+    Without *betas0*: up to three simulations (s0, a first guess F ~ s, the
+    secant step), and the per-test exponents beta of F ~ s^beta are measured
+    from the last two.  With *betas0* (exponents from an earlier fit): s0 and
+    one Newton step with the known mean exponent; the exponents are kept.
+    Of the scales simulated, the one with the smallest misfit is returned (a
+    noisy model can make a secant step worse than where it started).
     """
     def misfit(sim):
         return float(np.mean([math.log(measured[t["test_id"]]["Fc_N"] / sim[t["test_id"]]["Fc_N"]) for t in tests]))
-    s1, sim1 = s0, simulate(tests, effects, s0)
-    e1 = misfit(sim1)
+    tried = []
+
+    def trial(sc):
+        sim = simulate(tests, effects, sc)
+        tried.append((abs(misfit(sim)), sc, sim))
+        return sim
+
+    def best(betas):
+        _, sc, sim = min(tried, key=lambda x: x[0])
+        return sc, sim, betas
+    s1 = s0
+    e1 = misfit(trial(s1))
     if abs(e1) < STRENGTH_TOL:                   # already fitted: no run needed
-        return s1, sim1, dict(betas0) if betas0 else {t["test_id"]: 1.0 for t in tests}
+        return best(dict(betas0) if betas0 else {t["test_id"]: 1.0 for t in tests})
     if betas0:
         beta = float(np.mean([betas0[t["test_id"]] for t in tests if t["test_id"] in betas0]))
-        s2 = s1 * math.exp(e1 / beta)
-        return s2, simulate(tests, effects, s2), dict(betas0)
+        trial(s1 * math.exp(e1 / beta))
+        return best(dict(betas0))
     s2 = s1 * math.exp(e1)                       # first guess: F proportional to s
-    sim2 = simulate(tests, effects, s2)
+    sim2 = trial(s2)
     e2 = misfit(sim2)
     beta = (e1 - e2) / math.log(s2 / s1) if abs(math.log(s2 / s1)) > 1e-9 else 1.0
     beta = beta if beta > MIN_BETA else 1.0
     if abs(e2) < STRENGTH_TOL:                   # the first guess is already fitted
-        return s2, sim2, {t["test_id"]: beta for t in tests}
+        return best({t["test_id"]: beta for t in tests})
     s3 = s2 * math.exp(e2 / beta)
-    sim3 = simulate(tests, effects, s3)
+    sim3 = trial(s3)
     # per-test exponents for leave-one-out predictions
     betas = {}
     for t in tests:
@@ -127,7 +139,7 @@ def fit_strength(tests, measured, simulate, effects, s0=1.0, betas0=None):
         ok = abs(math.log(s3 / s2)) > 1e-9 and a > 0 and b > 0
         bt = math.log(b / a) / math.log(s3 / s2) if ok else beta
         betas[t["test_id"]] = bt if bt > MIN_BETA else beta
-    return s3, sim3, betas
+    return best(betas)
 
 
 def loo_errors(tests, measured, sim, s, betas):
@@ -182,8 +194,17 @@ def fit_effect_parameter(cand, tests, measured, simulate, effects, s):
 REFINE_PASSES = 3
 
 
+def with_context(tests, measured):
+    """Tests annotated with what the effects' re-simulation needs from the campaign:
+    ``_Ft_N`` the measured thrust (compliance: the tool deflects under the real
+    force) and ``_v_ref`` the campaign's median speed (rate dependence)."""
+    v_ref = float(np.median([t["speed_m_min"] for t in tests]))
+    return [dict(t, _Ft_N=measured[t["test_id"]]["Ft_N"], _v_ref=v_ref) for t in tests]
+
+
 def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=MAX_EFFECTS,
              refine_passes=REFINE_PASSES):
+    tests = with_context(tests, measured)
     train = [t for t in tests if (train_ids is None or t["test_id"] in train_ids)]
     effects, found = {}, []
     s, sim_train, betas = fit_strength(train, measured, simulate, effects)
