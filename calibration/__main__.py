@@ -2,7 +2,7 @@
 
     python3 -m calibration run --preset {tiny,quick,paper} [--params FILE] [--card FILE] [--seed N] --out DIR
     python3 -m calibration ratecheck --preset P [--params FILE] --out DIR
-    python3 -m calibration signature --preset P [--params FILE] --out DIR
+    python3 -m calibration signature --preset P [--params FILE] [--variants shipped,parallel_bond,...] --out DIR
     python3 -m calibration fit --card FILE --preset P [--params START] [--tol 0.03] [--max-evals 20] --out DIR
 
 ``--seeds N`` (run, fit) repeats over packing seeds 1..N: mean +- std of every
@@ -40,6 +40,7 @@ def _main(argv=None):
         p.add_argument("--tol", type=float, default=0.03)
         p.add_argument("--max-evals", type=int, default=20)
         p.add_argument("--save-params", default=None, help="fit: where to save the fitted parameter file")
+        p.add_argument("--variants", default=None, help="signature: comma-separated variant keys (default all)")
         p.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     bond = load_params(args.params)          # validated before anything runs
@@ -104,8 +105,10 @@ def _main(argv=None):
         for k, v in res.items():
             print(f"{k:<10} peak {v['peak_v']:.4g} -> {v['peak_half_v']:.4g} at v/2: {100 * v['relative_change']:+.2f}%")
     elif args.cmd == "signature":
-        from .signature import signature_table
-        rows = signature_table(args.preset, bond, args.seed)
+        from .signature import signature_table, variants
+        keys = [k.strip() for k in args.variants.split(",")] if args.variants else None
+        variants(bond, keys)                  # unknown keys refused before anything runs
+        rows = signature_table(args.preset, bond, args.seed, keys)
         out.mkdir(parents=True, exist_ok=True)
         atomic_write_json(out / "signature.json", rows)
         print(f"{'variant':<44}{'UCS_MPa':>10}{'T_MPa':>9}{'UCS/T':>8}")

@@ -47,18 +47,28 @@ SUITE_WORKERS = 2
 RUN_ORDER = ["ucs", "biaxial", "bending", "tension"]
 
 
+def run_specs(specs, quiet=True, force=False, workers=SUITE_WORKERS):
+    """Run test *specs* (a list, longest first) *workers* at a time, cached by spec hash; return their run dirs.
+
+    Their packings are made first, so that the test processes never race for one."""
+    from concurrent.futures import ThreadPoolExecutor
+    for pk in {s.packing.hash: s.packing for s in specs}.values():
+        launcher.run(pk, quiet=True)
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        return list(pool.map(lambda s: launcher.run(s, quiet=quiet, force=force), specs))
+
+
+def load_macro(dirs):
+    """Macro-properties from {test name: run dir}."""
+    return macro_from({n: json.loads((d / "summary.json").read_text()) for n, d in dirs.items()})
+
+
 def run_suite(preset, bond, seed=1, loading=None, quiet=True, force=False, only=None, workers=SUITE_WORKERS):
     """Run the tests (cached by spec hash, *workers* at a time); return (macro dict, {test: run dir})."""
-    from concurrent.futures import ThreadPoolExecutor
     specs = suite_specs(preset, bond, seed, loading)
     names = [n for n in RUN_ORDER if n in specs and (not only or n in only)]
-    for pk in {specs[n].packing.hash: specs[n].packing for n in names}.values():
-        launcher.run(pk, quiet=True)          # packings first: the test processes never race for one
-    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        runs = list(pool.map(lambda n: launcher.run(specs[n], quiet=quiet, force=force), names))
-    dirs = {n: d for n, d in zip(names, runs)}
-    res = {n: json.loads((d / "summary.json").read_text()) for n, d in dirs.items()}
-    return macro_from(res), dirs
+    dirs = dict(zip(names, run_specs([specs[n] for n in names], quiet, force, workers)))
+    return load_macro(dirs), dirs
 
 
 def macro_from(res):

@@ -72,6 +72,26 @@ def test_monitor_period_does_not_change_the_crack_types():
     assert a["T_MPa"] == pytest.approx(b["T_MPa"], rel=0.05)
 
 
+def test_flat_joint_signature_against_the_parallel_bond_like_law(results):
+    """The shipped set reaches UCS/T >= 10; the parallel-bond-like law on the same
+    packing (bending breaks bonds, nothing resists rotation once broken) falls to
+    at most half of it."""
+    from calibration.signature import signature_table
+    rows = {r["key"]: r for r in signature_table("tiny", load_params(suite.DEFAULT_PARAMS),
+                                                 keys=["shipped", "parallel_bond"])}
+    assert rows["shipped"]["UCS_MPa"] == pytest.approx(results["ucs"]["UCS_MPa"])   # the same cached run
+    assert rows["shipped"]["UCS_over_T"] >= 10
+    assert rows["parallel_bond"]["UCS_over_T"] <= 0.5 * rows["shipped"]["UCS_over_T"]
+
+
+def test_signature_refuses_an_unknown_variant(tmp_path):
+    out = tmp_path / "o"
+    r = subprocess.run([sys.executable, "-m", "calibration", "signature", "--variants", "shipped,plain",
+                        "--out", str(out)], cwd=REPO, capture_output=True, text=True)
+    assert r.returncode != 0 and "'plain'" in r.stderr and "--variants" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not out.exists()
+
+
 @pytest.mark.parametrize("args,needle", [
     (["--velocity-m-s", "-1"], "velocity"),
     (["--params", "/nonexistent/p.json"], "not found"),
