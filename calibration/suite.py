@@ -120,13 +120,11 @@ def macro_table(macro, targets):
 
 def run_ensemble(preset, bond, n_seeds, loading=None, only=None):
     """Mean and standard deviation of the macro-properties over packing seeds 1..n."""
-    import numpy as np
+    from slipcast.ensemble import mean_std, seeds
     per_seed, dirs = [], {}
-    for seed in range(1, n_seeds + 1):
+    for seed in seeds(n_seeds):
         m, d = run_suite(preset, bond, seed, loading, only=only)
         per_seed.append(m)
         dirs[seed] = {k: str(v) for k, v in d.items()}
-    keys = per_seed[0].keys()
-    mean = {k: float(np.mean([m[k] for m in per_seed])) for k in keys}
-    std = {k: float(np.std([m[k] for m in per_seed], ddof=1)) if n_seeds > 1 else 0.0 for k in keys}
+    mean, std = mean_std(per_seed)
     return mean, std, dirs

@@ -2,7 +2,7 @@
 
     python3 -m cutting run --preset {tiny,quick,paper} --feed-mm H --speed-m-min V
         [--rake-deg A --clearance-deg G --edge-radius-um R --wear-land-um VB --friction MU
-         --width-mm B --params FILE --seed N --duration-ms T --mass-scaling F --vtk --force] --out DIR
+         --width-mm B --params FILE --seed N --seeds N --duration-ms T --mass-scaling F --vtk --force] --out DIR
     python3 -m cutting campaign --campaign FILE.csv --preset P [--params FILE --seed N] --out DIR
     python3 -m cutting loop --experiments DIR --preset P [--train T1,T2 --timestep-safety S] --out DIR
     python3 -m cutting synth --campaign FILE.csv --preset P --hidden NAME=VALUE [...] --answer FILE
@@ -42,6 +42,8 @@ def _main(argv=None):
     r.add_argument("--friction", type=float, default=0.2)
     r.add_argument("--width-mm", type=float, default=2.5)
     r.add_argument("--vtk", action="store_true")
+    r.add_argument("--seeds", type=int, default=1,
+                   help="run packing seeds 1..N (two at a time): mean +- std of the summary in ensemble.json")
     c = sub.add_parser("campaign", help="a campaign CSV of cuts")
     _add_common(c)
     c.add_argument("--campaign", required=True)
@@ -94,14 +96,20 @@ def _main(argv=None):
               f"Ft MAPE {rep['baseline']['Ft_mape']:.1f} -> {rep['after']['Ft_mape']:.1f} %")
         return 0
     if args.cmd == "run":
-        spec = cut_spec(args.preset, feed_mm=args.feed_mm, speed_m_min=args.speed_m_min, rake_deg=args.rake_deg,
-                        clearance_deg=args.clearance_deg, edge_radius_um=args.edge_radius_um,
-                        wear_land_um=args.wear_land_um, friction=args.friction, width_mm=args.width_mm,
-                        params=args.params, seed=args.seed, duration_ms=args.duration_ms,
-                        mass_scaling=args.mass_scaling, vtk=args.vtk, source="command line",
-                        timestep_safety=args.timestep_safety)
+        def spec_for(seed):
+            return cut_spec(args.preset, feed_mm=args.feed_mm, speed_m_min=args.speed_m_min,
+                            rake_deg=args.rake_deg, clearance_deg=args.clearance_deg,
+                            edge_radius_um=args.edge_radius_um, wear_land_um=args.wear_land_um,
+                            friction=args.friction, width_mm=args.width_mm, params=args.params, seed=seed,
+                            duration_ms=args.duration_ms, mass_scaling=args.mass_scaling, vtk=args.vtk,
+                            source="command line", timestep_safety=args.timestep_safety)
         from slipcast import launcher
-        d = launcher.run(spec, force=args.force)
+        if args.seeds < 1:
+            from slipcast.errors import SpecError
+            raise SpecError(f"--seeds must be >= 1 (got {args.seeds})")
+        if args.seeds > 1:
+            return _run_ensemble(spec_for, args.seeds, out, args.force)
+        d = launcher.run(spec_for(args.seed), force=args.force)
         publish(d, out, RESULT_FILES + [p.name for p in d.glob("*.png")])
         print(json.dumps({k: v for k, v in json.loads((d / "summary.json").read_text()).items()
                           if not isinstance(v, list)}, indent=1))
@@ -111,6 +119,33 @@ def _main(argv=None):
                                   duration_ms=args.duration_ms, mass_scaling=args.mass_scaling, out=out,
                                   timestep_safety=args.timestep_safety)
         print(camp.format_table(table))
+
+
+#: cuts of an ensemble run side by side (2 cores; one thread per YADE process is fastest here)
+ENSEMBLE_WORKERS = 2
+
+
+def _run_ensemble(spec_for, n, out, force):
+    """One cut per packing seed 1..n; ensemble.json / ensemble.csv with mean +- std of every summary number."""
+    from concurrent.futures import ThreadPoolExecutor
+    from slipcast import launcher
+    from slipcast.ensemble import mean_std, seeds
+    from slipcast.io import atomic_write_json, atomic_write_text
+    specs = [spec_for(s) for s in seeds(n)]                # all validated before any run
+    with ThreadPoolExecutor(max_workers=ENSEMBLE_WORKERS) as pool:
+        dirs = list(pool.map(lambda sp: launcher.run(sp, quiet=True, force=force), specs))
+    per_seed = [json.loads((d / "summary.json").read_text()) for d in dirs]
+    mean, std = mean_std(per_seed)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(out / "ensemble.json", {"seeds": seeds(n), "mean": mean, "std": std,
+                                              "runs": {s: str(d) for s, d in zip(seeds(n), dirs)}})
+    atomic_write_text(out / "ensemble.csv", "quantity,mean,std\n" +
+                      "".join(f"{k},{mean[k]!r},{std[k]!r}\n" for k in mean))
+    for k in ("Fc_mean_N_per_mm", "Ft_mean_N_per_mm", "cracks_tensile", "cracks_shear", "n_chips",
+              "subsurface_damage_um", "Ra_um"):
+        if k in mean:
+            print(f"{k:<24} {mean[k]:>10.4g} +- {std[k]:.3g}  (seeds 1..{n})")
+    return 0
 
 
 main = main_guard(_main, "cutting")

@@ -99,3 +99,28 @@ def test_rounded_tool_starts_outside_the_specimen():
     s, d = cut(feed_mm=0.025, seed=1, edge_radius_um=40.0, duration_ms=0.03)
     hist = pd.read_csv(d / "history.csv")
     assert (hist.Fc_N_per_mm.iloc[:2].abs() < 1e-9).all() and (hist.Ft_N_per_mm.iloc[:2].abs() < 1e-9).all()
+
+
+def test_seed_ensemble_of_a_cut(tmp_path):
+    """--seeds 2: one cut per packing seed, ensemble.json with their mean and standard deviation."""
+    out = tmp_path / "ens"
+    r = subprocess.run([sys.executable, "-m", "cutting", "run", "--preset", "tiny", "--feed-mm", "0.025",
+                        "--speed-m-min", str(FAST["speed_m_min"]), "--duration-ms", str(FAST["duration_ms"]),
+                        "--timestep-safety", str(TEST_TIMESTEP_SAFETY), "--seeds", "2", "--out", str(out)],
+                       cwd=REPO, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    ens = json.loads((out / "ensemble.json").read_text())
+    assert ens["seeds"] == [1, 2]
+    fc = [cut(feed_mm=0.025, seed=s)[0]["Fc_mean_N_per_mm"] for s in (1, 2)]   # the same cached runs
+    assert ens["mean"]["Fc_mean_N_per_mm"] == pytest.approx(sum(fc) / 2)
+    assert ens["std"]["Fc_mean_N_per_mm"] == pytest.approx(abs(fc[0] - fc[1]) / 2 ** 0.5)
+    assert ens["std"]["Fc_mean_N_per_mm"] > 0          # two packings, two answers
+
+
+def test_seed_ensemble_refuses_zero_seeds(tmp_path):
+    out = tmp_path / "o"
+    r = subprocess.run([sys.executable, "-m", "cutting", "run", "--preset", "tiny", "--feed-mm", "0.025",
+                        "--speed-m-min", "60", "--seeds", "0", "--out", str(out)],
+                       cwd=REPO, capture_output=True, text=True)
+    assert r.returncode != 0 and "--seeds" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not out.exists()
