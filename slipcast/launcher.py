@@ -110,6 +110,7 @@ def run(spec, out_dir=None, force=False, timeout_s=None, quiet=False, profile=No
     cmd = [profile.python, str(ENTRY), spec.KIND, str(run_dir)]
     start = time.time()
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    commit = git_commit()            # the code the run started with (the checkout may move on while it runs)
     meta, error, last_print = {}, None, 0.0
     timed_out = threading.Event()
     with open(run_dir / "log.txt", "w") as log, \
@@ -156,7 +157,7 @@ def run(spec, out_dir=None, force=False, timeout_s=None, quiet=False, profile=No
     wall = time.time() - start
     prov = {
         "status": "complete", "kind": spec.KIND, "hash": spec.hash,
-        "git_commit": git_commit(), "command": cmd,
+        "git_commit": commit, "command": cmd,
         "started_utc": started,
         "ended_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "wall_s": round(wall, 3), "python": profile.python, "yade_py": profile.pythonpath,
