@@ -4,7 +4,7 @@
         [--rake-deg A --clearance-deg G --edge-radius-um R --wear-land-um VB --friction MU
          --width-mm B --params FILE --seed N --seeds N --duration-ms T --mass-scaling F --vtk --force] --out DIR
     python3 -m cutting campaign --campaign FILE.csv --preset P [--params FILE --seed N] --out DIR
-    python3 -m cutting loop --experiments DIR --preset P [--train T1,T2 --timestep-safety S] --out DIR
+    python3 -m cutting loop --experiments DIR --preset P [--train T1,T2 --scatter-seeds N --timestep-safety S] --out DIR
     python3 -m cutting synth --campaign FILE.csv --preset P --hidden NAME=VALUE [...] --answer FILE
         [--strength-scale S --noise F --sample-rate-hz R --ringing-hz F --drift-fraction D --rng-seed N] --out DIR
 """
@@ -13,6 +13,7 @@ from pathlib import Path
 
 from slipcast.cli_util import OneLineParser, main_guard, publish
 from . import campaign as camp
+from . import loop as loop_defaults
 from .spec_build import cut_spec, RESULT_FILES
 
 
@@ -51,6 +52,8 @@ def _main(argv=None):
     _add_common(lp)
     lp.add_argument("--experiments", required=True, help="measured campaign folder")
     lp.add_argument("--train", default=None, help="comma-separated test ids used for updating (default all)")
+    lp.add_argument("--scatter-seeds", type=int, default=loop_defaults.SCATTER_SEEDS,
+                    help="packing seeds whose reference cuts measure the model's own scatter (< 2: not measured)")
     sy = sub.add_parser("synth", help="a synthetic measured campaign from DEM cuts with a hidden effect")
     _add_common(sy)
     sy.add_argument("--campaign", required=True, help="declared conditions (campaign CSV)")
@@ -85,8 +88,14 @@ def _main(argv=None):
         train = set(args.train.split(",")) if args.train else None
         import time
         t0 = time.time()
-        rep = loop.run_loop(camp_data["tests"], means, sim, train_ids=train)
-        rep["dem_cuts"] = sim.count["runs"]
+        scatter, scatter_cuts = None, 0
+        if args.scatter_seeds >= 2:
+            scatter, scatter_cuts = loop.dem_scatter(camp_data["tests"], args.preset, args.scatter_seeds,
+                                                     seed=args.seed, log=print, params=args.params,
+                                                     duration_ms=args.duration_ms,
+                                                     timestep_safety=args.timestep_safety)
+        rep = loop.run_loop(camp_data["tests"], means, sim, train_ids=train, scatter=scatter)
+        rep["dem_cuts"] = sim.count["runs"] + scatter_cuts
         rep["wall_s"] = time.time() - t0
         rep["settings"] = {"preset": args.preset, "seed": args.seed, "duration_ms": args.duration_ms,
                            "timestep_safety": args.timestep_safety, "experiments": str(args.experiments)}

@@ -43,6 +43,9 @@ MIN_BETA = 0.05
 #: mean |log(Fc_meas / Fc_sim)| below which the strength scale is left as it is
 #: (1 %, a third of NOISE_FLOOR: a smaller update is below what the data resolve)
 STRENGTH_TOL = 0.01
+#: packing seeds whose reference cuts measure the model's own scatter (CLI and demo
+#: default): two is the fewest that give a standard deviation
+SCATTER_SEEDS = 2
 #: fraction of the fluctuation power in one spectral peak that flags ringing
 RINGING_POWER_FRACTION = 0.3
 
@@ -51,13 +54,38 @@ def _vec(tests, forces):
     return np.array([[forces[t["test_id"]]["Fc_N"], forces[t["test_id"]]["Ft_N"]] for t in tests]).ravel()
 
 
-def _sigma(tests, measured):
+def _sigma(tests, measured, scatter=None):
+    """Per-force standard error of the residual: the measurement's (NOISE_FLOOR x |F| or the
+    std of its mean) and, when *scatter* is given, the model's own packing scatter
+    ({"Fc": relative std, "Ft": ...} of a simulated mean force over packing seeds) in quadrature."""
     out = []
     for t in tests:
         m = measured[t["test_id"]]
         for k in ("Fc", "Ft"):
-            out.append(max(NOISE_FLOOR * abs(m[f"{k}_N"]), m.get(f"{k}_std_N_of_mean", 0.0), 1e-9))
+            meas = max(NOISE_FLOOR * abs(m[f"{k}_N"]), m.get(f"{k}_std_N_of_mean", 0.0), 1e-9)
+            model = (scatter or {}).get(k, 0.0) * abs(m[f"{k}_N"])
+            out.append(math.hypot(meas, model))
     return np.array(out)
+
+
+def estimate_scatter(tests, sims):
+    """The model's packing scatter from the same cuts simulated on several packing seeds.
+
+    *sims*: [{test_id: {"Fc_N", "Ft_N"}}, ...], one per seed (>= 2).  Returns
+    {"Fc": r, "Ft": r}: the relative sample standard deviation of a simulated
+    mean force, pooled over the tests (root mean square), so that a few tests
+    give one usable figure per force component."""
+    if len(sims) < 2:
+        raise ValueError("the model's scatter needs cuts on at least two packing seeds")
+    out = {}
+    for k in ("Fc", "Ft"):
+        rel = []
+        for t in tests:
+            v = np.array([sim[t["test_id"]][f"{k}_N"] for sim in sims], dtype=float)
+            if np.mean(v) > 0:
+                rel.append(float(np.std(v, ddof=1) / np.mean(v)))
+        out[k] = float(math.sqrt(np.mean(np.square(rel)))) if rel else 0.0
+    return out
 
 
 def errors(tests, measured, sim):
@@ -70,9 +98,9 @@ def errors(tests, measured, sim):
     return rows, mape
 
 
-def rank(tests, measured, sim, ctx=None):
+def rank(tests, measured, sim, ctx=None, scatter=None):
     r = _vec(tests, measured) - _vec(tests, sim)
-    w = 1.0 / _sigma(tests, measured) ** 2
+    w = 1.0 / _sigma(tests, measured, scatter) ** 2
     n = len(r)
     rss0 = float(np.sum(w * r * r))
     out = []
@@ -160,7 +188,7 @@ def loo_errors(tests, measured, sim, s, betas):
                   for k in ("Fc", "Ft")}
 
 
-def fit_effect_parameter(cand, tests, measured, simulate, effects, s):
+def fit_effect_parameter(cand, tests, measured, simulate, effects, s, scatter=None):
     """Physical value of the candidate by re-simulation.
 
     The signature amplitude is taken proportional to the parameter's change:
@@ -173,7 +201,7 @@ def fit_effect_parameter(cand, tests, measured, simulate, effects, s):
     cur = effects.get(eff.name, 0.0 if lo <= 0 <= hi else lo)
     base = simulate(tests, effects, s)
     f = cand["features"]
-    w = 1.0 / _sigma(tests, measured) ** 2
+    w = 1.0 / _sigma(tests, measured, scatter) ** 2
     ff = float(np.sum(w * f * f))
     step = 0.25 * (hi - lo) * (1 if cand["amplitude"] >= 0 or eff.sign == 0 else -1)
     if eff.sign == 0 and cand["amplitude"] < 0:
@@ -203,7 +231,11 @@ def with_context(tests, measured):
 
 
 def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=MAX_EFFECTS,
-             refine_passes=REFINE_PASSES):
+             refine_passes=REFINE_PASSES, scatter=None):
+    """The loop (module docstring).  *scatter* ({"Fc", "Ft"} relative, from
+    :func:`estimate_scatter`): the model's own packing scatter, added to the
+    residual's standard error, so that a model noisier than the data cannot
+    be read as a missing effect."""
     tests = with_context(tests, measured)
     train = [t for t in tests if (train_ids is None or t["test_id"] in train_ids)]
     effects, found = {}, []
@@ -214,12 +246,12 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
     log(f"[loop] updated strength scale {s:.3f}: Fc MAPE {base_mape['Fc_mape']:.1f} %, Ft MAPE {base_mape['Ft_mape']:.1f} %")
     unrepresentable = []
     for _ in range(max_effects):
-        ranking, chi2 = rank(tests, measured, sim)
+        ranking, chi2 = rank(tests, measured, sim, scatter=scatter)
         ranking = [r for r in ranking if r["name"] not in effects and r["name"] not in unrepresentable]
         best = next((r for r in ranking if r["evidence"] > EVIDENCE_MIN), None)
         if best is None:
             break
-        res = fit_effect_parameter(best, tests, measured, simulate, effects, s)
+        res = fit_effect_parameter(best, tests, measured, simulate, effects, s, scatter)
         if res is None:        # the DEM model does not respond to it: say so, try the next
             unrepresentable.append(best["name"])
             log(f"[loop] {best['name']} has evidence {best['evidence']:.1f} but the model does not respond to it")
@@ -229,10 +261,10 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
             effects[best["name"]] = res[0]
             s, _, betas = fit_strength(train, measured, simulate, effects, s, betas)
             sim = simulate(tests, effects, s)
-            again = [r for r in rank(tests, measured, sim)[0] if r["name"] == best["name"]]
+            again = [r for r in rank(tests, measured, sim, scatter=scatter)[0] if r["name"] == best["name"]]
             if not again or abs(again[0]["amplitude"]) <= again[0]["amplitude_se"]:
                 break
-            nxt = fit_effect_parameter(again[0], tests, measured, simulate, effects, s)
+            nxt = fit_effect_parameter(again[0], tests, measured, simulate, effects, s, scatter)
             if nxt is None:
                 break
             res = (nxt[0], res[1] + nxt[0] - res[0], res[2] + nxt[0] - res[0])
@@ -246,9 +278,14 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
             f"[{lo:.4g}, {hi:.4g}], evidence dAIC {evidence:.1f}")
     after_rows, after_mape = errors(tests, measured, sim)
     after_loo_rows, after_loo = loo_errors(tests, measured, sim, s, betas)
-    final_rank, chi2 = rank(tests, measured, sim)
+    final_rank, chi2 = rank(tests, measured, sim, scatter=scatter)
+    chi2_meas = rank(tests, measured, sim)[1]          # measurement noise alone
     if found:
         verdict = "missing effect(s) found: " + ", ".join(f["name"] for f in found)
+    elif chi2 < CHI2_STRUCTURE and scatter and chi2_meas >= CHI2_STRUCTURE:
+        verdict = (f"not resolvable at this scale: the residual is within the model's own packing scatter "
+                   f"(Fc {100 * scatter['Fc']:.0f} %, Ft {100 * scatter['Ft']:.0f} % seed to seed; chi2/dof "
+                   f"{chi2_meas:.1f} against the measurement noise alone) - run a larger preset")
     elif chi2 < CHI2_STRUCTURE:
         verdict = "no significant missing effect"
     else:
@@ -256,6 +293,7 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
     return {"baseline": {**base_mape, "per_test": base_rows, "held_out": base_loo, "held_out_per_test": base_loo_rows},
             "after": {**after_mape, "per_test": after_rows, "held_out": after_loo, "held_out_per_test": after_loo_rows},
             "effects_found": found, "strength_scale": s, "unrepresentable": unrepresentable, "verdict": verdict, "chi2_per_dof_after": chi2,
+            "chi2_per_dof_after_measurement_noise_only": chi2_meas, "model_scatter": scatter,
             "ranking_after": [{"name": r["name"], "evidence": r["evidence"], "amplitude": r["amplitude"]}
                               for r in final_rank]}
 
@@ -280,6 +318,18 @@ def history_checks(histories):
 
 
 # --------------------------------------------------------------------------- DEM backend
+def dem_scatter(tests, preset, n_seeds=SCATTER_SEEDS, seed=1, log=None, **dem_kwargs):
+    """The model's packing scatter: the campaign's reference cuts (strength scale 1, no effect)
+    on packing seeds seed..seed+n_seeds-1 (see :func:`estimate_scatter`).  The first seed's cuts
+    are the loop's own reference cuts (cached).  Returns (scatter, new DEM cuts)."""
+    sims = [dem_simulator(preset, seed=seed + k, log=log, **dem_kwargs) for k in range(n_seeds)]
+    scatter = estimate_scatter(tests, [sim(tests, {}, 1.0) for sim in sims])
+    if log:
+        log(f"[loop] model's packing scatter over {n_seeds} seeds: Fc {100 * scatter['Fc']:.1f} %, "
+            f"Ft {100 * scatter['Ft']:.1f} %")
+    return scatter, sum(sim.count["runs"] for sim in sims)
+
+
 def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety=None, quiet=True, log=None,
                   workers=2):
     """simulate(tests, effects, strength_scale) running DEM cuts (cached by spec hash).
@@ -354,8 +404,13 @@ def write_report(rep, out, tests, measured):
     fig.tight_layout()
     atomic_save_figure(fig, out / "residual_vs_feed.png", dpi=110)
     plt.close(fig)
+    sc = rep.get("model_scatter")
     lines = ["# Loop report", "", f"**Verdict:** {rep['verdict']}", "",
              f"Updated strength scale s = {rep['strength_scale']:.3f} (sigma_c and c x s).", "",
+             (f"Model's packing scatter (seed to seed, relative std of a mean force): Fc {100 * sc['Fc']:.1f} %, "
+              f"Ft {100 * sc['Ft']:.1f} %; chi2/dof after {rep['chi2_per_dof_after']:.2f} with it, "
+              f"{rep['chi2_per_dof_after_measurement_noise_only']:.2f} against the measurement noise alone."
+              if sc else "Model's packing scatter not measured (measurement noise only)."), "",
              "| | Fc MAPE % | Ft MAPE % | Fc held-out % | Ft held-out % |", "|---|---|---|---|---|",
              f"| before | {rep['baseline']['Fc_mape']:.1f} | {rep['baseline']['Ft_mape']:.1f} | "
              f"{rep['baseline']['held_out']['Fc_mape']:.1f} | {rep['baseline']['held_out']['Ft_mape']:.1f} |",

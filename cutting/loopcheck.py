@@ -40,8 +40,9 @@ def score(hidden: dict, rep: dict) -> dict:
     if not hidden:
         return {"outcome": "false alarm" if found else "correct", "named": [f["name"] for f in found]}
     (name, truth), = hidden.items()
-    if not found:
-        return {"outcome": "missed", "named": []}
+    if not found:       # "not resolvable" (model scatter above the effect) is a miss too, with its reason
+        return {"outcome": "missed", "named": [],
+                "reason": "not resolvable at this scale" if rep.get("verdict", "").startswith("not resolvable") else ""}
     first = found[0]
     err = abs(first["value"] - truth) / truth if first["name"] == name and truth else None
     ok = first["name"] == name and err is not None and err <= PARAM_TOL
@@ -75,12 +76,15 @@ def _main(argv=None):
         means = measured.measured_means(camp)
         sim = loop.dem_simulator(args.preset, duration_ms=args.duration_ms, timestep_safety=args.timestep_safety,
                                  log=print)
-        rep = loop.run_loop(camp["tests"], means, sim)
+        scatter, scatter_cuts = loop.dem_scatter(camp["tests"], args.preset, loop.SCATTER_SEEDS, log=print,
+                                                 duration_ms=args.duration_ms,
+                                                 timestep_safety=args.timestep_safety)
+        rep = loop.run_loop(camp["tests"], means, sim, scatter=scatter)
         loop.write_report(rep, out / "loops" / tag, camp["tests"], means)
         res = {"case": label, "hidden": hidden, **score(hidden, rep), "verdict": rep["verdict"],
                "before": {k: rep["baseline"][k] for k in ("Fc_mape", "Ft_mape")},
                "after": {k: rep["after"][k] for k in ("Fc_mape", "Ft_mape")},
-               "dem_cuts": sim.count["runs"], "wall_s": time.time() - t0}
+               "dem_cuts": sim.count["runs"] + scatter_cuts, "model_scatter": scatter, "wall_s": time.time() - t0}
         results.append(res)
         print(f"[loopcheck] {label}: {res['outcome']} ({rep['verdict']})", flush=True)
         atomic_write_json(out / "loopcheck.json", results)

@@ -75,17 +75,20 @@ def _main(argv=None):
     say("3/6 reference cuts of the campaign's declared conditions")
     sim = loop.dem_simulator(args.preset, params=params, log=say, **EXAMPLE_CUT)
     ref = sim(camp["tests"], {}, 1.0)
+    say(f"   the model's own packing scatter: the same cuts on {loop.SCATTER_SEEDS} packing seeds")
+    scatter, scatter_cuts = loop.dem_scatter(camp["tests"], args.preset, loop.SCATTER_SEEDS, params=params,
+                                             log=say, **EXAMPLE_CUT)
     say("4/6 measured vs reference cuts (before updating)")
     cmp_rows, cmp_metrics = measured.compare(means, ref)
     say("5/6 model updating and the residual loop")
-    rep = loop.run_loop(camp["tests"], means, sim, log=say, **DEMO_LOOP)
+    rep = loop.run_loop(camp["tests"], means, sim, log=say, scatter=scatter, **DEMO_LOOP)
     rep["history_checks"] = loop.history_checks(camp["histories"]) if camp["histories"] else {}
-    rep["dem_cuts"] = sim.count["runs"]
+    rep["dem_cuts"] = sim.count["runs"] + scatter_cuts
     loop.write_report(rep, out / "loop", camp["tests"], means)
     say("6/6 report")
     lines = ["# slipcast demo report", "",
              f"Preset `{args.preset}`; wall time {time.time() - t0:.0f} s (cached runs are reused); "
-             f"{sim.count['runs']} new DEM cuts.", "",
+             f"{rep['dem_cuts']} new DEM cuts.", "",
              "## Packing", "",
              f"{pk['n_particles']} particles, porosity {pk['porosity']:.4f}, mean coordination "
              f"{pk['mean_coordination']:.2f}; locked-in contact stress before bonding "
@@ -117,6 +120,10 @@ def _main(argv=None):
               f"![snapshot]({_fig(Path(ref[first]['run_dir']) / 'snapshot_100.png', figs, 'reference_cut_snapshot.png')})",
               "", "## Updating and the loop", "", f"**Verdict:** {rep['verdict']}", "",
               f"Strength scale after updating: {rep['strength_scale']:.3f} (sigma_c and c x s).", "",
+              f"The model's own packing scatter (the reference cuts on {loop.SCATTER_SEEDS} packing seeds, relative "
+              f"std of a mean force): Fc {100 * scatter['Fc']:.0f} %, Ft {100 * scatter['Ft']:.0f} %; it is added to "
+              "the residual's standard error, so that a model noisier than the data is not read as a missing effect.",
+              "",
               "| | Fc MAPE % | Ft MAPE % | Fc held-out % | Ft held-out % |", "|---|---|---|---|---|",
               f"| after updating only | {rep['baseline']['Fc_mape']:.1f} | {rep['baseline']['Ft_mape']:.1f} | "
               f"{rep['baseline']['held_out']['Fc_mape']:.1f} | {rep['baseline']['held_out']['Ft_mape']:.1f} |",

@@ -69,3 +69,51 @@ def test_unexplained_structure_is_reported():
     rep = loop.run_loop(tests, measure(tests, {}, seed=5, quadratic=0.4), toy(), log=lambda *_: None)
     assert rep["effects_found"] == []
     assert "no candidate explains" in rep["verdict"]
+
+
+def noisy_model(scatter, seed):
+    """The toy with a packing-like scatter: every (test, seed) gets its own fixed factor."""
+    base = toy()
+
+    def simulate(tests, effects, s):
+        out = base(tests, effects, s)
+        for k, t in enumerate(tests):
+            rng = np.random.default_rng(1000 * seed + k)
+            for f in ("Fc_N", "Ft_N"):
+                out[t["test_id"]][f] *= 1 + rng.normal(0, scatter)
+        return out
+    return simulate
+
+
+def test_scatter_estimate_from_seeds():
+    tests = campaign(6)
+    sims = [noisy_model(0.3, sd)(tests, {}, 1.0) for sd in (1, 2, 3)]
+    sc = loop.estimate_scatter(tests, sims)
+    assert 0.1 < sc["Fc"] < 0.6 and 0.1 < sc["Ft"] < 0.6
+    assert loop.estimate_scatter(tests, [toy()(tests, {}, 1.0)] * 2) == {"Fc": 0.0, "Ft": 0.0}
+    with pytest.raises(ValueError):
+        loop.estimate_scatter(tests, sims[:1])
+
+
+def test_a_model_noisier_than_the_data_is_not_read_as_an_effect():
+    """Measured: the toy plus 1 % noise.  Model: the toy with 30 % seed scatter.  Without the
+    model's scatter the residual looks structured; with it the verdict says the scale cannot
+    resolve an effect, and nothing is invented."""
+    tests = campaign(6)
+    meas = measure(tests, {}, strength=1.3, seed=6)
+    model = noisy_model(0.3, 1)
+    blind = loop.run_loop(tests, meas, model, log=lambda *_: None)
+    assert blind["verdict"] != "no significant missing effect"       # the noise looks like structure
+    sc = loop.estimate_scatter(tests, [noisy_model(0.3, sd)(tests, {}, 1.0) for sd in (1, 2)])
+    rep = loop.run_loop(tests, meas, model, scatter=sc, log=lambda *_: None)
+    assert rep["effects_found"] == []
+    assert rep["verdict"].startswith("not resolvable at this scale")
+    assert rep["model_scatter"] == sc
+
+
+def test_a_strong_effect_is_still_found_through_a_small_scatter():
+    tests = campaign()
+    meas = measure(tests, {"edge_radius": 30.0}, seed=0)
+    rep = loop.run_loop(tests, meas, toy(), scatter={"Fc": 0.02, "Ft": 0.02}, log=lambda *_: None)
+    assert rep["effects_found"] and rep["effects_found"][0]["name"] == "edge_radius"
+    assert rep["effects_found"][0]["value"] == pytest.approx(30.0, rel=0.25)

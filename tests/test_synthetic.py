@@ -67,10 +67,13 @@ def test_answer_file_must_be_outside_the_campaign(tmp_path):
 def test_loopcheck_scoring():
     from cutting.loopcheck import score
     found = lambda name, v: {"effects_found": [{"name": name, "value": v}]}
-    none = {"effects_found": []}
+    none = {"effects_found": [], "verdict": "no significant missing effect"}
+    blurred = {"effects_found": [], "verdict": "not resolvable at this scale: ..."}
     assert score({"edge_radius": 30.0}, found("edge_radius", 27.0))["outcome"] == "correct"
     assert score({"edge_radius": 30.0}, found("edge_radius", 40.0))["outcome"] == "wrong"     # 33 % off
     assert score({"edge_radius": 30.0}, found("wear_land", 3.0))["outcome"] == "wrong"
     assert score({"edge_radius": 30.0}, none)["outcome"] == "missed"
+    assert score({"edge_radius": 30.0}, blurred) == {"outcome": "missed", "named": [],
+                                                      "reason": "not resolvable at this scale"}
     assert score({}, none)["outcome"] == "correct"
     assert score({}, found("friction", 0.3))["outcome"] == "false alarm"
