@@ -20,8 +20,11 @@ once p_i has moved.  Steps are capped at ``MAX_STEP_FACTOR``.  MOR has no
 parameter of its own here (it follows sigma_c like T): it is reported, and
 named out of reach if it misses the tolerance.  A target is declared out of
 reach when its parameter sits at a bound while the error still pushes
-beyond it, or when ``STALL_EVALS`` evaluations bring no improvement; the
-closest set found is reported.  ``max_evals`` bounds the loop.
+beyond it, or when ``STALL_EVALS`` evaluations bring no improvement.  An
+out-of-reach target's parameter stays at its bound and the fit goes on with
+the other targets, so that the closest achievable set is the one reported:
+the evaluation whose worst error over the reachable targets is smallest.
+``max_evals`` bounds the loop.
 """
 from __future__ import annotations
 
@@ -59,29 +62,33 @@ def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=pr
     history = []
     slopes = {}
     prev = None
-    best = None
     out_of_reach = {}
+
+    def reach_score(h):
+        """Worst |error| over the targets a parameter still moves (0 when none is left)."""
+        return max([abs(e) for t, e in h["relative_errors"].items()
+                    if t in PARAM_FOR and t not in out_of_reach] or [0.0])
+
+    def best_so_far():
+        return min(history, key=lambda h: (reach_score(h), h["max_abs_error"]))
     for k in range(max_evals):
         macro = evaluate(bond)
         errs = {t: (macro[t] - v) / v for t, v in targets.items()}
-        score = max(abs(e) for e in errs.values())
         history.append({"evaluation": k + 1, "params": bond.to_dict(), "achieved": {t: macro[t] for t in targets},
-                        "relative_errors": errs, "max_abs_error": score})
+                        "relative_errors": errs, "max_abs_error": max(abs(e) for e in errs.values())})
         log(f"[fit] eval {k + 1}: " + "  ".join(f"{t} {100 * e:+.1f}%" for t, e in errs.items()))
-        if best is None or score < best["max_abs_error"]:
-            best = history[-1]
-        if score <= tol:
+        if reach_score(history[-1]) <= tol:
             break
-        # stall detection: no improvement of the best score in STALL_EVALS evaluations
-        if len(history) > STALL_EVALS and min(h["max_abs_error"] for h in history[-STALL_EVALS:]) >= \
-                best["max_abs_error"] and best is not history[-1]:
+        # stall: the best reachable score has not improved in the last STALL_EVALS evaluations
+        best = best_so_far()
+        if len(history) > STALL_EVALS and best["evaluation"] <= len(history) - STALL_EVALS:
             for t, e in best["relative_errors"].items():
                 if abs(e) > tol:
                     out_of_reach.setdefault(t, "no improvement in %d evaluations" % STALL_EVALS)
             break
         new = {}
         for t, name in PARAM_FOR.items():
-            if t not in targets:
+            if t not in targets or t in out_of_reach:      # out of reach: its parameter stays at its bound
                 continue
             p = getattr(bond, name)
             s = slopes.get(name, INITIAL_SLOPES[name])
@@ -96,31 +103,39 @@ def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=pr
             step = (math.log(targets[t]) - math.log(y)) / s
             step = max(-math.log(MAX_STEP_FACTOR), min(math.log(MAX_STEP_FACTOR), step))
             new[name] = p * math.exp(step)
-        cand = bond.replace(**new) if new else bond
+        # bounds before the spec is built (a BondSpec refuses values outside them); the
+        # cohesion bound depends on the new sigma_c, so sigma_c is clamped first
         clamped = {}
-        for name, v in new.items():
-            lo, hi = _bounds(name, cand)
-            c = min(max(v, lo), hi)
-            if c != v:
+        for name in sorted(new, key=lambda n: n == "cohesion_Pa"):
+            sig = {**new, **clamped}.get("sigma_c_Pa", bond.sigma_c_Pa)
+            lo, hi = _bounds(name, bond.replace(sigma_c_Pa=sig))
+            c = min(max(new[name], lo), hi)
+            if c != new[name]:
                 clamped[name] = c
+        new.update(clamped)
+        cand = bond.replace(**new) if new else bond
         if clamped:
-            cand = cand.replace(**clamped)
             for t, name in PARAM_FOR.items():
                 if name in clamped and t in targets and abs(errs[t]) > tol and \
                         math.isclose(getattr(bond, name), clamped[name], rel_tol=1e-9):
                     out_of_reach[t] = f"{name} at its bound {clamped[name]:.4g} and {t} still {100 * errs[t]:+.1f}%"
-        if out_of_reach:
-            break
+                    log(f"[fit] {t} out of reach ({out_of_reach[t]}); fitting the others")
+        if all(t in out_of_reach or t not in PARAM_FOR for t in targets) or cand == bond:
+            break                    # nothing left to move
         prev = (bond, macro)
         bond = cand
-    final = best
+    final = best_so_far()
     for t, e in final["relative_errors"].items():
         if abs(e) > tol and t not in out_of_reach and t not in PARAM_FOR:
             out_of_reach[t] = f"no parameter of its own; {100 * e:+.1f}% at the best set"
+    final = best_so_far()
+    reachable_ok = reach_score(final) <= tol
     return {"params": final["params"], "achieved": final["achieved"], "relative_errors": final["relative_errors"],
             "n_evaluations": len(history), "wall_s": time.time() - t0, "history": history,
             "converged": final["max_abs_error"] <= tol, "tolerance": tol,
             "out_of_reach": out_of_reach,
+            "best_evaluation": final["evaluation"],
             "message": ("converged" if final["max_abs_error"] <= tol else
-                        "out of reach: " + "; ".join(f"{t} ({why})" for t, why in out_of_reach.items())
+                        "out of reach: " + "; ".join(f"{t} ({why})" for t, why in out_of_reach.items()) +
+                        ("; the other targets within tolerance" if reachable_ok else "")
                         if out_of_reach else f"not converged in {len(history)} evaluations")}

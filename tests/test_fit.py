@@ -35,6 +35,28 @@ def test_fit_reports_unreachable_target():
     assert "out of reach" in res["message"] and res["n_evaluations"] < 20
 
 
+def test_fit_goes_on_with_the_reachable_targets():
+    """nu below what kn/ks >= 1 can give: nu is named out of reach (kn/ks at its bound)
+    and E, T, UCS are still brought within tolerance."""
+    truth = BondSpec(Ec_Pa=35e9, kn_over_ks=2.2, sigma_c_Pa=30e6, cohesion_Pa=250e6)
+    card = dict(synthetic(truth), nu=0.05)          # nu(kn/ks = 1) = 0.1 in the synthetic response
+    res = fit(card, synthetic, BondSpec(), tol=0.01, max_evals=20, log=lambda *_: None)
+    assert not res["converged"] and list(res["out_of_reach"]) == ["nu"]
+    assert "kn_over_ks at its bound" in res["out_of_reach"]["nu"]
+    assert res["params"]["kn_over_ks"] == pytest.approx(1.0)
+    for t in ("E_GPa", "T_MPa", "UCS_MPa"):
+        assert abs(res["relative_errors"][t]) <= 0.01
+    assert res["message"].endswith("the other targets within tolerance")
+
+
+def test_a_target_without_a_parameter_is_reported_not_chased():
+    card = {"T_MPa": 20.0, "MOR_MPa": 1e4}           # MOR is not moved by any parameter
+    res = fit(card, lambda b: {**synthetic(b), "MOR_MPa": 30.0}, BondSpec(), tol=0.01, max_evals=20,
+              log=lambda *_: None)
+    assert abs(res["relative_errors"]["T_MPa"]) <= 0.01 and "MOR_MPa" in res["out_of_reach"]
+    assert res["n_evaluations"] < 10
+
+
 @pytest.mark.yade
 @pytest.mark.slow
 def test_fit_recovers_known_parameters_with_yade(tmp_path):
