@@ -82,7 +82,11 @@ def _main(argv=None):
                 m, _ = suite.run_suite(args.preset, b, args.seed, loading, only=only)
             return m
         from . import fit as fitmod
-        res = fit(targets, evaluate, bond, tol=args.tol, max_evals=args.max_evals)
+        def checkpoint(history):       # a long fit leaves its evaluations so far, atomically
+            out.mkdir(parents=True, exist_ok=True)
+            atomic_write_json(out / "fit_progress.json", {"card": str(args.card), "preset": args.preset,
+                                                          "targets": targets, "history": history})
+        res = fit(targets, evaluate, bond, tol=args.tol, max_evals=args.max_evals, on_evaluation=checkpoint)
         out.mkdir(parents=True, exist_ok=True)
         res["card"] = str(args.card)
         res["preset"] = args.preset

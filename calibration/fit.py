@@ -51,11 +51,13 @@ def _bounds(name, bond):
     return lo, hi
 
 
-def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=print):
+def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=print, on_evaluation=None):
     """Fit *start* to *targets* ({E_GPa, nu, UCS_MPa, T_MPa, MOR_MPa} subset).
 
-    *evaluate(bond) -> macro dict* runs the DEM tests.  Returns a dict with
-    params, achieved, relative_errors, n_evaluations, history, out_of_reach.
+    *evaluate(bond) -> macro dict* runs the DEM tests; *on_evaluation(history)*,
+    when given, is called after each evaluation (the CLI checkpoints a long fit
+    with it).  Returns a dict with params, achieved, relative_errors,
+    n_evaluations, history, out_of_reach.
     """
     t0 = time.time()
     bond = start
@@ -77,6 +79,8 @@ def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=pr
         history.append({"evaluation": k + 1, "params": bond.to_dict(), "achieved": {t: macro[t] for t in targets},
                         "relative_errors": errs, "max_abs_error": max(abs(e) for e in errs.values())})
         log(f"[fit] eval {k + 1}: " + "  ".join(f"{t} {100 * e:+.1f}%" for t, e in errs.items()))
+        if on_evaluation:
+            on_evaluation(history)
         if reach_score(history[-1]) <= tol:
             break
         # stall: the best reachable score has not improved in the last STALL_EVALS evaluations

@@ -28,6 +28,13 @@ def test_fit_recovers_synthetic_truth():
         assert res["params"][k] == pytest.approx(getattr(truth, k), rel=0.05)
 
 
+def test_each_evaluation_is_reported_as_it_ends():
+    seen = []
+    res = fit({"T_MPa": 20.0}, synthetic, BondSpec(), tol=0.01, max_evals=20, log=lambda *_: None,
+              on_evaluation=lambda h: seen.append(len(h)))
+    assert seen == list(range(1, res["n_evaluations"] + 1))
+
+
 def test_fit_reports_unreachable_target():
     card = {"T_MPa": 20.0, "UCS_MPa": 1e6}     # UCS/T = 5e4: beyond the cohesion bound
     res = fit(card, synthetic, BondSpec(), tol=0.03, max_evals=20, log=lambda *_: None)
