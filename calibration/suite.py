@@ -40,22 +40,15 @@ def suite_specs(preset: str, bond: BondSpec, seed: int = 1, loading=None, confin
     }
 
 
-#: YADE processes run side by side by a suite: this machine has 2 cores and one
-#: thread per process is the fastest setting (../shared/yade-notes.md)
-SUITE_WORKERS = 2
+#: YADE processes run side by side by a suite (the launcher's default, see there)
+SUITE_WORKERS = launcher.PARALLEL_RUNS
 #: longest tests first, so that two workers finish close together
 RUN_ORDER = ["ucs", "biaxial", "bending", "tension"]
 
 
 def run_specs(specs, quiet=True, force=False, workers=SUITE_WORKERS):
-    """Run test *specs* (a list, longest first) *workers* at a time, cached by spec hash; return their run dirs.
-
-    Their packings are made first, so that the test processes never race for one."""
-    from concurrent.futures import ThreadPoolExecutor
-    for pk in {s.packing.hash: s.packing for s in specs}.values():
-        launcher.run(pk, quiet=True)
-    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        return list(pool.map(lambda s: launcher.run(s, quiet=quiet, force=force), specs))
+    """Run test *specs* (a list, longest first) *workers* at a time (launcher.run_many); return their run dirs."""
+    return launcher.run_many(specs, workers=workers, quiet=quiet, force=force)
 
 
 def load_macro(dirs):

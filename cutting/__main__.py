@@ -130,19 +130,13 @@ def _main(argv=None):
         print(camp.format_table(table))
 
 
-#: cuts of an ensemble run side by side (2 cores; one thread per YADE process is fastest here)
-ENSEMBLE_WORKERS = 2
-
-
 def _run_ensemble(spec_for, n, out, force):
     """One cut per packing seed 1..n; ensemble.json / ensemble.csv with mean +- std of every summary number."""
-    from concurrent.futures import ThreadPoolExecutor
     from slipcast import launcher
     from slipcast.ensemble import mean_std, seeds
     from slipcast.io import atomic_write_json, atomic_write_text
     specs = [spec_for(s) for s in seeds(n)]                # all validated before any run
-    with ThreadPoolExecutor(max_workers=ENSEMBLE_WORKERS) as pool:
-        dirs = list(pool.map(lambda sp: launcher.run(sp, quiet=True, force=force), specs))
+    dirs = launcher.run_many(specs, quiet=True, force=force)
     per_seed = [json.loads((d / "summary.json").read_text()) for d in dirs]
     mean, std = mean_std(per_seed)
     out.mkdir(parents=True, exist_ok=True)

@@ -331,7 +331,7 @@ def dem_scatter(tests, preset, n_seeds=SCATTER_SEEDS, seed=1, log=None, **dem_kw
 
 
 def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety=None, quiet=True, log=None,
-                  workers=2):
+                  workers=None):
     """simulate(tests, effects, strength_scale) running DEM cuts (cached by spec hash).
 
     Effects enter through their modules' ``cut_kwargs`` (geometric effects
@@ -360,13 +360,9 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
                             timestep_safety=timestep_safety)
 
     def simulate(tests, effects, s):
-        from concurrent.futures import ThreadPoolExecutor
         specs = [spec_for(t, effects, s) for t in tests]
         fresh = [sp for sp in specs if not launcher.is_complete(launcher.run_dir_for(sp), sp)]
-        if fresh:
-            launcher.run(fresh[0].packing, quiet=True)
-        with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-            dirs = list(pool.map(lambda sp: launcher.run(sp, quiet=quiet), specs))
+        dirs = launcher.run_many(specs, workers=workers or launcher.PARALLEL_RUNS, quiet=quiet)
         count["runs"] += len(fresh)
         out = {}
         for t, d in zip(tests, dirs):

@@ -167,6 +167,23 @@ def run(spec, out_dir=None, force=False, timeout_s=None, quiet=False, profile=No
     return run_dir
 
 
+#: YADE processes run side by side by run_many: this machine has 2 cores and one
+#: thread per process is the fastest setting (../shared/yade-notes.md)
+PARALLEL_RUNS = 2
+
+
+def run_many(specs, workers=PARALLEL_RUNS, quiet=True, force=False):
+    """Run *specs* (in their order, *workers* YADE processes at a time; cached by spec hash);
+    return their run dirs.  Their packings are made first, one each, so that processes
+    running side by side never race to make the same packing."""
+    from concurrent.futures import ThreadPoolExecutor
+    specs = list(specs)
+    for pk in {sp.packing.hash: sp.packing for sp in specs if hasattr(sp, "packing")}.values():
+        run(pk, quiet=True)
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        return list(pool.map(lambda sp: run(sp, quiet=quiet, force=force), specs))
+
+
 def _print_progress(spec, p, elapsed):
     frac = p.get("fraction", 0.0)
     eta = f"{elapsed * (1 - frac) / frac:6.0f} s" if frac > 0.01 else "     ?"
