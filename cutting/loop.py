@@ -280,9 +280,10 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
     after_loo_rows, after_loo = loo_errors(tests, measured, sim, s, betas)
     final_rank, chi2 = rank(tests, measured, sim, scatter=scatter)
     chi2_meas = rank(tests, measured, sim)[1]          # measurement noise alone
+    not_resolvable = not found and chi2 < CHI2_STRUCTURE and bool(scatter) and chi2_meas >= CHI2_STRUCTURE
     if found:
         verdict = "missing effect(s) found: " + ", ".join(f["name"] for f in found)
-    elif chi2 < CHI2_STRUCTURE and scatter and chi2_meas >= CHI2_STRUCTURE:
+    elif not_resolvable:
         verdict = (f"not resolvable at this scale: the residual is within the model's own packing scatter "
                    f"(Fc {100 * scatter['Fc']:.0f} %, Ft {100 * scatter['Ft']:.0f} % seed to seed; chi2/dof "
                    f"{chi2_meas:.1f} against the measurement noise alone) - run a larger preset")
@@ -294,6 +295,7 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
             "after": {**after_mape, "per_test": after_rows, "held_out": after_loo, "held_out_per_test": after_loo_rows},
             "effects_found": found, "strength_scale": s, "unrepresentable": unrepresentable, "verdict": verdict, "chi2_per_dof_after": chi2,
             "chi2_per_dof_after_measurement_noise_only": chi2_meas, "model_scatter": scatter,
+            "not_resolvable": not_resolvable,
             "ranking_after": [{"name": r["name"], "evidence": r["evidence"], "amplitude": r["amplitude"]}
                               for r in final_rank]}
 

@@ -42,7 +42,7 @@ def score(hidden: dict, rep: dict) -> dict:
     (name, truth), = hidden.items()
     if not found:       # "not resolvable" (model scatter above the effect) is a miss too, with its reason
         return {"outcome": "missed", "named": [],
-                "reason": "not resolvable at this scale" if rep.get("verdict", "").startswith("not resolvable") else ""}
+                "reason": "not resolvable at this scale" if rep.get("not_resolvable") else ""}
     first = found[0]
     err = abs(first["value"] - truth) / truth if first["name"] == name and truth else None
     ok = first["name"] == name and err is not None and err <= PARAM_TOL

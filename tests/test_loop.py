@@ -108,6 +108,7 @@ def test_a_model_noisier_than_the_data_is_not_read_as_an_effect():
     rep = loop.run_loop(tests, meas, model, scatter=sc, log=lambda *_: None)
     assert rep["effects_found"] == []
     assert rep["verdict"].startswith("not resolvable at this scale")
+    assert rep["not_resolvable"] and not blind["not_resolvable"]
     assert rep["model_scatter"] == sc
 
 

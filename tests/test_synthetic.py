@@ -68,7 +68,7 @@ def test_loopcheck_scoring():
     from cutting.loopcheck import score
     found = lambda name, v: {"effects_found": [{"name": name, "value": v}]}
     none = {"effects_found": [], "verdict": "no significant missing effect"}
-    blurred = {"effects_found": [], "verdict": "not resolvable at this scale: ..."}
+    blurred = {"effects_found": [], "verdict": "not resolvable at this scale: ...", "not_resolvable": True}
     assert score({"edge_radius": 30.0}, found("edge_radius", 27.0))["outcome"] == "correct"
     assert score({"edge_radius": 30.0}, found("edge_radius", 40.0))["outcome"] == "wrong"     # 33 % off
     assert score({"edge_radius": 30.0}, found("wear_land", 3.0))["outcome"] == "wrong"
