@@ -48,6 +48,7 @@ def _main(argv=None):
     c = sub.add_parser("campaign", help="a campaign CSV of cuts")
     _add_common(c)
     c.add_argument("--campaign", required=True)
+    c.add_argument("--tests", default=None, help="comma-separated test ids to run (default all)")
     lp = sub.add_parser("loop", help="update, find the missing effect, report before/after")
     _add_common(lp)
     lp.add_argument("--experiments", required=True, help="measured campaign folder")
@@ -123,7 +124,7 @@ def _main(argv=None):
         print(json.dumps({k: v for k, v in json.loads((d / "summary.json").read_text()).items()
                           if not isinstance(v, list)}, indent=1))
     else:
-        rows = camp.load_campaign(args.campaign)
+        rows = camp.select(camp.load_campaign(args.campaign), args.tests, args.campaign)
         table = camp.run_campaign(rows, args.preset, params=args.params, seed=args.seed,
                                   duration_ms=args.duration_ms, mass_scaling=args.mass_scaling, out=out,
                                   timestep_safety=args.timestep_safety)

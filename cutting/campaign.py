@@ -57,6 +57,18 @@ def load_campaign(path):
     return rows
 
 
+def select(rows, ids, source):
+    """The rows whose test_id is in the comma-separated *ids* (all rows for None)."""
+    if not ids:
+        return rows
+    wanted = [t.strip() for t in ids.split(",") if t.strip()]
+    known = {r["test_id"] for r in rows}
+    for t in wanted:
+        if t not in known:
+            raise SpecError(f"{source}: --tests names unknown test_id '{t}' (known: {', '.join(sorted(known))})")
+    return [r for r in rows if r["test_id"] in wanted]
+
+
 def spec_for_row(row, preset, params=None, seed=1, duration_ms=None, mass_scaling=1.0, source="campaign",
                  bond=None, timestep_safety=None):
     from .spec_build import cut_spec
@@ -76,8 +88,8 @@ def run_campaign(rows, preset, params=None, seed=1, duration_ms=None, mass_scali
     specs = [spec_for_row(r, preset, params, seed, duration_ms, mass_scaling, timestep_safety=timestep_safety)
              for r in rows]  # validate all first
     table = []
-    for r, s in zip(rows, specs):
-        d = launcher.run(s, quiet=quiet)
+    # the cuts run side by side (launcher.run_many: two YADE processes at a time, cached)
+    for r, d in zip(rows, launcher.run_many(specs, quiet=quiet)):
         summ = json.loads((d / "summary.json").read_text())
         table.append({"test_id": r["test_id"], "feed_mm": r["feed_mm"], **{k: summ[k] for k in TABLE_KEYS},
                       "run_dir": str(d)})

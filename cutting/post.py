@@ -1,9 +1,12 @@
 """Post-processing of a cut (pure numpy/scipy: no YADE needed).
 
-* steady window: the part of the cut after the tool edge has travelled
-  ``STEADY_SKIP_FEEDS`` x h or ``STEADY_SKIP_FRACTION`` of its in-material path
-  (the larger) past the specimen's entry edge, to the end.  Means and
-  standard deviations of Fc, Ft are taken there.
+* steady window: the part of the cut after the tool edge has travelled the
+  entry taper (where the uncut chip thickness grows to h) plus
+  ``STEADY_SKIP_FEEDS`` x h, or ``STEADY_SKIP_FRACTION`` of its in-material
+  path if that is longer -- but never more than ``STEADY_MAX_SKIP_FRACTION``
+  of the path, so every cut is averaged over at least the last 40 % of its
+  path (a short cut is averaged over a shorter transient-free window rather
+  than silently over everything; the skip is reported).
 * chips: connected groups of still-bonded particles not connected (through
   intact bonds) to the held boundary particles, with >= ``CHIP_MIN_PARTICLES``.
 * subsurface damage depth: deepest broken bond below the nominal machined
@@ -15,18 +18,25 @@ from __future__ import annotations
 
 import numpy as np
 
-STEADY_SKIP_FEEDS = 3.0
+#: after the taper, one chip-thickness of travel for the first full-depth chip to form
+STEADY_SKIP_FEEDS = 1.0
 STEADY_SKIP_FRACTION = 0.25
+#: the window keeps at least the last 1 - this of the path (see the module doc)
+STEADY_MAX_SKIP_FRACTION = 0.6
 CHIP_MIN_PARTICLES = 2
 
 
-def steady_mask(tool_x, x_entry, h):
+def steady_skip(total_travel, h, taper_length=0.0):
+    """Travel (m) past the entry edge after which the cut is averaged."""
+    total = max(float(total_travel), 0.0)
+    skip = max(taper_length + STEADY_SKIP_FEEDS * h, STEADY_SKIP_FRACTION * total)
+    return min(skip, STEADY_MAX_SKIP_FRACTION * total)
+
+
+def steady_mask(tool_x, x_entry, h, taper_length=0.0):
     tool_x = np.asarray(tool_x)
     travel = x_entry - tool_x            # tool moves in -x
-    total = travel.max()
-    skip = max(STEADY_SKIP_FEEDS * h, STEADY_SKIP_FRACTION * max(total, 0.0))
-    m = travel >= skip
-    return m if m.sum() >= 3 else travel >= 0
+    return travel >= steady_skip(travel.max(), h, taper_length)
 
 
 def force_stats(values, mask):

@@ -1,11 +1,34 @@
 """The orthogonal cutting run.
 
-Specimen: a bonded packing L x H (cutting shape).  Boundary conditions: the
-particles within ``HOLD_DEPTH`` x Rmax of the bottom edge and of the far end
-(x = 0; the tool enters at x = L and cuts towards it) are held fixed: they
-stand for the rest of the workpiece (the cylinder below the cut and the
-material ahead), as PFC's fixed walls do in the reference study's Figure 10.
-The top and the entry end are free.
+Specimen: a bonded packing L x H (cutting shape).  Boundary conditions
+(held = fixed particles, the rest of the workpiece):
+
+* the bottom (``HOLD_DEPTH`` x Rmax): the cylinder below the cut;
+* the far end (x = 0; the tool enters at x = L and cuts towards it), over
+  the full height by default -- PFC's fixed walls in the reference study's
+  Figure 10 -- or only below y_top - ``far_end_free_feeds`` x h;
+* the entry end below the machined surface minus a free band of
+  ``ENTRY_END_FREE_BAND_RMAX`` x Rmax: the workpiece the tool has already
+  passed.  Without it a specimen held at the bottom only is a cantilever
+  pushed at its top corner (measured at tiny scale: a bending crack along
+  the bottom hold at the entry end on the first chip).
+
+The top is free.  Measured alternatives (tiny, h 50 um): the far end free
+above 3 h split the block from the tool edge to the corner of the held far
+end (a Brazilian-like split between load and support); held over the full
+height, the surface skin ahead of the tool buckles as a column against it
+(seen at quick scale too).  Both are size effects of a specimen only 27
+(tiny) to 130 (paper) mean particle diameters long; they are expected to
+weaken as the specimen grows (not measured at paper scale).
+
+Entry: the specimen's entry corner is pre-cut to a taper at ``entry_ramp_deg``
+from the top surface down to the tool's depth at the entry end, so the uncut
+chip thickness grows from 0 to h while the tool enters -- as it does over the
+first revolution of a plunge cut.  A square corner (``entry_ramp_deg`` 90)
+puts the whole rake face against a free end face at once: the layer ahead is
+then loaded like a UCS specimen (measured at tiny and quick scale: an entry
+peak of the order of UCS x h (quick, h 0.1 mm: 55 N/mm), axial-splitting cracks running along the layer to the
+far end, and a force after it that no longer grows with h).
 
 Tool: rigid facets (cutting/tool.py) moving in -x at the cutting speed, its
 edge at depth h below the top, starting ``START_GAP`` x Rmax outside the
@@ -39,6 +62,13 @@ HOLD_DEPTH = 2.0
 START_GAP = 2.0
 #: a cut must travel at least this far (in Rmax) inside the specimen to have a history to average
 MIN_ENGAGED_TRAVEL_RMAX = 4.0
+#: entry taper angle: 30 deg puts the uncut chip thickness at h after 1.7 h of travel
+#: (a shorter taper approaches the square corner, a longer one eats the steady window)
+DEFAULT_ENTRY_RAMP_DEG = 30.0
+#: depth (in h) of the far end left free above its held part
+DEFAULT_FAR_END_FREE_FEEDS = 0.0
+#: free band (in Rmax) between the machined surface and the held part of the entry end
+ENTRY_END_FREE_BAND_RMAX = 4.0
 #: snapshot times as fractions of the duration (reference study: 0, .1, .3, .7, 1 ms of 1 ms)
 SNAPSHOT_FRACTIONS = (0.0, 0.1, 0.3, 0.7, 1.0)
 STATE_CHECK_EVERY = 50
@@ -50,7 +80,9 @@ class CutSpec(Spec):
     KIND = "cut"
     #: 2: the start gap is measured from the tool's leading point (a rounded edge
     #: started inside the specimen before, by up to r_e - START_GAP Rmax)
-    KIND_VERSION = 2
+    #: 4: pre-cut entry taper (entry_ramp_deg), entry end held below the cut,
+    #: far-end hold depth (far_end_free_feeds), steady window v2 (cutting/post.py)
+    KIND_VERSION = 4
     packing: PackingSpec = PackingSpec(width_m=2 * MM, height_m=1 * MM)
     bond: BondSpec = BondSpec()
     tool: ToolSpec = ToolSpec()
@@ -66,6 +98,12 @@ class CutSpec(Spec):
     #: cost 7.4 % (make bench), every 200 steps halves that; forces are still
     #: sampled every ~70 ns, far above any dynamometer's rate
     monitor_period: int = 200
+    #: angle of the pre-cut entry taper from the top surface (90 = square corner, no taper)
+    entry_ramp_deg: float = DEFAULT_ENTRY_RAMP_DEG
+    #: the far end is free above y_top - this x h (0: held over the full height)
+    far_end_free_feeds: float = DEFAULT_FAR_END_FREE_FEEDS
+    #: hold the entry end below the machined surface (see module doc)
+    entry_end_held: bool = True
     vtk: bool = False
 
     def check(self):
@@ -79,6 +117,18 @@ class CutSpec(Spec):
         require(self.mass_scaling >= 1, "mass_scaling", "must be >= 1")
         require(0 < self.timestep_safety <= 1.5, "timestep_safety", "must be within (0, 1.5]")
         require(self.monitor_period >= 1, "monitor_period", "must be >= 1")
+        require(self.far_end_free_feeds >= 0, "far_end_free_feeds", f"must be >= 0 (got {self.far_end_free_feeds})")
+        require(self.far_end_free_feeds * self.feed_m < self.packing.height_m - 2 * HOLD_DEPTH * self.packing.r_max_m,
+                "far_end_free_feeds", "leaves no held far end below the free depth")
+        require(5.0 <= self.entry_ramp_deg <= 90.0, "entry_ramp_deg",
+                f"must be within [5, 90] (got {self.entry_ramp_deg})")
+
+    @property
+    def entry_ramp_length_m(self) -> float:
+        """Length along x of the entry taper (0 for a square corner)."""
+        if self.entry_ramp_deg >= 90.0:
+            return 0.0
+        return self.feed_m / math.tan(math.radians(self.entry_ramp_deg))
 
 
 class CutScene:
@@ -96,12 +146,23 @@ class CutScene:
                             timestep_safety=spec.timestep_safety, monitor_period=spec.monitor_period,
                             frict_ip2=ip2)
         assert O.bodies[sc.ids[0]].material.id == PARTICLE_MAT
-        sc.install_bonds()
         xmin, xmax, ymin, ymax = sc.extent()
+        self.n_removed = self._cut_entry_taper(O, sc, spec, xmax, ymax)
+        sc.install_bonds()
         rmax = pk.spec.r_max_m
-        held = [k for k, i in enumerate(sc.ids)
-                if O.bodies[i].state.pos[1] < ymin + HOLD_DEPTH * rmax
-                or O.bodies[i].state.pos[0] < xmin + HOLD_DEPTH * rmax]
+        # the far end is held only below the free depth: held over the full height,
+        # the layer the tool pushes is a column between tool and support (see module doc)
+        y_far = ymax - spec.far_end_free_feeds * spec.feed_m
+        # the entry end is held below the machined surface (minus a free band
+        # for subsurface damage): it is the workpiece the tool has already cut
+        y_entry = ymax - spec.feed_m - ENTRY_END_FREE_BAND_RMAX * rmax
+        def is_held(x, y):
+            if y < ymin + HOLD_DEPTH * rmax:
+                return True
+            if x < xmin + HOLD_DEPTH * rmax and y < y_far:
+                return True
+            return spec.entry_end_held and x > xmax - HOLD_DEPTH * rmax and y < y_entry
+        held = [k for k, i in enumerate(sc.ids) if is_held(O.bodies[i].state.pos[0], O.bodies[i].state.pos[1])]
         for k in held:
             b = O.bodies[sc.ids[k]]
             b.dynamic = False
@@ -125,6 +186,24 @@ class CutScene:
         self.x0_tool = O.bodies[self.tool_ids[0]].state.pos[0]
         self.O, self.sc, self.pk, self.held = O, sc, pk, held
         self.bounds = (xmin, xmax, ymin, ymax)
+
+    @staticmethod
+    def _cut_entry_taper(O, sc, spec, xmax, ymax):
+        """Erase the particles whose centre lies above the entry taper; returns how many."""
+        L = spec.entry_ramp_length_m
+        if L <= 0:
+            return 0
+        x0 = xmax - L
+        gone = []
+        for i in sc.ids:
+            x, y = O.bodies[i].state.pos[0], O.bodies[i].state.pos[1]
+            if x > x0 and y > ymax - spec.feed_m * (x - x0) / L:
+                gone.append(i)
+        for i in gone:
+            O.bodies.erase(i)
+        keep = set(gone)
+        sc.ids = [i for i in sc.ids if i not in keep]
+        return len(gone)
 
     def tool_force(self):
         fx = fy = 0.0
@@ -185,7 +264,7 @@ def task(spec: CutSpec, h):
     h.write_history(cols, rows)
     sc.monitor.write(h.run_dir / "cracks.csv")
     arr = np.array(rows, dtype=float)
-    mask = post.steady_mask(arr[:, 5], xmax, hfeed)
+    mask = post.steady_mask(arr[:, 5], xmax, hfeed, spec.entry_ramp_length_m)
     fc_m, fc_s = post.force_stats(arr[:, 1], mask)
     ft_m, ft_s = post.force_stats(arr[:, 2], mask)
     # chips, damage, surface at the end
@@ -220,6 +299,8 @@ def task(spec: CutSpec, h):
         "n_chips": len(chip_sizes), "chip_sizes_particles": chip_sizes,
         "subsurface_damage_um": depth * 1e6, "Ra_um": ra * 1e6, "Rz_um": rz * 1e6,
         "steady_window_s": [float(arr[mask, 0].min()), float(arr[mask, 0].max())],
+        "steady_skip_um": post.steady_skip(xmax - arr[:, 5].min(), hfeed, spec.entry_ramp_length_m) * 1e6,
+        "entry_taper_um": spec.entry_ramp_length_m * 1e6, "entry_taper_removed_particles": cs.n_removed,
         "feed_mm": hfeed / MM, "speed_m_s": spec.speed_m_s, "width_of_cut_mm": width_mm,
         "n_particles": len(sc.ids), "steps": int(O.iter), "dt_s": O.dt, "thickness_m": t_scale,
         "bonded_fraction_end": mon.bonded_fraction(),

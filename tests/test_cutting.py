@@ -6,12 +6,13 @@ mean Fc within 10 % of safety 0.5, well inside its own scatter) to keep each
 cut under a minute.  Faster cutting is not an option: at 10 m/s the impact
 stress rho c v (~110 MPa) alone breaks the 40 MPa bonds.
 
-Two physics checks of the issue (doubling h raises Fc by 1.4-2.6; an edge
-radius raises Ft) FAIL at this scale (measured: chips of 1-2 particle
-diameters and debris trapped under the flank make the steady mean scatter
-by more than the effect); they are kept, marked xfail, so that the
-measurement is rerun by every `make test` and the marker can be dropped
-when a larger tiny specimen or a better force window makes them pass.
+The two trend checks of the issue are measured on seed ensembles: a single
+tiny cut is one or two chips long, so one packing's answer scatters by more
+than the effect (measured with the entry taper and the held entry end,
+h 25 -> 50 um, Fc ratio per seed: 1.6, 2.9, 1.1).  The feed check uses the
+mean of TREND_SEEDS packings (measured: 1.5 -> 2.5 N/mm, ratio 1.7); the
+edge-radius check compares the two-seed means of Ft (measured per seed:
+0.14 -> 1.02 and 0.18 -> 1.51 N/mm with a 20 um edge).
 """
 import json
 import subprocess
@@ -53,18 +54,25 @@ def test_cut_outputs_and_physics():
         assert (d / f).is_file()
 
 
-@pytest.mark.xfail(reason="measured to fail at tiny scale (see module docstring)", strict=False)
+#: packing seeds averaged by the trend checks (see the module docstring)
+TREND_SEEDS = (1, 2, 3)
+EDGE_SEEDS = (1, 2)
+
+
+def mean_of(key, seeds, **kw):
+    return sum(cut(seed=s, **kw)[0][key] for s in seeds) / len(seeds)
+
+
 def test_doubling_feed_raises_cutting_force():
-    f1 = cut(feed_mm=0.025, seed=1)[0]["Fc_mean_N_per_mm"]
-    f2 = cut(feed_mm=0.05, seed=1)[0]["Fc_mean_N_per_mm"]
-    assert 1.4 <= f2 / f1 <= 2.6
+    f1 = mean_of("Fc_mean_N_per_mm", TREND_SEEDS, feed_mm=0.025)
+    f2 = mean_of("Fc_mean_N_per_mm", TREND_SEEDS, feed_mm=0.05)
+    assert 1.4 <= f2 / f1 <= 2.6, (f1, f2)
 
 
-@pytest.mark.xfail(reason="measured to fail at tiny scale (see module docstring)", strict=False)
 def test_edge_radius_raises_thrust():
-    sharp = cut(feed_mm=0.025, seed=1)[0]["Ft_mean_N_per_mm"]
-    round_ = cut(feed_mm=0.025, seed=1, edge_radius_um=20.0)[0]["Ft_mean_N_per_mm"]
-    assert round_ > sharp
+    sharp = mean_of("Ft_mean_N_per_mm", EDGE_SEEDS, feed_mm=0.025)
+    round_ = mean_of("Ft_mean_N_per_mm", EDGE_SEEDS, feed_mm=0.025, edge_radius_um=20.0)
+    assert round_ > sharp, (sharp, round_)
 
 
 @pytest.mark.parametrize("args,needle", [

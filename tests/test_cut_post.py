@@ -1,0 +1,53 @@
+"""Pure-Python parts of a cut: the steady window, the cut spec's boundary options (no YADE)."""
+import numpy as np
+import pytest
+
+from cutting import post
+from cutting.spec_build import cut_spec
+from slipcast.errors import SpecError
+
+UM = 1e-6
+
+
+def test_steady_window_skips_the_taper_and_one_feed():
+    # a long cut: skip = taper + 1 h, longer than 25 % of the path
+    assert post.steady_skip(1000 * UM, 100 * UM, taper_length=173 * UM) == pytest.approx(273 * UM)
+    # a short taper: 25 % of the path wins
+    assert post.steady_skip(1000 * UM, 20 * UM, taper_length=10 * UM) == pytest.approx(250 * UM)
+
+
+def test_steady_window_never_swallows_the_cut():
+    """A cut shorter than its transient is averaged over its last 40 %, not over everything."""
+    total = 180 * UM
+    skip = post.steady_skip(total, 75 * UM, taper_length=130 * UM)
+    assert skip == pytest.approx(post.STEADY_MAX_SKIP_FRACTION * total)
+    x_entry = 0.4e-3
+    tool_x = x_entry + 20 * UM - np.linspace(0, total + 20 * UM, 200)
+    mask = post.steady_mask(tool_x, x_entry, 75 * UM, 130 * UM)
+    travel = x_entry - tool_x
+    assert mask.any() and not mask[travel < skip].any() and mask[travel >= skip].all()
+
+
+def test_entry_taper_length_follows_its_angle():
+    s = cut_spec("tiny", feed_mm=0.05, speed_m_min=120)
+    assert s.entry_ramp_length_m == pytest.approx(50 * UM / np.tan(np.radians(s.entry_ramp_deg)))
+    assert s.replace(entry_ramp_deg=90.0).entry_ramp_length_m == 0.0
+
+
+@pytest.mark.parametrize("field,value", [("entry_ramp_deg", 2.0), ("entry_ramp_deg", 120.0),
+                                         ("far_end_free_feeds", -1.0), ("far_end_free_feeds", 50.0)])
+def test_bad_boundary_options_are_named(field, value):
+    s = cut_spec("tiny", feed_mm=0.05, speed_m_min=120)
+    with pytest.raises(SpecError, match=field):
+        s.replace(**{field: value})
+
+
+def test_campaign_subset_by_test_id():
+    from pathlib import Path
+    from cutting.campaign import load_campaign, select
+    ref = Path(__file__).resolve().parent.parent / "cutting" / "campaigns" / "reference.csv"
+    rows = load_campaign(ref)
+    assert [r["test_id"] for r in select(rows, "T2,T1", ref)] == ["T1", "T2"]
+    assert select(rows, None, ref) == rows
+    with pytest.raises(SpecError, match="unknown test_id 'T9'"):
+        select(rows, "T1,T9", ref)
