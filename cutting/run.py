@@ -91,6 +91,8 @@ class CutSpec(Spec):
     duration_s: float = 1e-3
     width_of_cut_m: float = 2.5 * MM
     damping: float = 0.7
+    #: masses x f (dt x sqrt f).  Measured to change the answer (tiny, 3-seed means of Fc at
+    #: h 25/50 um: 1.50/2.53 unscaled, 2.66/1.73 at f 4, 4.25/5.36 at f 16): off by default
     mass_scaling: float = 1.0
     timestep_safety: float = 0.5
     #: steps between crack checks and force records.  One check is a Python pass
