@@ -11,7 +11,7 @@ macro-property (the fit then works on the seed means).
 from pathlib import Path
 
 from slipcast.bond import load_params
-from slipcast.cli_util import OneLineParser, main_guard
+from slipcast.cli_util import OneLineParser, count_at_least_one, main_guard
 from slipcast.io import atomic_write_json, atomic_write_text
 from . import suite
 
@@ -36,7 +36,7 @@ def _main(argv=None):
         p.add_argument("--seed", type=int, default=1)
         p.add_argument("--velocity-m-s", type=float, default=None)
         p.add_argument("--force", action="store_true")
-        p.add_argument("--seeds", type=int, default=1)
+        p.add_argument("--seeds", type=count_at_least_one, default=1)
         p.add_argument("--tol", type=float, default=0.03)
         p.add_argument("--max-evals", type=int, default=20)
         p.add_argument("--save-params", default=None, help="fit: where to save the fitted parameter file")
@@ -52,9 +52,6 @@ def _main(argv=None):
             raise SpecError(f"--velocity-m-s must be > 0 (got {args.velocity_m_s})")
         loading["velocity_m_s"] = args.velocity_m_s
     out = Path(args.out)
-    if args.seeds < 1:
-        from slipcast.errors import SpecError
-        raise SpecError(f"--seeds must be >= 1 (got {args.seeds})")
     if args.cmd == "run":
         if args.seeds > 1:
             macro, spread, dirs = suite.run_ensemble(args.preset, bond, args.seeds, loading)

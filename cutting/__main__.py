@@ -11,7 +11,7 @@
 import json
 from pathlib import Path
 
-from slipcast.cli_util import OneLineParser, main_guard, publish
+from slipcast.cli_util import OneLineParser, count_at_least_one, main_guard, publish
 from . import campaign as camp
 from . import loop as loop_defaults
 from .spec_build import cut_spec, RESULT_FILES
@@ -43,7 +43,7 @@ def _main(argv=None):
     r.add_argument("--friction", type=float, default=0.2)
     r.add_argument("--width-mm", type=float, default=2.5)
     r.add_argument("--vtk", action="store_true")
-    r.add_argument("--seeds", type=int, default=1,
+    r.add_argument("--seeds", type=count_at_least_one, default=1,
                    help="run packing seeds 1..N (two at a time): mean +- std of the summary in ensemble.json")
     c = sub.add_parser("campaign", help="a campaign CSV of cuts")
     _add_common(c)
@@ -114,9 +114,6 @@ def _main(argv=None):
                             duration_ms=args.duration_ms, mass_scaling=args.mass_scaling, vtk=args.vtk,
                             source="command line", timestep_safety=args.timestep_safety)
         from slipcast import launcher
-        if args.seeds < 1:
-            from slipcast.errors import SpecError
-            raise SpecError(f"--seeds must be >= 1 (got {args.seeds})")
         if args.seeds > 1:
             return _run_ensemble(spec_for, args.seeds, out, args.force)
         d = launcher.run(spec_for(args.seed), force=args.force)

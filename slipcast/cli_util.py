@@ -11,6 +11,17 @@ class OneLineParser(argparse.ArgumentParser):
         sys.exit(2)
 
 
+def count_at_least_one(text):
+    """argparse type of a count such as --seeds: an int >= 1 (the parser names the option)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer (got {text!r})") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1 (got {n})")
+    return n
+
+
 def main_guard(fn, prog):
     def wrapped(argv=None):
         try:

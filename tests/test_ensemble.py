@@ -20,3 +20,19 @@ def test_non_finite_values_are_left_out_and_seeds_are_one_based():
     assert seeds(3) == [1, 2, 3]
     with pytest.raises(ValueError):
         mean_std([])
+
+
+@pytest.mark.parametrize("argv", [["calibration", "run", "--preset", "tiny", "--seeds", "0"],
+                                  ["cutting", "run", "--preset", "tiny", "--feed-mm", "0.025",
+                                   "--speed-m-min", "60", "--seeds", "-2"],
+                                  ["calibration", "fit", "--preset", "tiny", "--seeds", "two"]])
+def test_both_clis_refuse_a_seed_count_below_one(tmp_path, capsys, argv):
+    """One argparse type for --seeds in both CLIs: a one-line error naming the option, exit 2."""
+    import importlib
+    mod = importlib.import_module(f"{argv[0]}.__main__")
+    out = tmp_path / "o"
+    with pytest.raises(SystemExit) as exc:
+        mod._main(argv[1:] + ["--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert exc.value.code == 2 and len(err) == 1 and "--seeds" in err[0]
+    assert not out.exists()
