@@ -27,8 +27,9 @@ chip thickness grows from 0 to h while the tool enters -- as it does over the
 first revolution of a plunge cut.  A square corner (``entry_ramp_deg`` 90)
 puts the whole rake face against a free end face at once: the layer ahead is
 then loaded like a UCS specimen (measured at tiny and quick scale: an entry
-peak of the order of UCS x h (quick, h 0.1 mm: 55 N/mm), axial-splitting cracks running along the layer to the
-far end, and a force after it that no longer grows with h).
+peak of the order of UCS x h -- quick, h 0.1 mm: 55 N/mm --, axial-splitting
+cracks running along the layer to the far end, and a force after it that no
+longer grows with h).
 
 Tool: rigid facets (cutting/tool.py) moving in -x at the cutting speed, its
 edge at depth h below the top, starting ``START_GAP`` x Rmax outside the
@@ -80,7 +81,7 @@ class CutSpec(Spec):
     KIND = "cut"
     #: 2: the start gap is measured from the tool's leading point (a rounded edge
     #: started inside the specimen before, by up to r_e - START_GAP Rmax)
-    #: 4: pre-cut entry taper (entry_ramp_deg), entry end held below the cut,
+    #: 3: development only; 4: pre-cut entry taper (entry_ramp_deg), entry end held below the cut,
     #: far-end hold depth (far_end_free_feeds), steady window v2 (cutting/post.py)
     KIND_VERSION = 4
     packing: PackingSpec = PackingSpec(width_m=2 * MM, height_m=1 * MM)
@@ -152,8 +153,8 @@ class CutScene:
         self.n_removed = self._cut_entry_taper(O, sc, spec, xmax, ymax)
         sc.install_bonds()
         rmax = pk.spec.r_max_m
-        # the far end is held only below the free depth: held over the full height,
-        # the layer the tool pushes is a column between tool and support (see module doc)
+        # the far end is held below y_far (the full height by default; see the module doc
+        # for what each choice does to the layer the tool pushes)
         y_far = ymax - spec.far_end_free_feeds * spec.feed_m
         # the entry end is held below the machined surface (minus a free band
         # for subsurface damage): it is the workpiece the tool has already cut
