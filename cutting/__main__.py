@@ -3,7 +3,7 @@
     python3 -m cutting run --preset {tiny,quick,paper} --feed-mm H --speed-m-min V
         [--rake-deg A --clearance-deg G --edge-radius-um R --wear-land-um VB --friction MU
          --width-mm B --params FILE --seed N --seeds N --duration-ms T --mass-scaling F --vtk --force] --out DIR
-    python3 -m cutting campaign --campaign FILE.csv --preset P [--params FILE --seed N] --out DIR
+    python3 -m cutting campaign --campaign FILE.csv --preset P [--tests T1,T2 --params FILE --seed N] --out DIR
     python3 -m cutting loop --experiments DIR --preset P [--train T1,T2 --scatter-seeds N --timestep-safety S] --out DIR
     python3 -m cutting synth --campaign FILE.csv --preset P --hidden NAME=VALUE [...] --answer FILE
         [--strength-scale S --noise F --sample-rate-hz R --ringing-hz F --drift-fraction D --rng-seed N] --out DIR
