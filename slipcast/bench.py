@@ -20,12 +20,13 @@ from slipcast.io import atomic_write_json
 REPEATS = 2
 
 
-def measure(preset, steps, warmup):
+def measure(preset, steps, warmup, modes=("bare", "toolkit", "nomonitor"), threads=1):
     best = {}
+    profile = launcher.YadeProfile(threads=threads)
     for rep in range(REPEATS):
-        for mode in ("bare", "toolkit", "nomonitor"):
-            d = launcher.run(BenchSpec(preset=preset, mode=mode, steps=steps, warmup_steps=warmup, repeat=rep),
-                             quiet=True, force=True)
+        for mode in modes:
+            d = launcher.run(BenchSpec(preset=preset, mode=mode, steps=steps, warmup_steps=warmup, repeat=rep,
+                                       threads=threads), quiet=True, force=True, profile=profile)
             r = json.loads((d / "summary.json").read_text())
             if mode not in best or r["particle_steps_per_s"] > best[mode]["particle_steps_per_s"]:
                 best[mode] = r
@@ -62,9 +63,16 @@ def _main(argv=None):
         steps_1ms = 1e-3 / p["toolkit"]["dt_s"]
         summary["paper_cut_wall_s"] = steps_1ms * p["toolkit"]["n_particles"] / p["toolkit"]["particle_steps_per_s"]
         summary["paper_cut_wall_s_is"] = "extrapolated from measured particle-steps/s x steps for 1 ms"
-        summary["paper_settings"] = {"dt_s": p["toolkit"]["dt_s"], "threads": 1, "mass_scaling": 1.0,
-                                     "monitor_period": 50, "timestep_safety": 0.5}
+        t = p["toolkit"]
+        summary["paper_settings"] = {k: t[k] for k in ("dt_s", "threads", "mass_scaling", "monitor_period",
+                                                        "timestep_safety")}
         summary["paper"] = p
+        # the one parallel setting left: two OpenMP threads in one process (toolkit loop)
+        j2 = measure("paper", args.steps, 500, modes=("toolkit",), threads=2)["toolkit"]
+        summary["paper_threads2"] = j2
+        summary["paper_threads2_over_threads1"] = j2["particle_steps_per_s"] / t["particle_steps_per_s"]
+        print(f"paper -j2: toolkit {j2['particle_steps_per_s']:.3g} particle-steps/s "
+              f"({summary['paper_threads2_over_threads1']:.3f} x -j1, {j2['threads']} threads)", flush=True)
     atomic_write_json(out / "bench.json", summary)
     print(json.dumps({k: v for k, v in summary.items() if not isinstance(v, dict)}, indent=1))
 

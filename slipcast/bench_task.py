@@ -26,11 +26,14 @@ class BenchSpec(Spec):
     warmup_steps: int = 500
     timestep_safety: float = 0.5
     repeat: int = 0   # part of the hash only: lets a benchmark be re-measured
+    #: OpenMP threads of the YADE process (the launcher's profile sets them; recorded in the hash)
+    threads: int = 1
 
     def check(self):
         require(self.preset in ("tiny", "quick", "paper"), "preset", "must be tiny, quick or paper")
         require(self.mode in MODES, "mode", f"must be one of {MODES}")
         require(self.steps > 0 and self.warmup_steps >= 0, "steps", "must be > 0")
+        require(self.threads >= 1, "threads", f"must be >= 1 (got {self.threads})")
 
 
 def task(spec: BenchSpec, h):
@@ -63,4 +66,6 @@ def task(spec: BenchSpec, h):
     h.meta(particles=len(sc.ids), steps=int(O.iter), seed=1)
     return {"mode": spec.mode, "preset": spec.preset, "n_particles": len(sc.ids), "steps": steps,
             "wall_s": wall, "particle_steps_per_s": len(sc.ids) * steps / wall, "dt_s": O.dt,
-            "n_bonds": len(sc.pairs), "cracks": sc.monitor.n_total}
+            "n_bonds": len(sc.pairs), "cracks": sc.monitor.n_total,
+            "threads": int(O.numThreads), "monitor_period": int(sc.monitor_period),
+            "timestep_safety": spec.timestep_safety, "mass_scaling": cspec.mass_scaling}

@@ -51,7 +51,8 @@ def runs_root() -> Path:
 class YadeProfile:
     """How to start YADE in module mode on this machine."""
 
-    def __init__(self, python=None, pythonpath=None):
+    def __init__(self, python=None, pythonpath=None, threads=None):
+        self.threads = threads       # OpenMP threads of the YADE process (None: OMP_NUM_THREADS or 1)
         self.python = python or os.environ.get("SLIPCAST_YADE_PYTHON", "/usr/bin/python3")
         self.pythonpath = pythonpath or os.environ.get("SLIPCAST_YADE_PY") or self._find_py()
 
@@ -65,7 +66,9 @@ class YadeProfile:
     def env(self):
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join([self.pythonpath, str(REPO)])
-        env.setdefault("OMP_NUM_THREADS", "1")   # -j1 is fastest here (yade-notes)
+        if self.threads:
+            env["OMP_NUM_THREADS"] = str(int(self.threads))
+        env.setdefault("OMP_NUM_THREADS", "1")   # -j1 is fastest here (yade-notes; make bench re-measures -j2)
         env["PYTHONUNBUFFERED"] = "1"
         env["MPLBACKEND"] = "Agg"
         return env

@@ -1,0 +1,26 @@
+"""make bench's YADE task on the tiny preset: it measures what it says it measured."""
+import json
+
+import pytest
+
+from cutting.run import CutSpec
+from slipcast import launcher
+from slipcast.bench_task import BenchSpec
+from slipcast.errors import SpecError
+
+pytestmark = [pytest.mark.yade]
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_bench_reports_the_settings_it_ran(threads):
+    spec = BenchSpec(preset="tiny", mode="toolkit", steps=400, warmup_steps=10, threads=threads)
+    d = launcher.run(spec, quiet=True, profile=launcher.YadeProfile(threads=threads))
+    s = json.loads((d / "summary.json").read_text())
+    assert s["threads"] == threads                      # YADE's own O.numThreads
+    assert s["monitor_period"] == CutSpec.monitor_period
+    assert s["steps"] == 400 and s["particle_steps_per_s"] > 0
+
+
+def test_bench_refuses_zero_threads():
+    with pytest.raises(SpecError, match="threads"):
+        BenchSpec(threads=0)
