@@ -11,6 +11,8 @@
   intact bonds) to the held boundary particles, with >= ``CHIP_MIN_PARTICLES``.
 * subsurface damage depth: deepest broken bond below the nominal machined
   surface (y_top - h) inside the cut region.
+* top surface (the reference of h): the mean line of the specimen's top
+  profile before the cut (:func:`surface_level`), not its highest particle.
 * surface profile behind the tool: highest workpiece particle edge per bin of
   width 2 Rmax; Ra = mean |z - mean z|, Rz = max - min of the profile.
 """
@@ -89,6 +91,15 @@ def surface_profile(pos, work, x_lo, x_hi, bin_w):
             xs.append(0.5 * (a + b))
             zs.append(float((w[s, 1] + w[s, 2]).max()))
     return np.array(xs), np.array(zs)
+
+
+def surface_level(pos, bin_w):
+    """Mean line of a specimen's top: the mean over bins of width *bin_w* of the highest
+    particle edge (the reference of the uncut chip thickness; the highest edge alone sits
+    one outlier particle above it on a faced surface)."""
+    pos = np.asarray(pos)
+    _, zs = surface_profile(pos, np.ones(len(pos), bool), pos[:, 0].min(), pos[:, 0].max(), bin_w)
+    return float(zs.mean())
 
 
 def roughness(z):

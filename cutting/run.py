@@ -31,6 +31,19 @@ peak of the order of UCS x h -- quick, h 0.1 mm: 55 N/mm --, axial-splitting
 cracks running along the layer to the far end, and a force after it that no
 longer grows with h).
 
+Top surface: the genesis confines the packing between walls, and a wall
+orders the particles next to it.  Measured on every cached packing (tiny,
+quick, all seeds; particle centres per band of 1 Rmax below the top edge):
+the first band holds ~1.2 x the bulk count (an ordered row), the second only
+~0.7 x (a depleted layer), the third ~1.1 x; the bulk count is reached at 3-4
+Rmax.  A bonded specimen with that surface has a stiff skin over a weak
+layer, and the tool peels the skin off ahead of it (see above).  The
+specimen is therefore faced before bonding: particles whose centre lies
+within ``facing_depth_rmax`` x Rmax of the top edge are removed, as a facing
+cut before the test cut would remove the surface of a real blank.  The
+uncut chip thickness h is measured from the faced top's mean line
+(cutting.post.surface_level), not from its highest particle.
+
 Tool: rigid facets (cutting/tool.py) moving in -x at the cutting speed, its
 edge at depth h below the top, starting ``START_GAP`` x Rmax outside the
 specimen; tool-particle friction from the tool spec (default 0.2), set
@@ -66,6 +79,9 @@ MIN_ENGAGED_TRAVEL_RMAX = 4.0
 #: entry taper angle: 30 deg puts the uncut chip thickness at h after 1.7 h of travel
 #: (a shorter taper approaches the square corner, a longer one eats the steady window)
 DEFAULT_ENTRY_RAMP_DEG = 30.0
+#: facing cut before bonding, in Rmax: the wall-ordered top row and the depleted
+#: layer under it reach ~3-4 Rmax deep in every cached packing (module doc)
+DEFAULT_FACING_DEPTH_RMAX = 4.0
 #: depth (in h) of the far end left free above its held part
 DEFAULT_FAR_END_FREE_FEEDS = 0.0
 #: free band (in Rmax) between the machined surface and the held part of the entry end
@@ -83,7 +99,9 @@ class CutSpec(Spec):
     #: started inside the specimen before, by up to r_e - START_GAP Rmax)
     #: 3: development only; 4: pre-cut entry taper (entry_ramp_deg), entry end held below the cut,
     #: far-end hold depth (far_end_free_feeds), steady window v2 (cutting/post.py)
-    KIND_VERSION = 4
+    #: 5: development only (faced top, h from the highest particle); 6: the top faced before
+    #: bonding (facing_depth_rmax), h measured from the top surface's mean line
+    KIND_VERSION = 6
     packing: PackingSpec = PackingSpec(width_m=2 * MM, height_m=1 * MM)
     bond: BondSpec = BondSpec()
     tool: ToolSpec = ToolSpec()
@@ -103,6 +121,8 @@ class CutSpec(Spec):
     monitor_period: int = 200
     #: angle of the pre-cut entry taper from the top surface (90 = square corner, no taper)
     entry_ramp_deg: float = DEFAULT_ENTRY_RAMP_DEG
+    #: facing cut before bonding: particles with centres this many Rmax below the top are removed
+    facing_depth_rmax: float = DEFAULT_FACING_DEPTH_RMAX
     #: the far end is free above y_top - this x h (0: held over the full height)
     far_end_free_feeds: float = DEFAULT_FAR_END_FREE_FEEDS
     #: hold the entry end below the machined surface (see module doc)
@@ -113,6 +133,10 @@ class CutSpec(Spec):
         require(self.feed_m > 0, "feed_m", f"must be > 0 (got {self.feed_m})")
         require(self.feed_m < 0.8 * self.packing.height_m, "feed_m",
                 f"({self.feed_m}) must be below 0.8 x the specimen height ({self.packing.height_m})")
+        require(self.facing_depth_rmax >= 0, "facing_depth_rmax", f"must be >= 0 (got {self.facing_depth_rmax})")
+        faced = self.packing.height_m - self.facing_depth_rmax * self.packing.r_max_m
+        require(self.feed_m < 0.8 * faced, "facing_depth_rmax",
+                f"leaves {faced:g} m of specimen height, too little for feed_m {self.feed_m} (needs > feed / 0.8)")
         require(self.speed_m_s > 0, "speed_m_s", f"must be > 0 (got {self.speed_m_s})")
         require(self.duration_s > 0, "duration_s", f"must be > 0 (got {self.duration_s})")
         require(self.width_of_cut_m > 0, "width_of_cut_m", f"must be > 0 (got {self.width_of_cut_m})")
@@ -150,15 +174,21 @@ class CutScene:
                             frict_ip2=ip2)
         assert O.bodies[sc.ids[0]].material.id == PARTICLE_MAT
         xmin, xmax, ymin, ymax = sc.extent()
-        self.n_removed = self._cut_entry_taper(O, sc, spec, xmax, ymax)
+        self.n_faced = self._face_top(O, sc, ymax - spec.facing_depth_rmax * pk.spec.r_max_m)
+        xmin, xmax, ymin, ymax = sc.extent()
+        # the top surface h is measured from: the mean line of the top profile.  The highest
+        # particle edge of a faced top stands 6.5-9.1 um above it (tiny packings, seeds 1-4):
+        # measured from there, a nominal h of 25 um would cut only ~17 um deep
+        ytop = post.surface_level(sc.positions(), 2 * pk.spec.r_max_m)
+        self.n_removed = self._cut_entry_taper(O, sc, spec, xmax, ytop)
         sc.install_bonds()
         rmax = pk.spec.r_max_m
         # the far end is held below y_far (the full height by default; see the module doc
         # for what each choice does to the layer the tool pushes)
-        y_far = ymax - spec.far_end_free_feeds * spec.feed_m
+        y_far = ytop - spec.far_end_free_feeds * spec.feed_m
         # the entry end is held below the machined surface (minus a free band
         # for subsurface damage): it is the workpiece the tool has already cut
-        y_entry = ymax - spec.feed_m - ENTRY_END_FREE_BAND_RMAX * rmax
+        y_entry = ytop - spec.feed_m - ENTRY_END_FREE_BAND_RMAX * rmax
         def is_held(x, y):
             if y < ymin + HOLD_DEPTH * rmax:
                 return True
@@ -179,7 +209,7 @@ class CutScene:
         # a rounded edge reaches ahead (-x) of its lowest point: the gap is kept
         # from the tool's leading point, so the tool never starts inside the specimen
         lead = min(0.0, min(x for x, _ in profile(spec.tool, rake_len, 0.3 * L)))
-        self.tip = (xmax + START_GAP * rmax - lead, ymax - spec.feed_m)
+        self.tip = (xmax + START_GAP * rmax - lead, ytop - spec.feed_m)
         travel = spec.speed_m_s * spec.duration_s
         if travel <= START_GAP * rmax + MIN_ENGAGED_TRAVEL_RMAX * rmax:
             raise SpecError(f"duration_s: the tool travels {travel * 1e6:.1f} um in {spec.duration_s:g} s and does "
@@ -189,9 +219,23 @@ class CutScene:
         self.x0_tool = O.bodies[self.tool_ids[0]].state.pos[0]
         self.O, self.sc, self.pk, self.held = O, sc, pk, held
         self.bounds = (xmin, xmax, ymin, ymax)
+        self.y_top = ytop
 
     @staticmethod
-    def _cut_entry_taper(O, sc, spec, xmax, ymax):
+    def _erase(O, sc, gone):
+        for i in gone:
+            O.bodies.erase(i)
+        keep = set(gone)
+        sc.ids = [i for i in sc.ids if i not in keep]
+        return len(gone)
+
+    @classmethod
+    def _face_top(cls, O, sc, y_cut):
+        """Erase the particles whose centre lies above y_cut (the facing cut); returns how many."""
+        return cls._erase(O, sc, [i for i in sc.ids if O.bodies[i].state.pos[1] > y_cut])
+
+    @classmethod
+    def _cut_entry_taper(cls, O, sc, spec, xmax, ytop):
         """Erase the particles whose centre lies above the entry taper; returns how many."""
         L = spec.entry_ramp_length_m
         if L <= 0:
@@ -200,13 +244,9 @@ class CutScene:
         gone = []
         for i in sc.ids:
             x, y = O.bodies[i].state.pos[0], O.bodies[i].state.pos[1]
-            if x > x0 and y > ymax - spec.feed_m * (x - x0) / L:
+            if x > x0 and y > ytop - spec.feed_m * (x - x0) / L:
                 gone.append(i)
-        for i in gone:
-            O.bodies.erase(i)
-        keep = set(gone)
-        sc.ids = [i for i in sc.ids if i not in keep]
-        return len(gone)
+        return cls._erase(O, sc, gone)
 
     def tool_force(self):
         fx = fy = 0.0
@@ -277,7 +317,7 @@ def task(spec: CutSpec, h):
     lab, work, chip_sizes = post.chips(len(sc.ids), pairs, held)
     tool_x_end = arr[-1, 5]
     x_lo, x_hi = max(tool_x_end, xmin), xmax
-    y_surf = ymax - hfeed
+    y_surf = cs.y_top - hfeed
     crack_xy = [(r[2], r[3]) for r in sc.monitor.records]
     depth = post.damage_depth(crack_xy, y_surf, x_lo, x_hi)
     xs, zs = post.surface_profile(pos, work, x_lo + 2 * rmax, x_hi - 2 * rmax, 2 * rmax)
@@ -304,6 +344,8 @@ def task(spec: CutSpec, h):
         "steady_window_s": [float(arr[mask, 0].min()), float(arr[mask, 0].max())],
         "steady_skip_um": post.steady_skip(xmax - arr[:, 5].min(), hfeed, spec.entry_ramp_length_m) * 1e6,
         "entry_taper_um": spec.entry_ramp_length_m * 1e6, "entry_taper_removed_particles": cs.n_removed,
+        "facing_depth_um": spec.facing_depth_rmax * rmax * 1e6, "facing_removed_particles": cs.n_faced,
+        "top_surface_below_highest_particle_um": (ymax - cs.y_top) * 1e6,
         "feed_mm": hfeed / MM, "speed_m_s": spec.speed_m_s, "width_of_cut_mm": width_mm,
         "n_particles": len(sc.ids), "steps": int(O.iter), "dt_s": O.dt, "thickness_m": t_scale,
         "bonded_fraction_end": mon.bonded_fraction(),

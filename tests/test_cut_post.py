@@ -35,7 +35,8 @@ def test_entry_taper_length_follows_its_angle():
 
 
 @pytest.mark.parametrize("field,value", [("entry_ramp_deg", 2.0), ("entry_ramp_deg", 120.0),
-                                         ("far_end_free_feeds", -1.0), ("far_end_free_feeds", 50.0)])
+                                         ("far_end_free_feeds", -1.0), ("far_end_free_feeds", 50.0),
+                                         ("facing_depth_rmax", -1.0), ("facing_depth_rmax", 25.0)])
 def test_bad_boundary_options_are_named(field, value):
     s = cut_spec("tiny", feed_mm=0.05, speed_m_min=120)
     with pytest.raises(SpecError, match=field):
@@ -51,3 +52,13 @@ def test_campaign_subset_by_test_id():
     assert select(rows, None, ref) == rows
     with pytest.raises(SpecError, match="unknown test_id 'T9'"):
         select(rows, "T1,T9", ref)
+
+
+def test_surface_level_is_the_mean_line_not_the_highest_particle():
+    r = 5 * UM
+    row = [[2 * r * k + r, 100 * UM, r] for k in range(20)]          # a flat row: level = its top
+    assert post.surface_level(row, 4 * r) == pytest.approx(100 * UM + r)
+    tall = row + [[3 * r, 100 * UM + 2 * r, r]]                       # one particle standing 2 r above
+    level = post.surface_level(tall, 4 * r)
+    assert 100 * UM + r < level < 100 * UM + 3 * r
+    assert level == pytest.approx(100 * UM + r + 2 * r / 10)          # 1 of 10 bins raised by 2 r

@@ -8,11 +8,17 @@ stress rho c v (~110 MPa) alone breaks the 40 MPa bonds.
 
 The two trend checks of the issue are measured on seed ensembles: a single
 tiny cut is one or two chips long, so one packing's answer scatters by more
-than the effect (measured with the entry taper and the held entry end,
-h 25 -> 50 um, Fc ratio per seed: 1.6, 2.9, 1.1).  The feed check uses the
-mean of TREND_SEEDS packings (measured: 1.5 -> 2.5 N/mm, ratio 1.7); the
-edge-radius check compares the two-seed means of Ft (measured per seed:
-0.14 -> 1.02 and 0.18 -> 1.51 N/mm with a 20 um edge).
+than the effect (measured with the faced top, the entry taper and the held
+entry end, h 25 -> 50 um, Fc ratio per seed 1-5: 1.98, 1.28, 2.80, 4.61,
+1.46).  The feed check uses the mean of TREND_SEEDS packings (measured, seeds
+1-3: 1.03 -> 1.78 N/mm, ratio 1.74; seeds 1-5: 1.04 -> 2.04, ratio 1.95); the
+edge-radius check compares the two-seed means of Ft at h 50 um (measured per
+seed: 0.08 -> 2.89 and 0.04 -> 7.23 N/mm with a 20 um edge).  It was run at
+h 25 um before the top was faced; with the faced top, h 25 um (1.7 mean grain
+diameters) gave 0.42 -> 0.79 and 0.69 -> 0.02 N/mm: seed 2's rounded tool cut
+air over the last half of its travel (Fc 0.40 N/mm in the window, snapshot_070:
+the layer ahead split off along the cut line as one slab after 100 um), so at
+that depth a tiny cut does not resolve what the edge does.
 """
 import json
 import subprocess
@@ -49,6 +55,7 @@ def test_cut_outputs_and_physics():
     assert s["Fc_mean_N_per_mm"] > 0 and s["Ft_mean_N_per_mm"] > 0
     assert s["cracks_tensile"] > s["cracks_shear"]
     assert s["n_chips"] >= 1
+    assert s["facing_removed_particles"] > 0 and s["facing_depth_um"] > 0
     assert s["Fc_mean_N"] == pytest.approx(s["Fc_mean_N_per_mm"] * 2.5)
     for f in ("forces.png", "snapshot_000.png", "snapshot_100.png", "cracks.csv"):
         assert (d / f).is_file()
@@ -69,9 +76,14 @@ def test_doubling_feed_raises_cutting_force():
     assert 1.4 <= f2 / f1 <= 2.6, (f1, f2)
 
 
+#: uncut chip thickness of the edge-radius check (see the module docstring: at 25 um the
+#: tiny cut is not engaged over its whole window)
+EDGE_FEED_MM = 0.05
+
+
 def test_edge_radius_raises_thrust():
-    sharp = mean_of("Ft_mean_N_per_mm", EDGE_SEEDS, feed_mm=0.025)
-    round_ = mean_of("Ft_mean_N_per_mm", EDGE_SEEDS, feed_mm=0.025, edge_radius_um=20.0)
+    sharp = mean_of("Ft_mean_N_per_mm", EDGE_SEEDS, feed_mm=EDGE_FEED_MM)
+    round_ = mean_of("Ft_mean_N_per_mm", EDGE_SEEDS, feed_mm=EDGE_FEED_MM, edge_radius_um=20.0)
     assert round_ > sharp, (sharp, round_)
 
 
