@@ -14,11 +14,12 @@ entry end, h 25 -> 50 um, Fc ratio per seed 1-5: 1.98, 1.28, 2.80, 4.61,
 1-3: 1.03 -> 1.78 N/mm, ratio 1.74; seeds 1-5: 1.04 -> 2.04, ratio 1.95); the
 edge-radius check compares the two-seed means of Ft at h 50 um (measured per
 seed: 0.08 -> 2.89 and 0.04 -> 7.23 N/mm with a 20 um edge).  It was run at
-h 25 um before the top was faced; with the faced top, h 25 um (1.7 mean grain
-diameters) gave 0.42 -> 0.79 and 0.69 -> 0.02 N/mm: seed 2's rounded tool cut
-air over the last half of its travel (Fc 0.40 N/mm in the window, snapshot_070:
-the layer ahead split off along the cut line as one slab after 100 um), so at
-that depth a tiny cut does not resolve what the edge does.
+h 25 um before the top was faced.  Faced, h 25 um (1.7 mean grain diameters)
+is too shallow for a tiny cut to say anything about the edge: for both tools
+the layer of one or two grains ahead splits off along the cut line and the
+tool moves through air over most of the window (Fc per 20 um of travel ~0
+for 100-150 um, seeds 1-3), and the 3-seed means of Ft were 0.66 (sharp) and
+0.33 N/mm (20 um edge), each set by a few contact events.
 """
 import json
 import subprocess
