@@ -43,6 +43,10 @@ def task(spec: BenchSpec, h):
     O = h.O
     cspec = cut_spec(spec.preset, feed_mm=0.1 * (0.2 if spec.preset == "tiny" else 1.0), speed_m_min=60.0)
     cspec = cspec.replace(timestep_safety=spec.timestep_safety)
+    if int(O.numThreads) != spec.threads:      # the hash must say what ran (the launcher profile sets threads)
+        from slipcast.errors import SimulationError
+        raise SimulationError(f"threads: the spec asks for {spec.threads}, YADE runs {O.numThreads} "
+                              f"(launch with YadeProfile(threads={spec.threads}))")
     cs = CutScene(cspec, O)
     sc = cs.sc
     advance(O, spec.warmup_steps)

@@ -24,3 +24,10 @@ def test_bench_reports_the_settings_it_ran(threads):
 def test_bench_refuses_zero_threads():
     with pytest.raises(SpecError, match="threads"):
         BenchSpec(threads=0)
+
+
+def test_bench_refuses_a_thread_count_its_process_does_not_run():
+    from slipcast.errors import SimulationError
+    spec = BenchSpec(preset="tiny", mode="toolkit", steps=200, warmup_steps=10, threads=2)
+    with pytest.raises(SimulationError, match="threads"):
+        launcher.run(spec, quiet=True, profile=launcher.YadeProfile(threads=1))
