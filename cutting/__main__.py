@@ -2,7 +2,8 @@
 
     python3 -m cutting run --preset {tiny,quick,paper} --feed-mm H --speed-m-min V
         [--rake-deg A --clearance-deg G --edge-radius-um R --wear-land-um VB --friction MU
-         --width-mm B --params FILE --seed N --seeds N --duration-ms T --mass-scaling F --vtk --force] --out DIR
+         --width-mm B --params FILE --seed N --seeds N --duration-ms T --mass-scaling F --timestep-safety S
+         --facing-rmax R --vtk --force] --out DIR
     python3 -m cutting campaign --campaign FILE.csv --preset P [--tests T1,T2 --params FILE --seed N] --out DIR
     python3 -m cutting loop --experiments DIR --preset P [--train T1,T2 --scatter-seeds N --timestep-safety S] --out DIR
     python3 -m cutting synth --campaign FILE.csv --preset P --hidden NAME=VALUE [...] --answer FILE
@@ -43,6 +44,8 @@ def _main(argv=None):
     r.add_argument("--friction", type=float, default=0.2)
     r.add_argument("--width-mm", type=float, default=2.5)
     r.add_argument("--vtk", action="store_true")
+    r.add_argument("--facing-rmax", type=float, default=None,
+                   help="facing cut before bonding, in Rmax (default: the cut's 4; 0: the top as generated)")
     r.add_argument("--seeds", type=count_at_least_one, default=1,
                    help="run packing seeds 1..N (two at a time): mean +- std of the summary in ensemble.json")
     c = sub.add_parser("campaign", help="a campaign CSV of cuts")
@@ -112,7 +115,8 @@ def _main(argv=None):
                             edge_radius_um=args.edge_radius_um, wear_land_um=args.wear_land_um,
                             friction=args.friction, width_mm=args.width_mm, params=args.params, seed=seed,
                             duration_ms=args.duration_ms, mass_scaling=args.mass_scaling, vtk=args.vtk,
-                            source="command line", timestep_safety=args.timestep_safety)
+                            source="command line", timestep_safety=args.timestep_safety,
+                            facing_depth_rmax=args.facing_rmax)
         from slipcast import launcher
         if args.seeds > 1:
             return _run_ensemble(spec_for, args.seeds, out, args.force)

@@ -24,7 +24,8 @@ def default_params():
 
 def cut_spec(preset, feed_mm, speed_m_min, rake_deg=5.0, clearance_deg=7.0, edge_radius_um=0.0,
              wear_land_um=0.0, friction=0.2, width_mm=2.5, params=None, seed=1, duration_ms=None,
-             mass_scaling=1.0, vtk=False, source="<cut>", bond=None, timestep_safety=None):
+             mass_scaling=1.0, vtk=False, source="<cut>", bond=None, timestep_safety=None,
+             facing_depth_rmax=None):
     for name, v in (("feed_mm", feed_mm), ("speed_m_min", speed_m_min), ("width_mm", width_mm)):
         if not (isinstance(v, (int, float)) and v == v and v > 0):
             raise SpecError(f"{source}: field '{name}' must be > 0 (got {v})")
@@ -41,6 +42,7 @@ def cut_spec(preset, feed_mm, speed_m_min, rake_deg=5.0, clearance_deg=7.0, edge
         return CutSpec(packing=pk, bond=bond, tool=tool, feed_m=float(feed_mm) * MM,
                        speed_m_s=float(speed_m_min) * M_PER_MIN, duration_s=duration,
                        width_of_cut_m=float(width_mm) * MM, mass_scaling=float(mass_scaling), vtk=vtk,
-                       **({} if timestep_safety is None else {"timestep_safety": float(timestep_safety)}))
+                       **({} if timestep_safety is None else {"timestep_safety": float(timestep_safety)}),
+                       **({} if facing_depth_rmax is None else {"facing_depth_rmax": float(facing_depth_rmax)}))
     except SpecError as exc:
         raise SpecError(f"{source}: {exc}") from None

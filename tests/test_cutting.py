@@ -92,6 +92,7 @@ def test_edge_radius_raises_thrust():
     (["--feed-mm", "-0.1"], "feed_mm"),
     (["--feed-mm", "0.1", "--rake-deg", "95"], "rake_deg"),
     (["--feed-mm", "5"], "feed_m"),
+    (["--feed-mm", "0.05", "--facing-rmax", "-1"], "facing_depth_rmax"),
 ])
 def test_bad_options_one_line(tmp_path, args, needle):
     out = tmp_path / "o"
