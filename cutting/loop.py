@@ -12,9 +12,12 @@ runs the DEM cuts (geometric effects re-simulated through their
    power law F ~ s^beta measured from the two updating simulations).
 2. Ranking: the residual r = measured - simulated (Fc and Ft of every test,
    weighted by 1/sigma^2, sigma = max(NOISE_FLOOR x |measured|, measured
-   std)) is projected on each effect's signature f; evidence = AIC(no effect)
-   - AIC(effect), AIC = n ln(RSS/n) + 2k.  An amplitude of unphysical sign
-   counts as no evidence.
+   std, and the model's packing scatter)) is fitted by each effect's signature
+   f together with a change of the strength scale (dF/d ln s = beta F_sim),
+   because updating has already put part of any missing effect into the
+   strength; evidence = AIC(strength change alone) - AIC(strength change +
+   effect), AIC = n ln(RSS/n) + 2k.  An amplitude of unphysical sign counts
+   as no evidence.
 3. The best candidate with evidence > ``EVIDENCE_MIN`` is added: its physical
    parameter is found by re-simulation (secant on the signature amplitude,
    assumed proportional to the parameter), the strength scale is re-fitted,
@@ -98,27 +101,53 @@ def errors(tests, measured, sim):
     return rows, mape
 
 
-def rank(tests, measured, sim, ctx=None, scatter=None):
+def strength_direction(tests, sim, betas=None):
+    """dF/d(ln s) of every force (Fc, Ft per test): beta x the simulated force (F ~ s^beta)."""
+    b = np.repeat([float((betas or {}).get(t["test_id"], 1.0)) for t in tests], 2)
+    return b * _vec(tests, sim)
+
+
+def _joint_fit(X, y, w):
+    """Weighted least squares y ~ X c: (c, weighted RSS, covariance factor (X^T W X)^-1)."""
+    sw = np.sqrt(w)
+    A = X * sw[:, None]
+    c, *_ = np.linalg.lstsq(A, y * sw, rcond=None)
+    rss = float(np.sum(w * (y - X @ c) ** 2))
+    return c, rss, np.linalg.pinv(A.T @ A)
+
+
+def rank(tests, measured, sim, ctx=None, scatter=None, betas=None, strength_nuisance=True):
+    """Candidates ranked by evidence on the residual of *sim* (module docstring, step 2).
+
+    With *strength_nuisance* every candidate is fitted together with a change of
+    the strength scale (the direction :func:`strength_direction`), and the
+    reference is the strength change alone: updating on the forces has already
+    absorbed part of a missing effect into the strength, and a signature is
+    only evidence for what the strength cannot explain (the trap of
+    Brynjarsdottir & O'Hagan 2014).  Returns (ranking, chi2/dof of the residual)."""
     r = _vec(tests, measured) - _vec(tests, sim)
     w = 1.0 / _sigma(tests, measured, scatter) ** 2
     n = len(r)
-    rss0 = float(np.sum(w * r * r))
+    chi2 = float(np.sum(w * r * r)) / n
+    g = strength_direction(tests, sim, betas) if strength_nuisance else None
+    nuis = [] if g is None or not np.any(g) else [g]
+    rss0 = _joint_fit(np.column_stack(nuis), r, w)[1] if nuis else float(np.sum(w * r * r))
     out = []
     for eff in all_effects():
         f = np.asarray(eff.features(tests, sim, ctx or {}), dtype=float).ravel()
-        ff = float(np.sum(w * f * f))
-        if ff <= 0:
+        if float(np.sum(w * f * f)) <= 0:
             continue
-        theta = float(np.sum(w * f * r) / ff)
+        c, rss1, cov = _joint_fit(np.column_stack([f] + nuis), r, w)
+        theta = float(c[0])
         if eff.sign and theta * eff.sign < 0:
-            theta = 0.0
-        rss1 = float(np.sum(w * (r - theta * f) ** 2))
+            theta, rss1 = 0.0, rss0
+        k = 1 + len(nuis)
         evidence = (n * math.log(max(rss0, 1e-300) / n) - (n * math.log(max(rss1, 1e-300) / n) + 2.0)) if theta else 0.0
-        se = math.sqrt(rss1 / max(n - 1, 1) / ff)
+        se = math.sqrt(max(rss1, 0.0) / max(n - k, 1) * float(cov[0, 0]))
         out.append({"name": eff.name, "effect": eff, "amplitude": theta, "amplitude_se": se, "evidence": evidence,
-                    "features": f})
+                    "features": f, "nuisance": nuis})
     out.sort(key=lambda d: -d["evidence"])
-    return out, rss0 / n
+    return out, chi2
 
 
 def fit_strength(tests, measured, simulate, effects, s0=1.0, betas0=None):
@@ -202,7 +231,7 @@ def fit_effect_parameter(cand, tests, measured, simulate, effects, s, scatter=No
     base = simulate(tests, effects, s)
     f = cand["features"]
     w = 1.0 / _sigma(tests, measured, scatter) ** 2
-    ff = float(np.sum(w * f * f))
+    X = np.column_stack([f] + list(cand.get("nuisance", [])))
     step = 0.25 * (hi - lo) * (1 if cand["amplitude"] >= 0 or eff.sign == 0 else -1)
     if eff.sign == 0 and cand["amplitude"] < 0:
         step = -step
@@ -210,7 +239,8 @@ def fit_effect_parameter(cand, tests, measured, simulate, effects, s, scatter=No
     if trial == cur:
         return None
     sim_t = simulate(tests, {**effects, eff.name: trial}, s)
-    resp = float(np.sum(w * f * (_vec(tests, sim_t) - _vec(tests, base))) / ff) / (trial - cur)
+    # the response measured as the amplitude is: on the signature, beside the strength change
+    resp = float(_joint_fit(X, _vec(tests, sim_t) - _vec(tests, base), w)[0][0]) / (trial - cur)
     if not resp or resp * cand["amplitude"] * (trial - cur) == 0:
         return None
     value = min(max(cur + cand["amplitude"] / resp, lo), hi)
@@ -231,11 +261,13 @@ def with_context(tests, measured):
 
 
 def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=MAX_EFFECTS,
-             refine_passes=REFINE_PASSES, scatter=None):
+             refine_passes=REFINE_PASSES, scatter=None, strength_nuisance=True):
     """The loop (module docstring).  *scatter* ({"Fc", "Ft"} relative, from
     :func:`estimate_scatter`): the model's own packing scatter, added to the
     residual's standard error, so that a model noisier than the data cannot
-    be read as a missing effect."""
+    be read as a missing effect.  *strength_nuisance* (default on): candidates are
+    ranked beside a strength change (:func:`rank`); off, on the residual alone
+    (the behaviour before, kept to show what the nuisance buys)."""
     tests = with_context(tests, measured)
     train = [t for t in tests if (train_ids is None or t["test_id"] in train_ids)]
     effects, found = {}, []
@@ -246,7 +278,7 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
     log(f"[loop] updated strength scale {s:.3f}: Fc MAPE {base_mape['Fc_mape']:.1f} %, Ft MAPE {base_mape['Ft_mape']:.1f} %")
     unrepresentable = []
     for _ in range(max_effects):
-        ranking, chi2 = rank(tests, measured, sim, scatter=scatter)
+        ranking, chi2 = rank(tests, measured, sim, scatter=scatter, betas=betas, strength_nuisance=strength_nuisance)
         ranking = [r for r in ranking if r["name"] not in effects and r["name"] not in unrepresentable]
         best = next((r for r in ranking if r["evidence"] > EVIDENCE_MIN), None)
         if best is None:
@@ -261,7 +293,7 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
             effects[best["name"]] = res[0]
             s, _, betas = fit_strength(train, measured, simulate, effects, s, betas)
             sim = simulate(tests, effects, s)
-            again = [r for r in rank(tests, measured, sim, scatter=scatter)[0] if r["name"] == best["name"]]
+            again = [r for r in rank(tests, measured, sim, scatter=scatter, betas=betas, strength_nuisance=strength_nuisance)[0] if r["name"] == best["name"]]
             if not again or abs(again[0]["amplitude"]) <= again[0]["amplitude_se"]:
                 break
             nxt = fit_effect_parameter(again[0], tests, measured, simulate, effects, s, scatter)
@@ -278,7 +310,7 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
             f"[{lo:.4g}, {hi:.4g}], evidence dAIC {evidence:.1f}")
     after_rows, after_mape = errors(tests, measured, sim)
     after_loo_rows, after_loo = loo_errors(tests, measured, sim, s, betas)
-    final_rank, chi2 = rank(tests, measured, sim, scatter=scatter)
+    final_rank, chi2 = rank(tests, measured, sim, scatter=scatter, betas=betas, strength_nuisance=strength_nuisance)
     chi2_meas = rank(tests, measured, sim)[1]          # measurement noise alone
     not_resolvable = not found and chi2 < CHI2_STRUCTURE and bool(scatter) and chi2_meas >= CHI2_STRUCTURE
     if found:

@@ -42,7 +42,10 @@ specimen is therefore faced before bonding: particles whose centre lies
 within ``facing_depth_rmax`` x Rmax of the top edge are removed, as a facing
 cut before the test cut would remove the surface of a real blank.  The
 uncut chip thickness h is measured from the faced top's mean line
-(cutting.post.surface_level), not from its highest particle.
+(cutting.post.surface_level), not from its highest particle.  The packing is
+generated taller by the facing depth (cutting.spec_build.cutting_packing), so
+the faced specimen has the preset's nominal height (paper: 2 x 1 mm, ~9 600
+particles as in the reference study).
 
 Tool: rigid facets (cutting/tool.py) moving in -x at the cutting speed, its
 edge at depth h below the top, starting ``START_GAP`` x Rmax outside the
@@ -102,7 +105,8 @@ class CutSpec(Spec):
     #: 5: development only (faced top, h from the highest particle); 6: the top faced before
     #: bonding (facing_depth_rmax), h measured from the top surface's mean line
     KIND_VERSION = 6
-    packing: PackingSpec = PackingSpec(width_m=2 * MM, height_m=1 * MM)
+    #: generated taller by the facing depth (cutting.spec_build.cutting_packing): 2 x 1 mm once faced
+    packing: PackingSpec = PackingSpec(width_m=2 * MM, height_m=1 * MM + DEFAULT_FACING_DEPTH_RMAX * PackingSpec.r_max_m)
     bond: BondSpec = BondSpec()
     tool: ToolSpec = ToolSpec()
     feed_m: float = 0.1 * MM

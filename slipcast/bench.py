@@ -12,7 +12,8 @@ import argparse
 import json
 from pathlib import Path
 
-from slipcast import launcher, packing
+from cutting.spec_build import cutting_packing
+from slipcast import launcher
 from slipcast.bench_task import BenchSpec
 from slipcast.cli_util import main_guard
 from slipcast.io import atomic_write_json
@@ -48,7 +49,7 @@ def _main(argv=None):
               f"  no-monitor {b['nomonitor']['particle_steps_per_s']:.3g} particle-steps/s", flush=True)
     gen = {}
     for preset in ("tiny", "quick", "paper"):
-        d = launcher.run(packing.preset(preset, "cutting"), quiet=True)
+        d = launcher.run(cutting_packing(preset), quiet=True)
         prov = json.loads((d / "provenance.json").read_text())
         gen[preset] = {"wall_s": prov["wall_s"], "particles": prov.get("particles")}
     q = res["quick"]

@@ -50,7 +50,7 @@ def _main(argv=None):
     args = ap.parse_args(argv)
     from calibration import suite
     from cutting import loop, measured
-    from cutting.spec_build import default_params
+    from cutting.spec_build import cutting_packing, default_params
     from slipcast import launcher, packing
     from slipcast.bond import load_params
     out = Path(args.out)
@@ -65,7 +65,7 @@ def _main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     say(f"1/6 packings ({args.preset})")
     pk_dir = launcher.run(packing.preset(args.preset, "compression"))
-    launcher.run(packing.preset(args.preset, "cutting"))
+    launcher.run(cutting_packing(args.preset))
     pk = json.loads((pk_dir / packing.PACKING_JSON).read_text())
     params = default_params()
     say(f"2/6 laboratory tests with {params.relative_to(REPO)} (two at a time)")

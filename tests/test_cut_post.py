@@ -36,7 +36,7 @@ def test_entry_taper_length_follows_its_angle():
 
 @pytest.mark.parametrize("field,value", [("entry_ramp_deg", 2.0), ("entry_ramp_deg", 120.0),
                                          ("far_end_free_feeds", -1.0), ("far_end_free_feeds", 50.0),
-                                         ("facing_depth_rmax", -1.0), ("facing_depth_rmax", 25.0)])
+                                         ("facing_depth_rmax", -1.0), ("facing_depth_rmax", 30.0)])
 def test_bad_boundary_options_are_named(field, value):
     s = cut_spec("tiny", feed_mm=0.05, speed_m_min=120)
     with pytest.raises(SpecError, match=field):

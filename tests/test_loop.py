@@ -118,3 +118,46 @@ def test_a_strong_effect_is_still_found_through_a_small_scatter():
     rep = loop.run_loop(tests, meas, toy(), scatter={"Fc": 0.02, "Ft": 0.02}, log=lambda *_: None)
     assert rep["effects_found"] and rep["effects_found"][0]["name"] == "edge_radius"
     assert rep["effects_found"][0]["value"] == pytest.approx(30.0, rel=0.25)
+
+
+def small_campaign():
+    """The shape of the shipped example: four feeds 30-75 um, cut order 3, 1, 4, 2."""
+    return [{"test_id": f"S{k + 1}", "feed_mm": f, "speed_m_min": 120.0, "width_mm": 2.5, "rake_deg": 5.0,
+             "clearance_deg": 7.0, "cut_order": o} for k, (f, o) in enumerate(zip((0.03, 0.045, 0.06, 0.075),
+                                                                              (3, 1, 4, 2)))]
+
+
+#: noise draws of the small-campaign ensemble tests (each draw: measurement noise and the model's scatter)
+DRAWS = 20
+SMALL_SCATTER = {"Fc": 0.1, "Ft": 0.2}
+
+
+def small_loop(seed, truth, **kw):
+    tests = small_campaign()
+    meas = measure(tests, truth, strength=1.2, noise=0.05, seed=seed)
+    return loop.run_loop(tests, meas, noisy_model(0.1, seed + 50), scatter=SMALL_SCATTER, log=lambda *_: None, **kw)
+
+
+def test_an_edge_absorbed_by_updating_is_still_named():
+    """The updating trap: at small feeds the edge's ploughing force is a large part of Fc and the
+    strength update takes it (scale ~1.5 for a true 1.2).  Ranked on the residual alone the edge
+    then has no evidence (the Fc residual is zero-mean after updating); ranked beside a strength
+    change it is named, its radius recovered and the strength brought back.  Judged over DRAWS
+    noise draws (5 % measurement noise, 10 / 20 % model scatter on four tests: single draws do
+    miss; measured when this was written: named in 19 of 20, 17 of those within 25 %)."""
+    reps = [small_loop(sd, {"edge_radius": 30.0}) for sd in range(DRAWS)]
+    blind = [small_loop(sd, {"edge_radius": 30.0}, strength_nuisance=False) for sd in range(DRAWS)]
+    named = [r for r in reps if [e["name"] for e in r["effects_found"]] == ["edge_radius"]]
+    assert sum(bool(r["effects_found"]) for r in blind) <= 0.1 * DRAWS
+    assert np.median([r["strength_scale"] for r in blind]) > 1.35
+    assert len(named) >= 0.9 * DRAWS
+    values = np.array([r["effects_found"][0]["value"] for r in named])
+    assert np.median(values) == pytest.approx(30.0, rel=0.25)
+    assert np.mean(np.abs(values / 30.0 - 1) <= 0.25) >= 0.8
+    assert np.median([r["strength_scale"] for r in named]) == pytest.approx(1.2, rel=0.1)
+    assert all(r["after"]["Ft_mape"] <= 0.5 * r["baseline"]["Ft_mape"] for r in named)
+
+
+def test_the_strength_nuisance_invents_nothing_on_a_clean_small_campaign():
+    reps = [small_loop(sd, {}) for sd in range(DRAWS)]
+    assert sum(bool(r["effects_found"]) for r in reps) <= 0.05 * DRAWS

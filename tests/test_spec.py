@@ -55,6 +55,18 @@ def test_presets_sizes():
     assert (cut.width_m, cut.height_m) == (2e-3, 1e-3)
 
 
+def test_cut_packing_allows_for_the_facing():
+    """The cut's packing is generated taller by the facing depth: faced, it is the nominal 2 x 1 mm."""
+    from cutting.spec_build import cut_spec
+    for facing in (4.0, 0.0, 2.5):
+        s = cut_spec("paper", 0.1, 60, facing_depth_rmax=facing)
+        assert s.packing.width_m == 2e-3
+        assert s.packing.height_m - s.facing_depth_rmax * s.packing.r_max_m == pytest.approx(1e-3, rel=1e-9)
+    assert cut_spec("paper", 0.1, 60).facing_depth_rmax > 0
+    with pytest.raises(SpecError, match="facing_depth_rmax"):
+        cut_spec("tiny", 0.05, 60, facing_depth_rmax=-1)
+
+
 def test_params_file_errors(tmp_path):
     p = tmp_path / "p.json"
     p.write_text('{"sigma_c_Pa": 1e6, "bogus": 1}')
