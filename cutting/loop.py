@@ -322,7 +322,9 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
     elif chi2 < CHI2_STRUCTURE:
         verdict = "no significant missing effect"
     else:
-        verdict = f"residual has structure no candidate explains (chi2/dof {chi2:.1f})"
+        lead = next((r for r in final_rank if r["evidence"] > 0 and r["name"] not in effects), None)
+        verdict = f"residual has structure no candidate explains (chi2/dof {chi2:.1f})" + (
+            f"; leading candidate {lead['name']} (evidence {lead['evidence']:.1f} < {EVIDENCE_MIN:g})" if lead else "")
     return {"baseline": {**base_mape, "per_test": base_rows, "held_out": base_loo, "held_out_per_test": base_loo_rows},
             "after": {**after_mape, "per_test": after_rows, "held_out": after_loo, "held_out_per_test": after_loo_rows},
             "effects_found": found, "strength_scale": s, "unrepresentable": unrepresentable, "verdict": verdict, "chi2_per_dof_after": chi2,
