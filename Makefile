@@ -18,7 +18,7 @@ $(STAMP):
 	@touch $(STAMP)
 
 test: setup
-	$(PYTEST) -q tests
+	$(PYTEST) -q --durations=12 tests
 
 test-fast: setup
 	$(PYTEST) -q -m "not yade" tests

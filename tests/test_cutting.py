@@ -1,20 +1,30 @@
 """Orthogonal cutting on the tiny preset (0.4 x 0.3 mm, ~580 particles) with real YADE.
 
-The runs use 120 m/min and 0.1 ms (0.2 mm of tool travel) with the time step
+The runs use 120 m/min and 0.15 ms (0.3 mm of tool travel) with the time step
 at 1.0 x the bond law's bound (timestep_safety 1.0; measured on one tiny cut:
-mean Fc within 10 % of safety 0.5, well inside its own scatter) to keep each
-cut under a minute.  Faster cutting is not an option: at 10 m/s the impact
-stress rho c v (~110 MPa) alone breaks the 40 MPa bonds.
+mean Fc within 10 % of safety 0.5, well inside its own scatter).  Faster
+cutting is not an option: at 10 m/s the impact stress rho c v (~110 MPa) alone
+breaks the 40 MPa bonds.  0.15 ms, not 0.1: at 0.1 ms the steady window of a
+50 um cut (after the 87 um entry taper plus one h) is only 80 um of travel,
+about five grain diameters, against 132 um at 25 um, so the two feeds were
+averaged over different and very short stretches of cutting.
 
 The two trend checks of the issue are measured on seed ensembles: a single
-tiny cut is one or two chips long, so one packing's answer scatters by more
-than the effect (measured with the faced top, the entry taper and the held
-entry end, h 25 -> 50 um, Fc ratio per seed 1-5: 1.98, 1.28, 2.80, 4.61,
-1.46).  The feed check uses the mean of TREND_SEEDS packings (measured, seeds
-1-3: 1.03 -> 1.78 N/mm, ratio 1.74; seeds 1-5: 1.04 -> 2.04, ratio 1.95); the
-edge-radius check compares the two-seed means of Ft at h 50 um (measured per
-seed: 0.08 -> 2.89 and 0.04 -> 7.23 N/mm with a 20 um edge).  It was run at
-h 25 um before the top was faced.  Faced, h 25 um (1.7 mean grain diameters)
+tiny cut is a few chips long, so one packing's answer scatters by more than
+the effect.  Measured with the faced top (packing generated 4 Rmax taller),
+h 25 -> 50 um, Fc per seed (N/mm):
+  0.1 ms,  seeds 1-3: 2.49 -> 3.15, 0.75 -> 0.96, 0.98 -> 0.86 (means 1.41 -> 1.66, ratio 1.18);
+  0.15 ms, seeds 1-5: 1.51 -> 4.05, 0.56 -> 2.69, 1.27 -> 1.86, 2.24 -> 4.33, 2.56 -> 3.26
+  (per-seed ratios 2.68, 4.83, 1.47, 1.93, 1.28; means 1.63 -> 3.24, ratio 1.99; seeds
+  1-3 alone 2.58, at the edge of the range).
+The feed check therefore uses the mean of TREND_SEEDS = 5 packings.  The
+edge-radius check compares the means of Ft at h 50 um over the same five
+packings (the sharp cuts are the feed check's): measured, sharp -> 20 um edge,
+seeds 1-5: 3.32 -> 4.76, 1.77 -> 0.03, 0.22 -> 1.08, 1.35 -> 1.73, 0.10 -> 0.31
+N/mm (means 1.35 -> 1.58; higher in 4 of 5 packings; seeds 1-2 alone, the
+check's earlier ensemble, 2.54 -> 2.40: in seed 2 the edged tool lifted a
+slab early and cut air, Fc 0.64 N/mm).  It was run at h 25 um before the top
+was faced.  Faced, h 25 um (1.7 mean grain diameters)
 is too shallow for a tiny cut to say anything about the edge: for both tools
 the layer of one or two grains ahead splits off along the cut line and the
 tool moves through air over most of the window (Fc per 20 um of travel ~0
@@ -35,7 +45,7 @@ from slipcast.errors import SpecError
 from tests.conftest import REPO
 
 pytestmark = [pytest.mark.yade, pytest.mark.slow]
-FAST = dict(speed_m_min=120.0, duration_ms=0.1)
+FAST = dict(speed_m_min=120.0, duration_ms=0.15)
 TEST_TIMESTEP_SAFETY = 1.0
 
 
@@ -63,12 +73,16 @@ def test_cut_outputs_and_physics():
 
 
 #: packing seeds averaged by the trend checks (see the module docstring)
-TREND_SEEDS = (1, 2, 3)
-EDGE_SEEDS = (1, 2)
+TREND_SEEDS = (1, 2, 3, 4, 5)
+EDGE_SEEDS = TREND_SEEDS
 
 
 def mean_of(key, seeds, **kw):
-    return sum(cut(seed=s, **kw)[0][key] for s in seeds) / len(seeds)
+    """Mean of a summary number over packing seeds; the cuts run two at a time (launcher.run_many)."""
+    specs = [cut_spec("tiny", **{**FAST, **kw, "seed": s}).replace(timestep_safety=TEST_TIMESTEP_SAFETY)
+             for s in seeds]
+    dirs = launcher.run_many(specs)
+    return sum(json.loads((d / "summary.json").read_text())[key] for d in dirs) / len(seeds)
 
 
 def test_doubling_feed_raises_cutting_force():
