@@ -200,14 +200,20 @@ def fit_strength(tests, measured, simulate, effects, s0=1.0, betas0=None):
 
 
 def loo_errors(tests, measured, sim, s, betas):
-    """Leave-one-condition-out: each test predicted with s fitted on the others (power law F ~ s^beta)."""
+    """Leave-one-condition-out: each test predicted with s fitted on the others (power law F ~ s^beta).
+
+    The others' log misfits m_o = beta_o ln(s'/s) give ln(s'/s) by least squares,
+    sum(beta_o m_o) / sum(beta_o^2): a test that hardly responds to the strength (beta
+    near MIN_BETA) then carries little weight, instead of its misfit / beta blowing up
+    the scale (an earlier mean of m_o / beta_o gave held-out errors of 1 000 %+ at tiny scale)."""
     rows = []
     for t in tests:
         others = [o for o in tests if o["test_id"] != t["test_id"]]
         if not others:
             continue
-        lg = np.mean([math.log(measured[o["test_id"]]["Fc_N"] / sim[o["test_id"]]["Fc_N"]) / betas[o["test_id"]]
-                      for o in others])
+        b = np.array([betas[o["test_id"]] for o in others], dtype=float)
+        m = np.array([math.log(measured[o["test_id"]]["Fc_N"] / sim[o["test_id"]]["Fc_N"]) for o in others])
+        lg = float(np.sum(b * m) / np.sum(b * b))
         scale = math.exp(lg * betas[t["test_id"]])
         pred = {k: sim[t["test_id"]][k] * scale for k in ("Fc_N", "Ft_N")}
         m = measured[t["test_id"]]

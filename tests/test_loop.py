@@ -161,3 +161,19 @@ def test_an_edge_absorbed_by_updating_is_still_named():
 def test_the_strength_nuisance_invents_nothing_on_a_clean_small_campaign():
     reps = [small_loop(sd, {}) for sd in range(DRAWS)]
     assert sum(bool(r["effects_found"]) for r in reps) <= 0.05 * DRAWS
+
+
+def test_held_out_scale_is_not_blown_up_by_a_test_that_ignores_the_strength():
+    """Held-out prediction: ln s from the others by least squares on m = beta ln s, so a test
+    with beta near zero (its force does not follow the strength) has little weight."""
+    tests = [{"test_id": t} for t in ("A", "B", "C")]
+    sim = {t["test_id"]: {"Fc_N": 1.0, "Ft_N": 1.0} for t in tests}
+    meas = {"A": {"Fc_N": 2.0, "Ft_N": 2.0}, "B": {"Fc_N": 2.0, "Ft_N": 2.0}, "C": {"Fc_N": 3.0, "Ft_N": 3.0}}
+    betas = {"A": 1.0, "B": 1.0, "C": loop.MIN_BETA}
+    rows, _ = loop.loo_errors(tests, meas, sim, 1.0, betas)
+    by = {r["test_id"]: r for r in rows}
+    # A predicted from B (beta 1, misfit ln 2) and C (beta 0.05): scale ~2, not e^(ln3/0.05)
+    b = loop.MIN_BETA
+    scale = np.exp((np.log(2.0) + b * np.log(3.0)) / (1.0 + b * b))
+    assert by["A"]["Fc_error_pct"] == pytest.approx(100 * (scale - 2.0) / 2.0)
+    assert abs(by["A"]["Fc_error_pct"]) < 10 and abs(by["B"]["Fc_error_pct"]) < 10
