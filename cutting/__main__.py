@@ -10,6 +10,7 @@
         [--strength-scale S --noise F --sample-rate-hz R --ringing-hz F --drift-fraction D --rng-seed N] --out DIR
 """
 import json
+import sys
 from pathlib import Path
 
 from slipcast.cli_util import OneLineParser, count_at_least_one, main_guard, publish
@@ -118,6 +119,9 @@ def _main(argv=None):
                             source="command line", timestep_safety=args.timestep_safety,
                             facing_depth_rmax=args.facing_rmax)
         from slipcast import launcher
+        warn = spec_for(args.seed).window_warning()
+        if warn:
+            print(f"cutting run: warning: {warn}", file=sys.stderr)
         if args.seeds > 1:
             return _run_ensemble(spec_for, args.seeds, out, args.force)
         d = launcher.run(spec_for(args.seed), force=args.force)

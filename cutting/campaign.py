@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import json
+import sys
 from pathlib import Path
 
 from slipcast.errors import SpecError
@@ -87,6 +88,10 @@ def run_campaign(rows, preset, params=None, seed=1, duration_ms=None, mass_scali
     from slipcast.io import atomic_write_json, atomic_write_text
     specs = [spec_for_row(r, preset, params, seed, duration_ms, mass_scaling, timestep_safety=timestep_safety)
              for r in rows]  # validate all first
+    for r, sp in zip(rows, specs):
+        warn = sp.window_warning()
+        if warn and not quiet:
+            print(f"campaign: test '{r['test_id']}': warning: {warn}", file=sys.stderr)
     table = []
     # the cuts run side by side (launcher.run_many: two YADE processes at a time, cached)
     for r, d in zip(rows, launcher.run_many(specs, quiet=quiet)):

@@ -154,6 +154,20 @@ class CutSpec(Spec):
         require(5.0 <= self.entry_ramp_deg <= 90.0, "entry_ramp_deg",
                 f"must be within [5, 90] (got {self.entry_ramp_deg})")
 
+    def window_warning(self):
+        """None, or one line saying that the steady window will be capped: the tool's travel
+        (about speed x duration) is too short for the entry taper plus one h to fit inside
+        post.STEADY_MAX_SKIP_FRACTION of it, so the mean force includes the entry transient.
+        (Measured: the quick reference campaign at h 0.15 / 0.2 mm, cutting/campaigns.)"""
+        travel = self.speed_m_s * self.duration_s - START_GAP * self.packing.r_max_m
+        need = self.entry_ramp_length_m + post.STEADY_SKIP_FEEDS * self.feed_m
+        cap = post.STEADY_MAX_SKIP_FRACTION * travel
+        if need <= cap:
+            return None
+        return (f"steady window capped: taper + h = {need * 1e6:.0f} um of ~{travel * 1e6:.0f} um of travel "
+                f"(> {post.STEADY_MAX_SKIP_FRACTION:.0%}); the mean force includes the entry transient "
+                f"(longer duration_s or smaller feed_m)")
+
     @property
     def entry_ramp_length_m(self) -> float:
         """Length along x of the entry taper (0 for a square corner)."""

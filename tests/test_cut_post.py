@@ -62,3 +62,12 @@ def test_surface_level_is_the_mean_line_not_the_highest_particle():
     level = post.surface_level(tall, 4 * r)
     assert 100 * UM + r < level < 100 * UM + 3 * r
     assert level == pytest.approx(100 * UM + r + 2 * r / 10)          # 1 of 10 bins raised by 2 r
+
+
+def test_a_window_too_short_for_taper_plus_h_is_warned():
+    """The quick reference campaign's h 0.15 / 0.2 mm at 0.5 ms: taper + h exceeds 60 % of the
+    travel, so the mean includes the entry transient; h 0.05 mm fits."""
+    q = cut_spec("quick", feed_mm=0.2, speed_m_min=60)
+    assert "steady window capped" in q.window_warning()
+    assert cut_spec("quick", feed_mm=0.05, speed_m_min=60).window_warning() is None
+    assert cut_spec("quick", feed_mm=0.2, speed_m_min=60, duration_ms=1.5).window_warning() is None
