@@ -66,8 +66,8 @@ def test_surface_level_is_the_mean_line_not_the_highest_particle():
 
 def test_a_window_too_short_for_taper_plus_h_is_warned():
     """The quick reference campaign's h 0.15 / 0.2 mm at 0.5 ms: taper + h exceeds 60 % of the
-    travel, so the mean includes the entry transient; h 0.05 mm fits."""
+    travel, so the mean includes the entry transient; h 0.05 mm fits, and so does h 0.2 mm at paper scale."""
     q = cut_spec("quick", feed_mm=0.2, speed_m_min=60)
     assert "steady window capped" in q.window_warning()
     assert cut_spec("quick", feed_mm=0.05, speed_m_min=60).window_warning() is None
-    assert cut_spec("quick", feed_mm=0.2, speed_m_min=60, duration_ms=1.5).window_warning() is None
+    assert cut_spec("paper", feed_mm=0.2, speed_m_min=60).window_warning() is None
