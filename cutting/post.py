@@ -28,11 +28,16 @@ STEADY_MAX_SKIP_FRACTION = 0.6
 CHIP_MIN_PARTICLES = 2
 
 
+def steady_skip_wanted(total_travel, h, taper_length=0.0):
+    """Travel (m) the cut needs before it is steady: the taper plus STEADY_SKIP_FEEDS h,
+    or STEADY_SKIP_FRACTION of the path, before the cap of :func:`steady_skip`."""
+    return max(taper_length + STEADY_SKIP_FEEDS * h, STEADY_SKIP_FRACTION * max(float(total_travel), 0.0))
+
+
 def steady_skip(total_travel, h, taper_length=0.0):
     """Travel (m) past the entry edge after which the cut is averaged."""
-    total = max(float(total_travel), 0.0)
-    skip = max(taper_length + STEADY_SKIP_FEEDS * h, STEADY_SKIP_FRACTION * total)
-    return min(skip, STEADY_MAX_SKIP_FRACTION * total)
+    return min(steady_skip_wanted(total_travel, h, taper_length),
+               STEADY_MAX_SKIP_FRACTION * max(float(total_travel), 0.0))
 
 
 def steady_mask(tool_x, x_entry, h, taper_length=0.0):

@@ -160,9 +160,8 @@ class CutSpec(Spec):
         post.STEADY_MAX_SKIP_FRACTION of it, so the mean force includes the entry transient.
         (Measured: the quick reference campaign at h 0.15 / 0.2 mm, cutting/campaigns.)"""
         travel = self.speed_m_s * self.duration_s - START_GAP * self.packing.r_max_m
-        need = self.entry_ramp_length_m + post.STEADY_SKIP_FEEDS * self.feed_m
-        cap = post.STEADY_MAX_SKIP_FRACTION * travel
-        if need <= cap:
+        need = post.steady_skip_wanted(travel, self.feed_m, self.entry_ramp_length_m)
+        if need <= post.steady_skip(travel, self.feed_m, self.entry_ramp_length_m):
             return None
         return (f"steady window capped: taper + h = {need * 1e6:.0f} um of ~{travel * 1e6:.0f} um of travel "
                 f"(> {post.STEADY_MAX_SKIP_FRACTION:.0%}); the mean force includes the entry transient "
