@@ -119,12 +119,13 @@ def _main(argv=None):
                             source="command line", timestep_safety=args.timestep_safety,
                             facing_depth_rmax=args.facing_rmax)
         from slipcast import launcher
-        warn = spec_for(args.seed).window_warning()
+        spec = spec_for(args.seed)
+        warn = spec.window_warning()
         if warn:
             print(f"cutting run: warning: {warn}", file=sys.stderr)
         if args.seeds > 1:
             return _run_ensemble(spec_for, args.seeds, out, args.force)
-        d = launcher.run(spec_for(args.seed), force=args.force)
+        d = launcher.run(spec, force=args.force)
         publish(d, out, RESULT_FILES + [p.name for p in d.glob("*.png")])
         print(json.dumps({k: v for k, v in json.loads((d / "summary.json").read_text()).items()
                           if not isinstance(v, list)}, indent=1))

@@ -49,9 +49,12 @@ FAST = dict(speed_m_min=120.0, duration_ms=0.15)
 TEST_TIMESTEP_SAFETY = 1.0
 
 
+def tiny_spec(**kw):
+    return cut_spec("tiny", **{**FAST, **kw}).replace(timestep_safety=TEST_TIMESTEP_SAFETY)
+
+
 def cut(**kw):
-    spec = cut_spec("tiny", **{**FAST, **kw}).replace(timestep_safety=TEST_TIMESTEP_SAFETY)
-    d = launcher.run(spec, quiet=True)
+    d = launcher.run(tiny_spec(**kw), quiet=True)
     return json.loads((d / "summary.json").read_text()), d
 
 
@@ -79,9 +82,7 @@ EDGE_SEEDS = TREND_SEEDS
 
 def mean_of(key, seeds, **kw):
     """Mean of a summary number over packing seeds; the cuts run two at a time (launcher.run_many)."""
-    specs = [cut_spec("tiny", **{**FAST, **kw, "seed": s}).replace(timestep_safety=TEST_TIMESTEP_SAFETY)
-             for s in seeds]
-    dirs = launcher.run_many(specs)
+    dirs = launcher.run_many([tiny_spec(**kw, seed=s) for s in seeds])
     return sum(json.loads((d / "summary.json").read_text())[key] for d in dirs) / len(seeds)
 
 
