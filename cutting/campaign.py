@@ -5,7 +5,6 @@ optional edge_radius_um, wear_land_um.  Values are parsed as numbers (no eval).
 """
 from __future__ import annotations
 
-import csv
 import json
 import sys
 from pathlib import Path
@@ -22,37 +21,37 @@ TABLE_KEYS = ["Fc_mean_N_per_mm", "Ft_mean_N_per_mm", "Fc_mean_N", "Ft_mean_N", 
 
 
 def load_campaign(path):
+    from slipcast.io import read_csv_rows
     path = Path(path)
-    if not path.is_file():
-        raise SpecError(f"{path}: campaign file not found")
-    with open(path, newline="") as fh:
-        rd = csv.DictReader(row for row in fh if row.strip() and not row.lstrip().startswith("#"))
-        cols = rd.fieldnames or []
-        missing = [c for c in REQUIRED if c not in cols]
-        if missing:
-            raise SpecError(f"{path}: missing column '{missing[0]}'")
-        unknown = [c for c in cols if c not in REQUIRED + OPTIONAL]
-        if unknown:
-            raise SpecError(f"{path}: unknown column '{unknown[0]}'")
-        rows, seen = [], set()
-        for n, r in enumerate(rd, start=2):
-            tid = r["test_id"].strip()
-            if not tid:
-                raise SpecError(f"{path}: line {n}: empty test_id")
-            if tid in seen:
-                raise SpecError(f"{path}: line {n}: duplicate test_id '{tid}'")
-            seen.add(tid)
-            row = {"test_id": tid}
-            for c in cols:
-                if c in ("test_id", "tool_id"):
-                    continue
-                v = (r[c] or "").strip()
-                if v == "" and c in OPTIONAL:
-                    continue
-                row[c] = parse_number(v, path, n, c)
-            if r.get("tool_id"):
-                row["tool_id"] = r["tool_id"].strip()
-            rows.append(row)
+    cols, records = read_csv_rows(path, "campaign file", comments=True)
+    missing = [c for c in REQUIRED if c not in cols]
+    if missing:
+        raise SpecError(f"{path}: missing column '{missing[0]}'")
+    unknown = [c for c in cols if c not in REQUIRED + OPTIONAL]
+    if unknown:
+        raise SpecError(f"{path}: unknown column '{unknown[0]}' (allowed: {', '.join(REQUIRED + OPTIONAL)})")
+    rows, seen = [], set()
+    for n, r in records:
+        tid = r["test_id"]
+        if not tid:
+            raise SpecError(f"{path}: line {n}: empty test_id")
+        if tid in seen:
+            raise SpecError(f"{path}: line {n}: duplicate test_id '{tid}'")
+        seen.add(tid)
+        row = {"test_id": tid}
+        for c in cols:
+            if c in ("test_id", "tool_id"):
+                continue
+            v = r[c]
+            if v == "" and c in OPTIONAL:
+                continue
+            row[c] = parse_number(v, path, n, c)
+        if "cut_order" in row and not (row["cut_order"] >= 1 and row["cut_order"] == int(row["cut_order"])):
+            raise SpecError(f"{path}: line {n}: column 'cut_order' must be a whole number >= 1 "
+                            f"(got {r['cut_order']})")
+        if r.get("tool_id"):
+            row["tool_id"] = r["tool_id"]
+        rows.append(row)
     if not rows:
         raise SpecError(f"{path}: no rows")
     return rows

@@ -20,7 +20,6 @@ the window, as a fraction of its mean over the window's duration; more than
 """
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
@@ -42,33 +41,38 @@ AVERAGE_OPTIONAL = ["Fc_std_N", "Ft_std_N"]
 
 
 def _read_numeric_csv(path, required, optional=(), id_col=None):
-    with open(path, newline="") as fh:
-        rd = csv.DictReader(fh)
-        cols = rd.fieldnames or []
-        for c in required:
-            base = c.rsplit("_", 1)[0] + "_"
-            other = [x for x in cols if x != c and x.startswith(base) and x not in optional]
-            if c not in cols and other:
-                raise SpecError(f"{path}: column '{other[0]}' has the wrong unit: expected '{c}' (SI)")
-            if c not in cols:
-                raise SpecError(f"{path}: missing column '{c}'")
+    from slipcast.io import read_csv_rows
+    cols, records = read_csv_rows(path, "CSV file")
+    for c in required:
+        base = c.rsplit("_", 1)[0] + "_"
+        other = [x for x in cols if x != c and x.startswith(base) and x not in optional]
+        if c not in cols and other:
+            raise SpecError(f"{path}: column '{other[0]}' has the wrong unit: expected '{c}' (SI)")
+        if c not in cols:
+            raise SpecError(f"{path}: missing column '{c}'")
+    for c in cols:
+        if c not in required and c not in optional:
+            raise SpecError(f"{path}: unknown column '{c}' (expected {', '.join(list(required) + list(optional))})")
+    out = {c: [] for c in cols}
+    out["_line"] = []
+    for n, row in records:
+        out["_line"].append(n)
         for c in cols:
-            if c not in required and c not in optional:
-                raise SpecError(f"{path}: unknown column '{c}' (expected {', '.join(list(required) + list(optional))})")
-        out = {c: [] for c in cols}
-        for n, row in enumerate(rd, start=2):
-            for c in cols:
-                v = (row[c] or "").strip()
-                if c == id_col:
-                    out[c].append(v)
-                    continue
-                out[c].append(parse_number(v, path, n, c))
+            v = row[c]
+            if c == id_col:
+                out[c].append(v)
+                continue
+            out[c].append(parse_number(v, path, n, c))
     return out
 
 
 def load(folder):
     folder = Path(folder)
     from slipcast.io import load_json_file
+    if not folder.exists():
+        raise SpecError(f"{folder}: campaign folder not found (a folder with campaign.json, tests.csv, forces/)")
+    if not folder.is_dir():
+        raise SpecError(f"{folder}: is a file, not a campaign folder (campaign.json, tests.csv, forces/)")
     meta_path = folder / "campaign.json"
     meta = load_json_file(meta_path, "campaign.json")
     if not isinstance(meta, dict):
@@ -100,7 +104,7 @@ def load(folder):
             if len(t) < MIN_SAMPLES:
                 raise SpecError(f"{p}: history too short to average ({len(t)} samples < {MIN_SAMPLES})")
             if np.any(np.diff(t) <= 0):
-                k = int(np.argmax(np.diff(t) <= 0)) + 3
+                k = d["_line"][int(np.argmax(np.diff(t) <= 0)) + 1]
                 raise SpecError(f"{p}: line {k}: time_s is not increasing")
             dt = float(np.median(np.diff(t)))
             ratio = dt * rate
@@ -114,12 +118,16 @@ def load(folder):
         d = _read_numeric_csv(ap, AVERAGE_COLUMNS, AVERAGE_OPTIONAL, id_col="test_id")
         seen = set()
         for k, tid in enumerate(d["test_id"]):
+            line = d["_line"][k]
             if tid not in ids:
-                raise SpecError(f"{ap}: line {k + 2}: unknown test id '{tid}'")
+                raise SpecError(f"{ap}: line {line}: unknown test id '{tid}'")
             if tid in seen:
-                raise SpecError(f"{ap}: line {k + 2}: duplicate test id '{tid}'")
+                raise SpecError(f"{ap}: line {line}: duplicate test id '{tid}'")
             seen.add(tid)
-            averages[tid] = {c: d[c][k] for c in d if c != "test_id"}
+            averages[tid] = {c: d[c][k] for c in d if c not in ("test_id", "_line")}
+            for c in ("Fc_N", "Ft_N"):
+                if not averages[tid][c] > 0:
+                    raise SpecError(f"{ap}: line {line}: column '{c}' must be > 0 (got {averages[tid][c]})")
     missing = sorted(ids - set(histories) - set(averages))
     if missing:
         raise SpecError(f"{folder}: test '{missing[0]}' has neither forces/{missing[0]}.csv nor a row in averages.csv")
@@ -146,12 +154,19 @@ def steady_average(h):
 
 
 def measured_means(campaign):
-    """{test_id: {Fc_N, Ft_N, ...}} from histories (preferred) or averages."""
+    """{test_id: {Fc_N, Ft_N, ...}} from histories (preferred) or averages; a history that
+    cannot be averaged is a one-line SpecError naming its test and file."""
     out = {}
     for r in campaign["tests"]:
         tid = r["test_id"]
-        out[tid] = steady_average(campaign["histories"][tid]) if tid in campaign["histories"] else \
-            dict(campaign["averages"][tid])
+        if tid in campaign["histories"]:
+            try:
+                out[tid] = steady_average(campaign["histories"][tid])
+            except SpecError as exc:
+                where = Path(campaign.get("folder", ".")) / "forces" / f"{tid}.csv"
+                raise SpecError(f"{where}: test '{tid}': {exc}") from None
+        else:
+            out[tid] = dict(campaign["averages"][tid])
     return out
 
 

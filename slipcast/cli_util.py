@@ -1,5 +1,6 @@
 """Shared CLI plumbing: one-line errors and non-zero exits, never a traceback."""
 import argparse
+import signal
 import sys
 
 from .errors import SlipcastError
@@ -9,6 +10,10 @@ class OneLineParser(argparse.ArgumentParser):
     def error(self, message):
         print(f"{self.prog}: error: {message}", file=sys.stderr)
         sys.exit(2)
+
+
+def _one_line(exc):
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 def count_at_least_one(text):
@@ -22,13 +27,72 @@ def count_at_least_one(text):
     return n
 
 
+def count_at_least_zero(text):
+    """argparse type of a count that may be 0 (e.g. --scatter-seeds): an int >= 0."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer (got {text!r})") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0 (got {n})")
+    return n
+
+
+def finite_float(text):
+    """argparse type of a number: finite (NaN and infinities are refused by name)."""
+    import math
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number (got {text!r})") from None
+    if not math.isfinite(x):
+        raise argparse.ArgumentTypeError(f"must be finite (got {text!r})")
+    return x
+
+
+def require_option(cond, option, message):
+    """Raise a one-line SpecError naming the command-line *option* unless *cond* holds."""
+    from .errors import SpecError
+    if not cond:
+        raise SpecError(f"{option} {message}")
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised in the main thread like Ctrl-C: every CLI stops its YADE
+    children the same way for all three (the launcher asks each to checkpoint and exit)."""
+
+
+#: the signals that stop a CLI like SIGINT does
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+
+
+def _raise_terminated(signum, _frame):
+    raise Terminated(f"signal {signal.Signals(signum).name}")
+
+
+def install_stop_signals():
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, _raise_terminated)
+
+
 def main_guard(fn, prog):
     def wrapped(argv=None):
+        install_stop_signals()
         try:
             return fn(argv) or 0
         except SlipcastError as exc:
             print(f"{prog}: error: {exc}", file=sys.stderr)
             return 2
+        except UnicodeError as exc:          # a file read as text that is not (loaders name it first)
+            print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
+            return 2
+        except OSError as exc:               # a file or folder the command could not use
+            where = f"{exc.filename}: " if exc.filename else ""
+            print(f"{prog}: error: {where}{exc.strerror or _one_line(exc)}", file=sys.stderr)
+            return 2
+        except Terminated as exc:
+            print(f"{prog}: stopped by {exc}; re-run the same command to resume", file=sys.stderr)
+            return 143
         except KeyboardInterrupt:
             print(f"{prog}: interrupted", file=sys.stderr)
             return 130

@@ -76,7 +76,7 @@ class Spec:
         try:
             obj = cls(**kwargs)
         except SpecError as exc:  # raised by __post_init__
-            raise SpecError(f"{source}: {exc}") from None
+            raise SpecError(f"{source}: {exc}", exc.field, exc.reason) from None
         return obj
 
     @classmethod
@@ -88,7 +88,7 @@ class Spec:
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if isinstance(v, float) and not math.isfinite(v):
-                raise SpecError(f"field '{f.name}' must be finite (got {v})")
+                raise SpecError(f"field '{f.name}' must be finite (got {v})", f.name, f"must be finite (got {v})")
         self.check()
 
     def check(self):
@@ -163,4 +163,4 @@ def _coerce(tp, value, source, name):
 def require(cond: bool, field: str, message: str):
     """Raise a SpecError for *field* unless *cond* holds."""
     if not cond:
-        raise SpecError(f"field '{field}' {message}")
+        raise SpecError(f"field '{field}' {message}", field, message)

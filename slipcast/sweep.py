@@ -30,11 +30,10 @@ PARAM_RTOL = 1e-9
 
 
 def parse_table(path):
+    from .io import read_input_text
     path = Path(path)
-    if not path.is_file():
-        raise SpecError(f"{path}: table not found")
     heads, rows, prev = None, [], {}
-    for n, raw in enumerate(path.read_text().splitlines(), start=1):
+    for n, raw in enumerate(read_input_text(path, "sweep table").splitlines(), start=1):
         line = raw.split("#", 1)[0].strip()
         if not line:
             continue
