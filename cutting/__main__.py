@@ -13,20 +13,25 @@ import json
 import sys
 from pathlib import Path
 
-from slipcast.cli_util import OneLineParser, count_at_least_one, main_guard, publish
+from slipcast.cli_util import (OneLineParser, count_at_least_one, count_at_least_zero, finite_float, main_guard,
+                               publish)
+from slipcast.io import check_output_dir, check_output_file
 from . import campaign as camp
 from . import loop as loop_defaults
+from .bounds import DEFAULT_MAX_STEPS
 from .spec_build import cut_spec, RESULT_FILES
 
 
 def _add_common(p):
     p.add_argument("--preset", choices=["tiny", "quick", "paper"], default="tiny")
     p.add_argument("--params", default=None, help="bond parameter file (default: fitted, else shipped)")
-    p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--duration-ms", type=float, default=None)
-    p.add_argument("--mass-scaling", type=float, default=1.0)
-    p.add_argument("--timestep-safety", type=float, default=None,
+    p.add_argument("--seed", type=count_at_least_zero, default=1)
+    p.add_argument("--duration-ms", type=finite_float, default=None)
+    p.add_argument("--mass-scaling", type=finite_float, default=1.0)
+    p.add_argument("--timestep-safety", type=finite_float, default=None,
                    help="explicit step as a fraction of the bond law's bound (default: the cut's 0.5)")
+    p.add_argument("--max-steps", type=count_at_least_one, default=DEFAULT_MAX_STEPS,
+                   help=f"refuse a cut estimated to need more explicit steps (default {DEFAULT_MAX_STEPS:.0e})")
     p.add_argument("--force", action="store_true")
     p.add_argument("--out", required=True)
 
@@ -36,16 +41,16 @@ def _main(argv=None):
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="one orthogonal cut")
     _add_common(r)
-    r.add_argument("--feed-mm", type=float, required=True, help="uncut chip thickness h")
-    r.add_argument("--speed-m-min", type=float, required=True)
-    r.add_argument("--rake-deg", type=float, default=5.0)
-    r.add_argument("--clearance-deg", type=float, default=7.0)
-    r.add_argument("--edge-radius-um", type=float, default=0.0)
-    r.add_argument("--wear-land-um", type=float, default=0.0)
-    r.add_argument("--friction", type=float, default=0.2)
-    r.add_argument("--width-mm", type=float, default=2.5)
+    r.add_argument("--feed-mm", type=finite_float, required=True, help="uncut chip thickness h")
+    r.add_argument("--speed-m-min", type=finite_float, required=True)
+    r.add_argument("--rake-deg", type=finite_float, default=5.0)
+    r.add_argument("--clearance-deg", type=finite_float, default=7.0)
+    r.add_argument("--edge-radius-um", type=finite_float, default=0.0)
+    r.add_argument("--wear-land-um", type=finite_float, default=0.0)
+    r.add_argument("--friction", type=finite_float, default=0.2)
+    r.add_argument("--width-mm", type=finite_float, default=2.5)
     r.add_argument("--vtk", action="store_true")
-    r.add_argument("--facing-rmax", type=float, default=None,
+    r.add_argument("--facing-rmax", type=finite_float, default=None,
                    help="facing cut before bonding, in Rmax (default: the cut's 4; 0: the top as generated)")
     r.add_argument("--seeds", type=count_at_least_one, default=1,
                    help="run packing seeds 1..N (two at a time): mean +- std of the summary in ensemble.json")
@@ -57,40 +62,51 @@ def _main(argv=None):
     _add_common(lp)
     lp.add_argument("--experiments", required=True, help="measured campaign folder")
     lp.add_argument("--train", default=None, help="comma-separated test ids used for updating (default all)")
-    lp.add_argument("--scatter-seeds", type=int, default=loop_defaults.SCATTER_SEEDS,
+    lp.add_argument("--scatter-seeds", type=count_at_least_zero, default=loop_defaults.SCATTER_SEEDS,
                     help="packing seeds whose reference cuts measure the model's own scatter (< 2: not measured)")
     sy = sub.add_parser("synth", help="a synthetic measured campaign from DEM cuts with a hidden effect")
     _add_common(sy)
     sy.add_argument("--campaign", required=True, help="declared conditions (campaign CSV)")
     sy.add_argument("--hidden", action="append", default=[], help="NAME=VALUE of an undeclared effect (repeatable)")
     sy.add_argument("--answer", required=True, help="where the hidden truth is written (outside --out)")
-    sy.add_argument("--strength-scale", type=float, default=1.0, help="true strength / nominal strength")
-    sy.add_argument("--noise", type=float, default=None)
-    sy.add_argument("--sample-rate-hz", type=float, default=None)
-    sy.add_argument("--ringing-hz", type=float, default=None)
-    sy.add_argument("--drift-fraction", type=float, default=0.0)
-    sy.add_argument("--rng-seed", type=int, default=0)
+    sy.add_argument("--strength-scale", type=finite_float, default=1.0, help="true strength / nominal strength")
+    sy.add_argument("--noise", type=finite_float, default=None)
+    sy.add_argument("--sample-rate-hz", type=finite_float, default=None)
+    sy.add_argument("--ringing-hz", type=finite_float, default=None)
+    sy.add_argument("--drift-fraction", type=finite_float, default=0.0)
+    sy.add_argument("--rng-seed", type=count_at_least_zero, default=0)
     args = ap.parse_args(argv)
     out = Path(args.out)
+    # every option, input file and output place is checked before any simulation starts
     if args.cmd == "synth":
         from . import synthetic
         hidden = synthetic.parse_hidden(args.hidden)
         rows = camp.load_campaign(args.campaign)
-        synthetic.generate(rows, args.preset, hidden, out, args.answer, strength_scale=args.strength_scale,
-                           seed=args.seed, duration_ms=args.duration_ms,
-                           noise=synthetic.DEFAULT_NOISE if args.noise is None else args.noise,
-                           sample_rate_hz=args.sample_rate_hz or synthetic.DEFAULT_SAMPLE_RATE_HZ,
-                           ringing_hz=args.ringing_hz, drift_fraction=args.drift_fraction, rng_seed=args.rng_seed,
-                           params=args.params, timestep_safety=args.timestep_safety, quiet=False)
+        kw = dict(strength_scale=args.strength_scale, seed=args.seed, duration_ms=args.duration_ms,
+                  noise=synthetic.DEFAULT_NOISE if args.noise is None else args.noise,
+                  sample_rate_hz=synthetic.DEFAULT_SAMPLE_RATE_HZ if args.sample_rate_hz is None
+                  else args.sample_rate_hz,
+                  ringing_hz=args.ringing_hz, drift_fraction=args.drift_fraction, rng_seed=args.rng_seed,
+                  params=args.params, timestep_safety=args.timestep_safety, source=args.campaign,
+                  max_steps=args.max_steps)
+        synthetic.plan(rows, args.preset, hidden, **kw)           # options and every cut checked
+        check_output_dir(out)
+        check_output_file(args.answer, "--answer")
+        synthetic.generate(rows, args.preset, hidden, out, args.answer, quiet=False, **kw)
         print(f"synthetic campaign: {out} (answer: {args.answer})")
         return 0
     if args.cmd == "loop":
         from . import loop, measured
         camp_data = measured.load(args.experiments)          # validated before any DEM run
         means = measured.measured_means(camp_data)
+        tests_csv = str(Path(args.experiments) / "tests.csv")
+        train = camp.select(camp_data["tests"], args.train, tests_csv, option="--train") if args.train else None
+        train = {t["test_id"] for t in train} if train else None
         sim = loop.dem_simulator(args.preset, params=args.params, seed=args.seed, duration_ms=args.duration_ms,
-                                 timestep_safety=args.timestep_safety, quiet=True, log=print)
-        train = set(args.train.split(",")) if args.train else None
+                                 timestep_safety=args.timestep_safety, quiet=True, log=print, source=tests_csv,
+                                 max_steps=args.max_steps)
+        sim.check(camp_data["tests"])                        # every reference cut's spec, before any run
+        check_output_dir(out)
         import time
         t0 = time.time()
         scatter, scatter_cuts = None, 0
@@ -98,7 +114,8 @@ def _main(argv=None):
             scatter, scatter_cuts = loop.dem_scatter(camp_data["tests"], args.preset, args.scatter_seeds,
                                                      seed=args.seed, log=print, params=args.params,
                                                      duration_ms=args.duration_ms,
-                                                     timestep_safety=args.timestep_safety)
+                                                     timestep_safety=args.timestep_safety, source=tests_csv,
+                                                     max_steps=args.max_steps)
         rep = loop.run_loop(camp_data["tests"], means, sim, train_ids=train, scatter=scatter)
         rep["dem_cuts"] = sim.count["runs"] + scatter_cuts
         rep["wall_s"] = time.time() - t0
@@ -117,9 +134,12 @@ def _main(argv=None):
                             friction=args.friction, width_mm=args.width_mm, params=args.params, seed=seed,
                             duration_ms=args.duration_ms, mass_scaling=args.mass_scaling, vtk=args.vtk,
                             source="command line", timestep_safety=args.timestep_safety,
-                            facing_depth_rmax=args.facing_rmax)
+                            facing_depth_rmax=args.facing_rmax, max_steps=args.max_steps)
         from slipcast import launcher
         spec = spec_for(args.seed)
+        if args.seeds > 1:
+            [spec_for(s) for s in range(1, args.seeds + 1)]     # every seed's spec checked before any run
+        check_output_dir(out)
         warn = spec.window_warning()
         if warn:
             print(f"cutting run: warning: {warn}", file=sys.stderr)
@@ -131,9 +151,11 @@ def _main(argv=None):
                           if not isinstance(v, list)}, indent=1))
     else:
         rows = camp.select(camp.load_campaign(args.campaign), args.tests, args.campaign)
-        table = camp.run_campaign(rows, args.preset, params=args.params, seed=args.seed,
-                                  duration_ms=args.duration_ms, mass_scaling=args.mass_scaling, out=out,
-                                  timestep_safety=args.timestep_safety)
+        kw = dict(params=args.params, seed=args.seed, duration_ms=args.duration_ms, mass_scaling=args.mass_scaling,
+                  timestep_safety=args.timestep_safety, source=args.campaign, max_steps=args.max_steps)
+        camp.campaign_specs(rows, args.preset, **kw)          # every row checked before any run
+        check_output_dir(out)
+        table = camp.run_campaign(rows, args.preset, out=out, **kw)
         print(camp.format_table(table))
 
 

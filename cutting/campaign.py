@@ -57,36 +57,51 @@ def load_campaign(path):
     return rows
 
 
-def select(rows, ids, source):
+def select(rows, ids, source, option="--tests"):
     """The rows whose test_id is in the comma-separated *ids* (all rows for None)."""
-    if not ids:
+    if ids is None:
         return rows
     wanted = [t.strip() for t in ids.split(",") if t.strip()]
+    if not wanted:
+        raise SpecError(f"{source}: {option} names no test_id (got {ids!r})")
     known = {r["test_id"] for r in rows}
     for t in wanted:
         if t not in known:
-            raise SpecError(f"{source}: --tests names unknown test_id '{t}' (known: {', '.join(sorted(known))})")
+            raise SpecError(f"{source}: {option} names unknown test_id '{t}' (known: {', '.join(sorted(known))})")
     return [r for r in rows if r["test_id"] in wanted]
 
 
 def spec_for_row(row, preset, params=None, seed=1, duration_ms=None, mass_scaling=1.0, source="campaign",
-                 bond=None, timestep_safety=None):
-    from .spec_build import cut_spec
+                 bond=None, timestep_safety=None, max_steps=None):
+    """The cut of a campaign row; an error names *source* (the campaign file), the test and the
+    column (or, for the settings given on the command line, the option)."""
+    from .spec_build import cut_spec, column_labels
+    from .bounds import DEFAULT_MAX_STEPS
     return cut_spec(preset, feed_mm=row["feed_mm"], speed_m_min=row["speed_m_min"], rake_deg=row["rake_deg"],
                     clearance_deg=row["clearance_deg"], edge_radius_um=row.get("edge_radius_um", 0.0),
                     wear_land_um=row.get("wear_land_um", 0.0), friction=row.get("friction", TOOL_FRICTION),
                     width_mm=row["width_mm"], params=params,
                     seed=seed, duration_ms=duration_ms, mass_scaling=mass_scaling,
-                    source=f"{source} test '{row['test_id']}'", bond=bond, timestep_safety=timestep_safety)
+                    source=f"{source}: test '{row['test_id']}'", bond=bond, timestep_safety=timestep_safety,
+                    labels=column_labels(row), max_steps=max_steps or DEFAULT_MAX_STEPS)
+
+
+def campaign_specs(rows, preset, params=None, seed=1, duration_ms=None, mass_scaling=1.0, timestep_safety=None,
+                   source="campaign", max_steps=None):
+    """Every row's cut spec (all validated: the first bad row is a one-line SpecError)."""
+    return [spec_for_row(r, preset, params, seed, duration_ms, mass_scaling, source=source,
+                         timestep_safety=timestep_safety, max_steps=max_steps) for r in rows]
 
 
 def run_campaign(rows, preset, params=None, seed=1, duration_ms=None, mass_scaling=1.0, out=None, quiet=False,
-                 timestep_safety=None):
+                 timestep_safety=None, source="campaign", max_steps=None):
     """Run every row (cached by spec hash); return a list of result dicts."""
     from slipcast import launcher
-    from slipcast.io import atomic_write_json, atomic_write_text
-    specs = [spec_for_row(r, preset, params, seed, duration_ms, mass_scaling, timestep_safety=timestep_safety)
-             for r in rows]  # validate all first
+    from slipcast.io import atomic_write_json, atomic_write_text, check_output_dir
+    specs = campaign_specs(rows, preset, params, seed, duration_ms, mass_scaling, timestep_safety, source,
+                           max_steps)       # validate all first
+    if out:
+        check_output_dir(out)
     for r, sp in zip(rows, specs):
         warn = sp.window_warning()
         if warn and not quiet:

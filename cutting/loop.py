@@ -373,7 +373,7 @@ def dem_scatter(tests, preset, n_seeds=SCATTER_SEEDS, seed=1, log=None, **dem_kw
 
 
 def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety=None, quiet=True, log=None,
-                  workers=None):
+                  workers=None, source="campaign", max_steps=None):
     """simulate(tests, effects, strength_scale) running DEM cuts (cached by spec hash).
 
     Effects enter through their modules' ``cut_kwargs`` (geometric effects
@@ -383,7 +383,8 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
     to the measured histories, so that both sides use the same window rule.
     The cuts of one call run *workers* YADE processes side by side (two on
     this 2-core machine, as the sweep runner); the packing is made first so
-    the processes never race for it.
+    the processes never race for it.  ``simulate.check(tests)`` builds (validates)
+    the reference cuts' specs without running anything; errors name *source*.
     """
     import pandas as pd
     from slipcast import launcher
@@ -399,7 +400,7 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
         bond = bond0.replace(sigma_c_Pa=bond0.sigma_c_Pa * s, cohesion_Pa=bond0.cohesion_Pa * s)
         row, bond = apply_effects(t, bond, effects)
         return spec_for_row(row, preset, seed=seed, duration_ms=duration_ms, bond=bond,
-                            timestep_safety=timestep_safety)
+                            timestep_safety=timestep_safety, source=source, max_steps=max_steps)
 
     def simulate(tests, effects, s):
         specs = [spec_for(t, effects, s) for t in tests]
@@ -417,6 +418,7 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
             log(f"[loop] {len(tests)} cuts ({len(fresh)} new) at strength scale {s:.4g}, effects {effects or 'none'}")
         return out
     simulate.count = count
+    simulate.check = lambda tests: [spec_for(t, {}, 1.0) for t in tests]
     return simulate
 
 

@@ -134,25 +134,51 @@ class CutSpec(Spec):
     vtk: bool = False
 
     def check(self):
-        require(self.feed_m > 0, "feed_m", f"must be > 0 (got {self.feed_m})")
+        from . import bounds
+        from .bounds import mm, um
+        require(self.feed_m > 0, "feed_m", f"must be > 0 (got {mm(self.feed_m)})")
         require(self.feed_m < 0.8 * self.packing.height_m, "feed_m",
-                f"({self.feed_m}) must be below 0.8 x the specimen height ({self.packing.height_m})")
+                f"= {mm(self.feed_m)} must be below 0.8 x the specimen height ({mm(self.packing.height_m)})")
         require(self.facing_depth_rmax >= 0, "facing_depth_rmax", f"must be >= 0 (got {self.facing_depth_rmax})")
-        faced = self.packing.height_m - self.facing_depth_rmax * self.packing.r_max_m
+        faced = bounds.faced_height_m(self)
         require(self.feed_m < 0.8 * faced, "facing_depth_rmax",
-                f"leaves {faced:g} m of specimen height, too little for feed_m {self.feed_m} (needs > feed / 0.8)")
-        require(self.speed_m_s > 0, "speed_m_s", f"must be > 0 (got {self.speed_m_s})")
-        require(self.duration_s > 0, "duration_s", f"must be > 0 (got {self.duration_s})")
-        require(self.width_of_cut_m > 0, "width_of_cut_m", f"must be > 0 (got {self.width_of_cut_m})")
+                f"= {self.facing_depth_rmax:g} leaves {mm(faced)} of specimen height, too little for a feed of "
+                f"{mm(self.feed_m)} (the faced height must exceed feed / 0.8)")
+        require(self.speed_m_s > 0, "speed_m_s", f"must be > 0 (got {self.speed_m_s:g} m/s)")
+        c = bounds.wave_speed_m_s(self)
+        vmax = bounds.MAX_SPEED_OVER_WAVE_SPEED * c
+        require(self.speed_m_s <= vmax, "speed_m_s",
+                f"= {self.speed_m_s:.4g} m/s ({self.speed_m_s * 60:.4g} m/min) must be below "
+                f"{bounds.MAX_SPEED_OVER_WAVE_SPEED:g} x the material's P-wave speed sqrt(Ec/rho) = {c:.0f} m/s, "
+                f"i.e. {vmax:.0f} m/s ({vmax * 60:.0f} m/min): faster, the tool hits the specimen as a shock, "
+                f"not a cut")
+        require(self.duration_s > 0, "duration_s", f"must be > 0 (got {self.duration_s * 1e3:g} ms)")
+        require(self.width_of_cut_m > 0, "width_of_cut_m", f"must be > 0 (got {mm(self.width_of_cut_m)})")
         require(0 <= self.damping < 1, "damping", "must be within [0, 1)")
-        require(self.mass_scaling >= 1, "mass_scaling", "must be >= 1")
-        require(0 < self.timestep_safety <= 1.5, "timestep_safety", "must be within (0, 1.5]")
+        require(self.mass_scaling >= 1, "mass_scaling", f"must be >= 1 (got {self.mass_scaling:g})")
+        require(0 < self.timestep_safety <= 1.5, "timestep_safety",
+                f"must be within (0, 1.5] (got {self.timestep_safety:g})")
         require(self.monitor_period >= 1, "monitor_period", "must be >= 1")
         require(self.far_end_free_feeds >= 0, "far_end_free_feeds", f"must be >= 0 (got {self.far_end_free_feeds})")
         require(self.far_end_free_feeds * self.feed_m < self.packing.height_m - 2 * HOLD_DEPTH * self.packing.r_max_m,
                 "far_end_free_feeds", "leaves no held far end below the free depth")
         require(5.0 <= self.entry_ramp_deg <= 90.0, "entry_ramp_deg",
                 f"must be within [5, 90] (got {self.entry_ramp_deg})")
+        re_max = bounds.EDGE_RADIUS_MAX_OVER_HEIGHT * faced
+        require(self.tool.edge_radius_m <= re_max, "edge_radius_m",
+                f"= {um(self.tool.edge_radius_m)} must be at most {bounds.EDGE_RADIUS_MAX_OVER_HEIGHT:g} x the faced "
+                f"specimen height ({um(re_max)}): a larger edge indents the whole specimen instead of cutting it")
+        vb_max = bounds.WEAR_LAND_MAX_OVER_LENGTH * self.packing.width_m
+        require(self.tool.wear_land_m <= vb_max, "wear_land_m",
+                f"= {um(self.tool.wear_land_m)} must be at most {bounds.WEAR_LAND_MAX_OVER_LENGTH:g} x the specimen "
+                f"length ({um(vb_max)}): a longer land cannot rub the specimen over its length")
+        rmax = self.packing.r_max_m
+        travel = self.speed_m_s * self.duration_s
+        need = (START_GAP + MIN_ENGAGED_TRAVEL_RMAX) * rmax + bounds.lead_m(self)
+        require(travel > need, "duration_s",
+                f"= {self.duration_s * 1e3:g} ms: the tool travels {um(travel)} and does not engage the specimen "
+                f"(it starts {um(START_GAP * rmax + bounds.lead_m(self))} away and must cut "
+                f"{um(MIN_ENGAGED_TRAVEL_RMAX * rmax)}): cut longer or faster")
 
     def window_warning(self):
         """None, or one line saying that the steady window will be capped: the tool's travel

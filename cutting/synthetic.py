@@ -97,30 +97,82 @@ def dynamometer_history(time_s, fc_n, ft_n, sample_rate_hz, noise, rng, ringing_
     return t, fc, ft
 
 
-def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, duration_ms=None, noise=DEFAULT_NOISE,
-             sample_rate_hz=DEFAULT_SAMPLE_RATE_HZ, ringing_hz=None, ringing_damping=0.05, drift_fraction=0.0,
-             rng_seed=0, params=None, timestep_safety=None, quiet=True, log=print):
-    """Run the hidden-effect cuts and write the campaign folder *out* and the *answer* file."""
-    import pandas as pd
-    from slipcast import launcher
-    from slipcast.bond import load_params
-    from slipcast.io import atomic_write_json, atomic_write_text
+#: white noise above the mean force would bury the mean the loop compares
+MAX_NOISE = 1.0
+#: a linear drift of more than the mean force over one cut is no charge amplifier's
+MAX_DRIFT_FRACTION = 1.0
+#: samples a synthetic history must have: twice the loader's minimum (cutting.measured), so that
+#: its engaged part (after the tool's start gap) still has what the steady average needs
+MIN_SAMPLES_PER_CUT_FACTOR = 2
+
+
+def plan(rows, preset, hidden, strength_scale=1.0, seed=1, duration_ms=None, noise=DEFAULT_NOISE,
+         sample_rate_hz=DEFAULT_SAMPLE_RATE_HZ, ringing_hz=None, ringing_damping=0.05, drift_fraction=0.0,
+         rng_seed=0, params=None, timestep_safety=None, source="synthetic", max_steps=None):
+    """(rows with their cut order, the hidden-effect cut specs), every setting and every cut
+    checked before anything runs; each error is one line naming the option (or the file,
+    test and column)."""
+    import math
+    from slipcast.bond import load_params, estimated_timestep
     from .campaign import spec_for_row
     from .effects import apply as apply_effects
+    from .measured import MIN_SAMPLES
     from .spec_build import default_params
-    out, answer = Path(out), Path(answer)
-    if answer.resolve().is_relative_to(out.resolve()):
-        raise SpecError(f"{answer}: the answer file must lie outside the campaign folder {out}")
-    if not strength_scale > 0:
-        raise SpecError(f"strength_scale must be > 0 (got {strength_scale})")
+
+    def finite(x):
+        return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+    if not (finite(strength_scale) and strength_scale > 0):
+        raise SpecError(f"--strength-scale must be > 0 (got {strength_scale})")
+    if not (finite(noise) and 0 <= noise <= MAX_NOISE):
+        raise SpecError(f"--noise must be within [0, {MAX_NOISE:g}] x the mean force (got {noise})")
+    if not (finite(sample_rate_hz) and sample_rate_hz > 0):
+        raise SpecError(f"--sample-rate-hz must be > 0 (got {sample_rate_hz})")
+    if ringing_hz is not None and not (finite(ringing_hz) and 0 < ringing_hz < sample_rate_hz / 2):
+        raise SpecError(f"--ringing-hz must be within (0, {sample_rate_hz / 2:g}), below the Nyquist frequency "
+                        f"of --sample-rate-hz {sample_rate_hz:g} (got {ringing_hz})")
+    if not (finite(ringing_damping) and ringing_damping > 0):
+        raise SpecError(f"ringing damping must be > 0 (got {ringing_damping})")
+    if not (finite(drift_fraction) and abs(drift_fraction) <= MAX_DRIFT_FRACTION):
+        raise SpecError(f"--drift-fraction must be within [-{MAX_DRIFT_FRACTION:g}, {MAX_DRIFT_FRACTION:g}] "
+                        f"(got {drift_fraction})")
+    if isinstance(rng_seed, bool) or not isinstance(rng_seed, int) or rng_seed < 0:
+        raise SpecError(f"--rng-seed must be an integer >= 0 (got {rng_seed})")
     bond0 = load_params(params or default_params())
     bond0 = bond0.replace(sigma_c_Pa=bond0.sigma_c_Pa * strength_scale, cohesion_Pa=bond0.cohesion_Pa * strength_scale)
     rows = [dict(r, cut_order=r.get("cut_order", k + 1)) for k, r in enumerate(rows)]
     specs = []
     for r in rows:                     # every spec built (and validated) before any run
         row, bond = apply_effects(r, bond0, hidden)
-        specs.append(spec_for_row(row, preset, seed=seed, duration_ms=duration_ms, bond=bond, source="synthetic",
-                                  timestep_safety=timestep_safety))
+        spec = spec_for_row(row, preset, seed=seed, duration_ms=duration_ms, bond=bond, source=source,
+                            timestep_safety=timestep_safety, max_steps=max_steps)
+        n = spec.duration_s * sample_rate_hz
+        if n < MIN_SAMPLES_PER_CUT_FACTOR * MIN_SAMPLES:
+            raise SpecError(f"--sample-rate-hz {sample_rate_hz:g} gives {n:.0f} samples over the "
+                            f"{spec.duration_s * 1e3:g} ms cut of test '{r['test_id']}': at least "
+                            f"{MIN_SAMPLES_PER_CUT_FACTOR * MIN_SAMPLES} are needed (the loader refuses fewer than "
+                            f"{MIN_SAMPLES})")
+        record_hz = 1.0 / (spec.monitor_period * estimated_timestep(spec.packing, spec.bond, spec.timestep_safety,
+                                                                    spec.mass_scaling))
+        if sample_rate_hz > record_hz:
+            raise SpecError(f"--sample-rate-hz {sample_rate_hz:g} is above the rate the DEM records forces "
+                            f"(~{record_hz:.3g} Hz): a faster dynamometer would only interpolate")
+        specs.append(spec)
+    return rows, specs
+
+
+def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, duration_ms=None, noise=DEFAULT_NOISE,
+             sample_rate_hz=DEFAULT_SAMPLE_RATE_HZ, ringing_hz=None, ringing_damping=0.05, drift_fraction=0.0,
+             rng_seed=0, params=None, timestep_safety=None, quiet=True, log=print, source="synthetic",
+             max_steps=None):
+    """Run the hidden-effect cuts and write the *answer* file and the campaign folder *out*."""
+    import pandas as pd
+    from slipcast import launcher
+    from slipcast.io import atomic_write_json, atomic_write_text
+    out, answer = Path(out), Path(answer)
+    if answer.resolve().is_relative_to(out.resolve()):
+        raise SpecError(f"--answer {answer}: the answer file must lie outside the campaign folder {out}")
+    rows, specs = plan(rows, preset, hidden, strength_scale, seed, duration_ms, noise, sample_rate_hz, ringing_hz,
+                       ringing_damping, drift_fraction, rng_seed, params, timestep_safety, source, max_steps)
     rng = np.random.default_rng(rng_seed)
     histories, run_dirs = {}, {}
     for k, (r, spec) in enumerate(zip(rows, specs)):
@@ -132,7 +184,15 @@ def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, dura
             hist["time_s"].to_numpy(), hist["Fc_N_per_mm"].to_numpy() * b, hist["Ft_N_per_mm"].to_numpy() * b,
             sample_rate_hz, noise, rng, ringing_hz, ringing_damping, drift_fraction)
         run_dirs[r["test_id"]] = str(d)
-    # everything computed: write the folder (each file atomically), then the answer
+    # everything computed: the answer first, then the folder (each file atomically), so that a
+    # campaign folder never stands without its answer
+    atomic_write_json(answer, {"_comment": ANSWER_COMMENT, "campaign": str(out), "hidden_effects": hidden,
+                               "strength_scale": strength_scale,
+                               "packing_seed": seed, "preset": preset, "noise": noise, "rng_seed": rng_seed,
+                               "ringing_Hz": ringing_hz, "ringing_damping": ringing_damping,
+                               "drift_fraction": drift_fraction, "sample_rate_Hz": sample_rate_hz,
+                               "timestep_safety": timestep_safety, "duration_ms": duration_ms,
+                               "run_dirs": {k: Path(v).name for k, v in run_dirs.items()}})
     (out / "forces").mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "campaign.json", {
         "material": "synthetic SCFS (slipcast DEM)", "units": {"force": "N", "time": "s"},
@@ -148,11 +208,4 @@ def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, dura
     for tid, (t, fc, ft) in histories.items():
         atomic_write_text(out / "forces" / f"{tid}.csv", "time_s,Fc_N,Ft_N\n" + "".join(
             f"{a:.9e},{c:.6e},{e:.6e}\n" for a, c, e in zip(t, fc, ft)))
-    atomic_write_json(answer, {"_comment": ANSWER_COMMENT, "campaign": str(out), "hidden_effects": hidden,
-                               "strength_scale": strength_scale,
-                               "packing_seed": seed, "preset": preset, "noise": noise, "rng_seed": rng_seed,
-                               "ringing_Hz": ringing_hz, "ringing_damping": ringing_damping,
-                               "drift_fraction": drift_fraction, "sample_rate_Hz": sample_rate_hz,
-                               "timestep_safety": timestep_safety, "duration_ms": duration_ms,
-                               "run_dirs": {k: Path(v).name for k, v in run_dirs.items()}})
     return out

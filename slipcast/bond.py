@@ -251,3 +251,15 @@ def critical_timestep(O, ids, bond: BondSpec, coordination_bound: float = 6.0) -
     r = [O.bodies[i].shape.radius for i in ids]
     t = min(r) + max(r)   # bound on thickness for the range of radii present
     return math.sqrt(mins / (coordination_bound * bond.Ec_Pa * t))
+
+
+def estimated_timestep(packing_spec, bond: BondSpec, safety: float, density_scaling: float = 1.0,
+                       coordination_bound: float = 6.0) -> float:
+    """The explicit step :func:`critical_timestep` x *safety* will give, from the spec alone
+    (before YADE starts): the lightest possible particle (radius r_min_m, masses x
+    *density_scaling*) and the thickness bound r_min_m + r_max_m.  A packing's smallest
+    particle is no smaller, so the real step is no shorter than this."""
+    r = packing_spec.r_min_m
+    mass = packing_spec.density_kg_m3 * density_scaling * 4.0 / 3.0 * math.pi * r ** 3
+    t = packing_spec.r_min_m + packing_spec.r_max_m
+    return safety * math.sqrt(mass / (coordination_bound * bond.Ec_Pa * t))

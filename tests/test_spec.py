@@ -63,7 +63,7 @@ def test_cut_packing_allows_for_the_facing():
         assert s.packing.width_m == 2e-3
         assert s.packing.height_m - s.facing_depth_rmax * s.packing.r_max_m == pytest.approx(1e-3, rel=1e-9)
     assert cut_spec("paper", 0.1, 60).facing_depth_rmax > 0
-    with pytest.raises(SpecError, match="facing_depth_rmax"):
+    with pytest.raises(SpecError, match="--facing-rmax"):      # named as the user gave it
         cut_spec("tiny", 0.05, 60, facing_depth_rmax=-1)
 
 
