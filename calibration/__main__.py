@@ -11,9 +11,15 @@ macro-property (the fit then works on the seed means).
 from pathlib import Path
 
 from slipcast.bond import load_params
-from slipcast.cli_util import OneLineParser, count_at_least_one, main_guard
-from slipcast.io import atomic_write_json, atomic_write_text
+from slipcast.cli_util import (OneLineParser, count_at_least_one, count_at_least_zero, finite_float, main_guard,
+                               require_option)
+from slipcast.io import atomic_write_json, atomic_write_text, check_output_dir, check_output_file
+from slipcast.errors import SpecError
 from . import suite
+from .common import DEFAULT_MAX_STEPS, estimated_max_steps
+
+#: a fit tolerance is a relative error: 1 (100 %) or more would call any result converged
+TOL_MAX = 1.0
 
 
 def _fmt_table(rows):
@@ -33,25 +39,44 @@ def _main(argv=None):
         p.add_argument("--preset", choices=["tiny", "quick", "paper"], default="tiny")
         p.add_argument("--params", default=str(suite.DEFAULT_PARAMS))
         p.add_argument("--card", default=str(suite.DEFAULT_CARD))
-        p.add_argument("--seed", type=int, default=1)
-        p.add_argument("--velocity-m-s", type=float, default=None)
+        p.add_argument("--seed", type=count_at_least_zero, default=1)
+        p.add_argument("--velocity-m-s", type=finite_float, default=None)
         p.add_argument("--force", action="store_true")
         p.add_argument("--seeds", type=count_at_least_one, default=1)
-        p.add_argument("--tol", type=float, default=0.03)
-        p.add_argument("--max-evals", type=int, default=20)
+        p.add_argument("--tol", type=finite_float, default=0.03)
+        p.add_argument("--max-evals", type=count_at_least_one, default=20)
+        p.add_argument("--max-steps", type=count_at_least_one, default=DEFAULT_MAX_STEPS,
+                       help=f"refuse a test estimated to need more explicit steps (default {DEFAULT_MAX_STEPS:.0e})")
         p.add_argument("--save-params", default=None, help="fit: where to save the fitted parameter file")
         p.add_argument("--variants", default=None, help="signature: comma-separated variant keys (default all)")
         p.add_argument("--out", required=True)
     args = ap.parse_args(argv)
-    bond = load_params(args.params)          # validated before anything runs
+    # every option, input file and output place is checked before any simulation starts
+    bond = load_params(args.params)
     targets = suite.load_card(args.card)
     loading = {}
     if args.velocity_m_s is not None:
-        if not args.velocity_m_s > 0:
-            from slipcast.errors import SpecError
-            raise SpecError(f"--velocity-m-s must be > 0 (got {args.velocity_m_s})")
+        require_option(args.velocity_m_s > 0, "--velocity-m-s", f"must be > 0 (got {args.velocity_m_s})")
         loading["velocity_m_s"] = args.velocity_m_s
-    out = Path(args.out)
+    require_option(0 < args.tol < TOL_MAX, "--tol", f"must be within (0, {TOL_MAX:g}) (a relative error; got {args.tol})")
+    for seed in range(args.seed, args.seed + 1) if args.seeds == 1 else range(1, args.seeds + 1):
+        try:
+            specs = suite.suite_specs(args.preset, bond, seed, loading)       # the test specs, validated
+        except SpecError as exc:
+            field = {"seed": "--seed", "velocity_m_s": "--velocity-m-s"}.get(exc.field)
+            raise SpecError(f"{field} {exc.reason}" if field and exc.reason else f"{args.params}: {exc}") from None
+        for name, spec in specs.items():
+            n = estimated_max_steps(spec)
+            require_option(n <= args.max_steps, "--velocity-m-s" if args.velocity_m_s else "--max-steps",
+                           f"{'= %g m/s ' % spec.velocity_m_s if args.velocity_m_s else ''}gives a {name} test of up "
+                           f"to ~{n:.3g} explicit steps, above the budget of {args.max_steps:.3g}: load faster, or "
+                           "raise the budget with --max-steps")
+    if args.cmd == "signature":
+        from .signature import variants
+        variants(bond, [k.strip() for k in args.variants.split(",")] if args.variants else None)
+    if args.save_params:
+        check_output_file(args.save_params, "--save-params")
+    out = check_output_dir(args.out)
     if args.cmd == "run":
         if args.seeds > 1:
             macro, spread, dirs = suite.run_ensemble(args.preset, bond, args.seeds, loading)

@@ -24,6 +24,27 @@ STATE_CHECK_EVERY = 20
 PROGRESS_EVERY = 40
 
 
+#: a platen faster than 1 % of the (density-scaled) P-wave speed is an impact: its stress
+#: rho c v is then 1 % of Ec (280 MPa for the shipped set), above every bond strength.  (The
+#: suite loads at ~1e-4 c; the rate check, not this bound, says whether that is quasi-static)
+PLATEN_MAX_SPEED_OVER_WAVE_SPEED = 0.01
+#: step budget of one laboratory test (CLI --max-steps): loading to max_strain over the longer
+#: side takes at most ~2.4e6 steps in a paper-scale suite (UCS); 20e6 is ~8 x that
+DEFAULT_MAX_STEPS = 20_000_000
+
+
+def estimated_max_steps(spec) -> int:
+    """Steps to load *spec* to its max_strain over the specimen's longer side, at the step the
+    scene will use (slipcast.bond.estimated_timestep: no shorter than the real one).  Tests
+    stop earlier, after the peak: this is an upper estimate."""
+    import math
+    from slipcast.bond import estimated_timestep
+    from slipcast.scene import DEFAULT_TIMESTEP_SAFETY          # the laboratory tests' step
+    dt = estimated_timestep(spec.packing, spec.bond, DEFAULT_TIMESTEP_SAFETY, spec.density_scaling)
+    length = max(spec.packing.width_m, spec.packing.height_m)
+    return int(math.ceil(spec.max_strain * length / spec.velocity_m_s / dt))
+
+
 @dataclasses.dataclass(frozen=True)
 class QuasiStaticSpec(Spec):
     packing: PackingSpec = PackingSpec()
@@ -36,7 +57,14 @@ class QuasiStaticSpec(Spec):
     monitor_period: int = 50
 
     def check(self):
+        import math
         require(self.velocity_m_s > 0, "velocity_m_s", f"must be > 0 (got {self.velocity_m_s})")
+        c = math.sqrt(self.bond.Ec_Pa / (self.packing.density_kg_m3 * max(self.density_scaling, 1.0)))
+        vmax = PLATEN_MAX_SPEED_OVER_WAVE_SPEED * c
+        require(self.velocity_m_s <= vmax, "velocity_m_s",
+                f"= {self.velocity_m_s:g} m/s must be at most {PLATEN_MAX_SPEED_OVER_WAVE_SPEED:g} x the P-wave speed "
+                f"sqrt(Ec/(rho f)) = {c:.0f} m/s, i.e. {vmax:.3g} m/s: faster, the platen is an impact, "
+                "not a quasi-static test")
         require(self.density_scaling >= 1.0, "density_scaling", f"must be >= 1 (got {self.density_scaling})")
         require(0 <= self.damping < 1, "damping", f"must be within [0, 1) (got {self.damping})")
         require(0 < self.max_strain <= 0.5, "max_strain", f"must be within (0, 0.5] (got {self.max_strain})")

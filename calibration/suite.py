@@ -81,6 +81,17 @@ def macro_from(res):
     return m
 
 
+#: Poisson's ratio of an isotropic solid lies in (-1, 0.5): at 0.5 it is incompressible
+#: (bulk modulus infinite), beyond it the elastic energy is not positive definite
+POISSON_MAX = 0.5
+#: the stiffest solid (diamond) has E ~ 1 200 GPa
+E_MAX_GPA = 1200.0
+#: no material is stronger than its theoretical strength, ~E/10 (Orowan): a strength target
+#: above it is a unit mistake
+THEORETICAL_STRENGTH_OVER_E = 0.1
+CARD_TARGETS = ("E_GPa", "nu", "UCS_MPa", "T_MPa", "MOR_MPa")
+
+
 def load_card(path):
     from slipcast.io import load_json_file
     path = Path(path)
@@ -88,14 +99,28 @@ def load_card(path):
     t = card.get("targets") if isinstance(card, dict) else None
     if not isinstance(t, dict):
         raise SpecError(f"{path}: missing field 'targets'")
+    if not t:
+        raise SpecError(f"{path}: field 'targets' names no target (any of {', '.join(CARD_TARGETS)})")
     out = {}
     for k, v in t.items():
-        if k not in ("E_GPa", "nu", "UCS_MPa", "T_MPa", "MOR_MPa"):
-            raise SpecError(f"{path}: unknown target 'targets.{k}'")
+        if k not in CARD_TARGETS:
+            raise SpecError(f"{path}: unknown target 'targets.{k}' (allowed: {', '.join(CARD_TARGETS)})")
         val = v.get("value") if isinstance(v, dict) else v
         if not isinstance(val, (int, float)) or isinstance(val, bool) or not val > 0:
-            raise SpecError(f"{path}: field 'targets.{k}.value' must be a positive number")
+            raise SpecError(f"{path}: field 'targets.{k}.value' must be a positive number (got {val!r})")
         out[k] = float(val)
+    if "nu" in out and not out["nu"] < POISSON_MAX:
+        raise SpecError(f"{path}: field 'targets.nu.value' must be below {POISSON_MAX} (got {out['nu']:g}): "
+                        "an isotropic solid's Poisson's ratio is below 0.5")
+    if "E_GPa" in out and not out["E_GPa"] <= E_MAX_GPA:
+        raise SpecError(f"{path}: field 'targets.E_GPa.value' must be at most {E_MAX_GPA:g} GPa (got "
+                        f"{out['E_GPa']:g}; diamond, the stiffest solid, has ~1 200 GPa)")
+    e_mpa = out.get("E_GPa", E_MAX_GPA) * 1e3
+    for k in ("UCS_MPa", "T_MPa", "MOR_MPa"):
+        if k in out and not out[k] <= THEORETICAL_STRENGTH_OVER_E * e_mpa:
+            raise SpecError(f"{path}: field 'targets.{k}.value' = {out[k]:g} MPa is above the theoretical "
+                            f"strength E/10 = {THEORETICAL_STRENGTH_OVER_E * e_mpa:g} MPa "
+                            f"({'of the card' if 'E_GPa' in out else 'of the stiffest solid'}): a unit mistake?")
     return out
 
 

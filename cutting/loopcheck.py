@@ -20,12 +20,11 @@ errors before and after).
 """
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from pathlib import Path
 
-from slipcast.cli_util import main_guard
+from slipcast.cli_util import OneLineParser, finite_float, main_guard
 
 #: relative tolerance on a recovered parameter (the issue's 25 %)
 PARAM_TOL = 0.25
@@ -54,17 +53,28 @@ def _main(argv=None):
     from slipcast.io import atomic_write_json, atomic_write_text
     from . import loop, measured, synthetic
     from .campaign import load_campaign
-    ap = argparse.ArgumentParser(prog="cutting.loopcheck")
+    ap = OneLineParser(prog="cutting.loopcheck")
     ap.add_argument("--preset", default="tiny", choices=["tiny", "quick", "paper"])
-    ap.add_argument("--duration-ms", type=float, default=None)
-    ap.add_argument("--timestep-safety", type=float, default=None)
+    ap.add_argument("--duration-ms", type=finite_float, default=None)
+    ap.add_argument("--timestep-safety", type=finite_float, default=None)
     ap.add_argument("--cases", nargs="*", default=DEFAULT_CASES)
     ap.add_argument("--campaign", default=str(CAMPAIGN))
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     out = Path(args.out)
+    # every case, its cuts and the output place: checked before any run
+    from slipcast.errors import SpecError
+    from slipcast.io import check_output_dir
     rows = load_campaign(args.campaign)
-    cases = [(c, {} if c == "clean" else synthetic.parse_hidden([c])) for c in args.cases]   # all checked first
+    if not args.cases:
+        raise SpecError("--cases names no case (NAME=VALUE or clean)")
+    if len(set(args.cases)) != len(args.cases):
+        raise SpecError(f"--cases names a case twice ({' '.join(args.cases)})")
+    cases = [(c, {} if c == "clean" else synthetic.parse_hidden([c], "--cases")) for c in args.cases]
+    for _, hidden in cases:
+        synthetic.plan(rows, args.preset, hidden, strength_scale=CASE_STRENGTH, duration_ms=args.duration_ms,
+                       timestep_safety=args.timestep_safety, source=args.campaign)
+    check_output_dir(out)
     results = []
     for label, hidden in cases:
         t0 = time.time()

@@ -46,7 +46,7 @@ ANSWER_COMMENT = ("What cutting.synthetic hid in the campaign (run_dirs: the cut
 DECLARED_COLUMNS = ["test_id", "feed_mm", "speed_m_min", "width_mm", "rake_deg", "clearance_deg", "cut_order"]
 
 
-def parse_hidden(items):
+def parse_hidden(items, option="--hidden"):
     """['edge_radius=30', 'wear_land=2'] -> {'edge_radius': 30.0, ...}, checked against the effect library."""
     from .effects import all_effects
     known = {e.name: e for e in all_effects()}
@@ -55,17 +55,17 @@ def parse_hidden(items):
         name, sep, val = it.partition("=")
         name = name.strip()
         if not sep or name not in known:
-            raise SpecError(f"--hidden: '{it}' must be NAME=VALUE with NAME one of {sorted(known)}")
+            raise SpecError(f"{option}: '{it}' must be NAME=VALUE with NAME one of {sorted(known)}")
         if known[name].cut_kwargs is None:
-            raise SpecError(f"--hidden: '{name}' lives on the measurement side; use its own option "
+            raise SpecError(f"{option}: '{name}' lives on the measurement side; use its own option "
                             "(--ringing-hz, --drift-fraction)")
         try:
             v = float(val)
         except ValueError:
-            raise SpecError(f"--hidden: value of '{name}' is not a number ({val!r})") from None
+            raise SpecError(f"{option}: value of '{name}' is not a number ({val!r})") from None
         lo, hi = known[name].bounds
         if not lo <= v <= hi:
-            raise SpecError(f"--hidden: '{name}' = {v} outside its bounds [{lo}, {hi}]")
+            raise SpecError(f"{option}: '{name}' = {v} outside its bounds [{lo}, {hi}]")
         out[name] = v
     return out
 

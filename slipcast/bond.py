@@ -111,12 +111,23 @@ class BondSpec(Spec):
 
 
 def load_params(path) -> BondSpec:
-    """A bond parameter file (JSON object of BondSpec fields; '_comment' keys allowed)."""
+    """A bond parameter file (JSON object of BondSpec fields; '_comment' keys allowed).
+
+    Every field must be given: a missing one is refused, not filled in.  BondSpec's own
+    defaults are not the shipped set (cohesion 400 MPa there, 200 MPa in
+    calibration/params/flatjoint.json), so a silent fill would run a material nobody wrote."""
+    from .errors import SpecError
     from .io import load_json_file
     data = load_json_file(path, "params file")
     if isinstance(data, dict):
         data = {k: v for k, v in data.items() if not k.startswith("_")}
-    return BondSpec.from_dict(data, source=str(path))
+    bond = BondSpec.from_dict(data, source=str(path))        # unknown fields and bad values first
+    missing = [f.name for f in dataclasses.fields(BondSpec) if f.name not in data]
+    if missing:
+        raise SpecError(f"{path}: missing field '{missing[0]}' (a params file gives every field: "
+                        f"{', '.join(f.name for f in dataclasses.fields(BondSpec))}; "
+                        "start from calibration/params/flatjoint.json)")
+    return bond
 
 
 # --------------------------------------------------------------------------- YADE side

@@ -17,14 +17,13 @@ Every number in the report comes from the YADE runs it launches (cached by
 spec hash, so a second run is instant).  The demo runs at tiny scale: at
 quick scale one cut takes ~20 min on this 2-core machine.
 """
-import argparse
 import json
 import shutil
 import time
 from pathlib import Path
 
-from slipcast.cli_util import main_guard
-from slipcast.io import atomic_write_text
+from slipcast.cli_util import OneLineParser, main_guard
+from slipcast.io import atomic_write_text, check_output_dir
 
 REPO = Path(__file__).resolve().parent.parent
 EXAMPLE = REPO / "examples" / "synthetic_tiny"
@@ -43,7 +42,7 @@ def _fig(src, figs, name):
 
 
 def _main(argv=None):
-    ap = argparse.ArgumentParser(prog="slipcast.demo")
+    ap = OneLineParser(prog="slipcast.demo")
     ap.add_argument("--out", required=True)
     ap.add_argument("--preset", default="tiny", choices=["tiny", "quick"])
     ap.add_argument("--campaign", default=str(EXAMPLE))
@@ -60,8 +59,13 @@ def _main(argv=None):
     def say(msg):
         print(f"[demo {time.time() - t0:6.0f} s] {msg}", flush=True)
 
-    camp = measured.load(args.campaign)              # validated before any run
+    # the campaign, its histories, every reference cut and the output place: checked before any run
+    camp = measured.load(args.campaign)
     means = measured.measured_means(camp)
+    params = default_params()
+    loop.dem_simulator(args.preset, params=params, source=str(Path(args.campaign) / "tests.csv"),
+                       **EXAMPLE_CUT).check(camp["tests"])
+    check_output_dir(out)
     out.mkdir(parents=True, exist_ok=True)
     say(f"1/6 packings ({args.preset})")
     pk_dir = launcher.run(packing.preset(args.preset, "compression"))

@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import ast
 import json
+import re
 import subprocess
+import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -27,6 +29,18 @@ from .errors import SpecError
 SCRIPT = Path(__file__).resolve().parent.parent / "yade_scripts" / "sweep_row.py"
 #: relative tolerance when checking a result's parameters against its row
 PARAM_RTOL = 1e-9
+#: how long a given --scheduler may take to answer (distributed's default is 30 s)
+SCHEDULER_TIMEOUT_S = 5.0
+#: every socket of the LocalCluster (scheduler, its HTTP server, nannies, workers and their
+#: HTTP servers) listens here only: distributed 2022.12 opens the HTTP servers on all
+#: interfaces even with dashboard_address=None
+LOOPBACK = "127.0.0.1"
+#: the columns sweep_row.py reads besides BondSpec's (yade_scripts/sweep_row.py), with their
+#: defaults there
+ROW_COLUMNS = {"kind": "tension", "preset": "tiny", "seed": 1, "velocity_m_s": 0.0}
+ROW_KINDS = ("biaxial", "ucs", "tension", "bending")
+#: a line of a Python traceback's last line: "SomeError: message"
+_EXC_LINE = re.compile(r"^([A-Za-z_][\w.]*(?:Error|Exception|Exit|Interrupt)): (.+)$")
 
 
 def parse_table(path):
@@ -74,6 +88,77 @@ def result_path(table, line):
     return results_dir(table) / f"l{line}" / "result.json"
 
 
+def check_table(path):
+    """parse_table's rows, each checked as sweep_row.py will read it (columns, kind, preset,
+    seed, velocity and the bond fields, and the test spec it builds), before any row runs.
+    The first bad row is a one-line SpecError naming the table, the line and the column."""
+    from .bond import BondSpec
+    from .packing import PRESET_SCALE
+    from calibration.suite import suite_specs
+    rows = parse_table(path)
+    bond_fields = list(BondSpec().to_dict())
+    allowed = list(ROW_COLUMNS) + bond_fields
+    for r in rows:
+        where = f"{path}: line {r['line']}"
+        p = {**ROW_COLUMNS, **r["params"]}
+        unknown = [k for k in r["params"] if k not in allowed]
+        if unknown:
+            raise SpecError(f"{where}: unknown column '{unknown[0]}' (allowed: {', '.join(allowed)})")
+        if p["kind"] not in ROW_KINDS:
+            raise SpecError(f"{where}: column 'kind' must be one of {', '.join(ROW_KINDS)} (got {p['kind']!r})")
+        if p["preset"] not in PRESET_SCALE:
+            raise SpecError(f"{where}: column 'preset' must be one of {', '.join(PRESET_SCALE)} (got {p['preset']!r})")
+        if isinstance(p["seed"], bool) or not isinstance(p["seed"], int) or p["seed"] < 0:
+            raise SpecError(f"{where}: column 'seed' must be an integer >= 0 (got {p['seed']!r})")
+        v = p["velocity_m_s"]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0:
+            raise SpecError(f"{where}: column 'velocity_m_s' must be a number >= 0 (0: the suite's own; got {v!r})")
+        bond = BondSpec.from_dict({**BondSpec().to_dict(), **{k: p[k] for k in bond_fields if k in p}}, source=where)
+        try:
+            suite_specs(p["preset"], bond, p["seed"], {"velocity_m_s": float(v)} if v else None)
+        except SpecError as exc:
+            raise SpecError(f"{where}: {exc}") from None
+    return rows
+
+
+def failure_reason(log_path):
+    """The one-line reason of a failed row: the last exception line of its log (or the
+    launcher's @error line), else its last non-empty line."""
+    try:
+        lines = [ln.strip() for ln in Path(log_path).read_text(errors="replace").splitlines() if ln.strip()]
+    except OSError:
+        return "no log"
+    for ln in reversed(lines):
+        if ln.startswith("@error "):
+            return ln[len("@error "):]
+        m = _EXC_LINE.match(ln)
+        if m:
+            return f"{m.group(1).rsplit('.', 1)[-1]}: {m.group(2)}"
+    return lines[-1][:300] if lines else "empty log"
+
+
+def local_cluster(workers):
+    """A dask LocalCluster whose every socket listens on the loopback interface only."""
+    from dask.distributed import LocalCluster
+    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host=LOOPBACK,
+                        dashboard_address=None, worker_dashboard_address=f"{LOOPBACK}:0",
+                        scheduler_kwargs={"dashboard_address": f"{LOOPBACK}:0"})
+
+
+def connect(scheduler, timeout_s=SCHEDULER_TIMEOUT_S):
+    """A dask Client of the given scheduler address, or a one-line SpecError within *timeout_s*."""
+    from dask.distributed import Client
+    try:
+        return Client(scheduler, timeout=timeout_s)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        why = " ".join(str(exc).split())[:200] or type(exc).__name__
+        raise SpecError(f"--scheduler {scheduler}: no dask scheduler answered within {timeout_s:g} s ({why})") from None
+
+
+def _stderr(msg):
+    print(msg, file=sys.stderr)
+
+
 def run_row(table, row, profile=None):
     """Run one row in a module-mode YADE process; returns (line, ok, log path)."""
     from .launcher import YadeProfile
@@ -95,7 +180,7 @@ def _dask_row(table, row):
     return run_row(table, row)
 
 
-def run_table(table, workers=2, backend="local", scheduler=None, log=print):
+def run_table(table, workers=2, backend="local", scheduler=None, log=_stderr):
     """Run the rows that have no result yet; returns {'ran': [...], 'failed': [(line, desc, log)]}."""
     rows = parse_table(table)
     todo = [r for r in rows if not result_path(table, r["line"]).is_file()]
@@ -103,12 +188,11 @@ def run_table(table, workers=2, backend="local", scheduler=None, log=print):
         with ThreadPoolExecutor(max_workers=workers) as ex:
             outcomes = list(ex.map(lambda r: run_row(table, r), todo))
     elif backend == "dask":
-        from dask.distributed import Client, LocalCluster
+        from dask.distributed import Client
         if scheduler:
-            client, cluster = Client(scheduler), None
+            client, cluster = connect(scheduler), None
         else:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, host="127.0.0.1")
+            cluster = local_cluster(workers)
             client = Client(cluster)
         try:
             futures = [client.submit(_dask_row, str(table), r, pure=False) for r in todo]
@@ -122,7 +206,7 @@ def run_table(table, workers=2, backend="local", scheduler=None, log=print):
     by_line = {r["line"]: r for r in rows}
     failed = [(ln, by_line[ln]["description"], lg) for ln, ok, lg in outcomes if not ok]
     for ln, d, lg in failed:
-        log(f"sweep: row at line {ln} ({d}) failed; see {lg}")
+        log(f"sweep: row at line {ln} ({d}) failed: {failure_reason(lg)}; see {lg}")
     return {"ran": [ln for ln, ok, _ in outcomes], "failed": failed}
 
 
