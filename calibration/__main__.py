@@ -13,7 +13,8 @@ from pathlib import Path
 from slipcast.bond import load_params
 from slipcast.cli_util import (OneLineParser, count_at_least_one, count_at_least_zero, finite_float, main_guard,
                                require_option)
-from slipcast.io import atomic_write_json, atomic_write_text, check_output_dir, check_output_file
+from slipcast.cli_util import check_outputs
+from slipcast.io import atomic_write_json, atomic_write_text, check_output_file
 from slipcast.errors import SpecError
 from . import suite
 from .common import DEFAULT_MAX_STEPS, estimated_max_steps
@@ -76,7 +77,7 @@ def _main(argv=None):
         variants(bond, [k.strip() for k in args.variants.split(",")] if args.variants else None)
     if args.save_params:
         check_output_file(args.save_params, "--save-params")
-    out = check_output_dir(args.out)
+    out = check_outputs(args.out)
     if args.cmd == "run":
         if args.seeds > 1:
             macro, spread, dirs = suite.run_ensemble(args.preset, bond, args.seeds, loading)

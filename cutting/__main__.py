@@ -15,7 +15,8 @@ from pathlib import Path
 
 from slipcast.cli_util import (OneLineParser, count_at_least_one, count_at_least_zero, finite_float, main_guard,
                                publish)
-from slipcast.io import check_output_dir, check_output_file
+from slipcast.cli_util import check_outputs
+from slipcast.io import check_output_file
 from . import campaign as camp
 from . import loop as loop_defaults
 from .bounds import DEFAULT_MAX_STEPS
@@ -90,7 +91,7 @@ def _main(argv=None):
                   params=args.params, timestep_safety=args.timestep_safety, source=args.campaign,
                   max_steps=args.max_steps)
         synthetic.plan(rows, args.preset, hidden, **kw)           # options and every cut checked
-        check_output_dir(out)
+        check_outputs(out)
         check_output_file(args.answer, "--answer")
         synthetic.generate(rows, args.preset, hidden, out, args.answer, quiet=False, **kw)
         print(f"synthetic campaign: {out} (answer: {args.answer})")
@@ -106,7 +107,7 @@ def _main(argv=None):
                                  timestep_safety=args.timestep_safety, quiet=True, log=print, source=tests_csv,
                                  max_steps=args.max_steps)
         sim.check(camp_data["tests"])                        # every reference cut's spec, before any run
-        check_output_dir(out)
+        check_outputs(out)
         import time
         t0 = time.time()
         scatter, scatter_cuts = None, 0
@@ -139,7 +140,7 @@ def _main(argv=None):
         spec = spec_for(args.seed)
         if args.seeds > 1:
             [spec_for(s) for s in range(1, args.seeds + 1)]     # every seed's spec checked before any run
-        check_output_dir(out)
+        check_outputs(out)
         warn = spec.window_warning()
         if warn:
             print(f"cutting run: warning: {warn}", file=sys.stderr)
@@ -154,7 +155,7 @@ def _main(argv=None):
         kw = dict(params=args.params, seed=args.seed, duration_ms=args.duration_ms, mass_scaling=args.mass_scaling,
                   timestep_safety=args.timestep_safety, source=args.campaign, max_steps=args.max_steps)
         camp.campaign_specs(rows, args.preset, **kw)          # every row checked before any run
-        check_output_dir(out)
+        check_outputs(out)
         table = camp.run_campaign(rows, args.preset, out=out, **kw)
         print(camp.format_table(table))
 

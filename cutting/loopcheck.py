@@ -64,7 +64,7 @@ def _main(argv=None):
     out = Path(args.out)
     # every case, its cuts and the output place: checked before any run
     from slipcast.errors import SpecError
-    from slipcast.io import check_output_dir
+    from slipcast.cli_util import check_outputs
     rows = load_campaign(args.campaign)
     if not args.cases:
         raise SpecError("--cases names no case (NAME=VALUE or clean)")
@@ -74,7 +74,7 @@ def _main(argv=None):
     for _, hidden in cases:
         synthetic.plan(rows, args.preset, hidden, strength_scale=CASE_STRENGTH, duration_ms=args.duration_ms,
                        timestep_safety=args.timestep_safety, source=args.campaign)
-    check_output_dir(out)
+    check_outputs(out)
     results = []
     for label, hidden in cases:
         t0 = time.time()

@@ -63,6 +63,8 @@ def parse_hidden(items, option="--hidden"):
             v = float(val)
         except ValueError:
             raise SpecError(f"{option}: value of '{name}' is not a number ({val!r})") from None
+        if name in out:
+            raise SpecError(f"{option}: '{name}' given twice")
         lo, hi = known[name].bounds
         if not lo <= v <= hi:
             raise SpecError(f"{option}: '{name}' = {v} outside its bounds [{lo}, {hi}]")

@@ -9,7 +9,8 @@ from pathlib import Path
 
 from . import launcher, packing
 from .cli_util import OneLineParser, count_at_least_one, count_at_least_zero, main_guard, publish
-from .io import atomic_write_json, check_output_dir
+from .cli_util import check_outputs
+from .io import atomic_write_json
 
 
 def _main(argv=None):
@@ -36,7 +37,9 @@ def _main(argv=None):
         sweep.check_table(args.table)
         if args.scheduler is not None and args.backend != "dask":
             raise SpecError("--scheduler is a dask scheduler address: give it with --backend dask")
-        check_output_dir(sweep.results_dir(args.table), option="the table's results folder")
+        check_outputs(sweep.results_dir(args.table), "the table's results folder")
+        if args.backend == "dask":
+            sweep.require_dask()
         if args.backend == "dask" and args.scheduler:
             sweep.connect(args.scheduler).close()          # an unreachable scheduler fails here, fast
         res = sweep.run_table(args.table, workers=args.workers, backend=args.backend, scheduler=args.scheduler)
@@ -53,7 +56,7 @@ def _main(argv=None):
                 spec = spec.replace(seed=args.seed)
         else:
             spec = packing.preset(args.preset or "tiny", args.shape, seed=1 if args.seed is None else args.seed)
-        check_output_dir(args.out)
+        check_outputs(args.out)
         run_dir = launcher.run(spec, force=args.force)
         meta = json.loads((run_dir / packing.PACKING_JSON).read_text())
         publish(run_dir, args.out, [packing.PACKING_CSV, packing.PACKING_JSON, "spec.json", "provenance.json"])

@@ -57,6 +57,15 @@ def require_option(cond, option, message):
         raise SpecError(f"{option} {message}")
 
 
+def check_outputs(out, option="--out"):
+    """Before any run: the output folder *out* and the runs root (SLIPCAST_RUNS, where every
+    run directory goes) can be written (slipcast.io.check_output_dir); returns out as a Path."""
+    from .io import check_output_dir
+    from .launcher import runs_root
+    check_output_dir(runs_root(), "SLIPCAST_RUNS (the runs root)")
+    return check_output_dir(out, option) if out is not None else None
+
+
 class Terminated(KeyboardInterrupt):
     """SIGTERM or SIGHUP, raised in the main thread like Ctrl-C: every CLI stops its YADE
     children the same way for all three (the launcher asks each to checkpoint and exit)."""

@@ -23,7 +23,8 @@ import time
 from pathlib import Path
 
 from slipcast.cli_util import OneLineParser, main_guard
-from slipcast.io import atomic_write_text, check_output_dir
+from slipcast.cli_util import check_outputs
+from slipcast.io import atomic_write_text
 
 REPO = Path(__file__).resolve().parent.parent
 EXAMPLE = REPO / "examples" / "synthetic_tiny"
@@ -65,7 +66,7 @@ def _main(argv=None):
     params = default_params()
     loop.dem_simulator(args.preset, params=params, source=str(Path(args.campaign) / "tests.csv"),
                        **EXAMPLE_CUT).check(camp["tests"])
-    check_output_dir(out)
+    check_outputs(out)
     out.mkdir(parents=True, exist_ok=True)
     say(f"1/6 packings ({args.preset})")
     pk_dir = launcher.run(packing.preset(args.preset, "compression"))

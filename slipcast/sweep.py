@@ -145,8 +145,17 @@ def local_cluster(workers):
                         scheduler_kwargs={"dashboard_address": f"{LOOPBACK}:0"})
 
 
+def require_dask():
+    """--backend dask needs python3-distributed (make setup installs it)."""
+    try:
+        import dask.distributed  # noqa: F401
+    except ImportError as exc:
+        raise SpecError(f"--backend dask: dask.distributed cannot be imported ({exc}); run 'make setup'") from None
+
+
 def connect(scheduler, timeout_s=SCHEDULER_TIMEOUT_S):
     """A dask Client of the given scheduler address, or a one-line SpecError within *timeout_s*."""
+    require_dask()
     from dask.distributed import Client
     try:
         return Client(scheduler, timeout=timeout_s)

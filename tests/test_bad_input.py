@@ -77,6 +77,8 @@ def make_inputs(root: Path):
     w("spec_bad.json", json.dumps({"width_m": 1e-3, "height_m": 2e-3, "r_max_m": 1e-6}))
     (root / "spec_latin1.json").write_bytes(b"{\"width_m\": \xff}")
     w("table_ok.table", TABLE)
+    w("a_file.table", TABLE)
+    w("a_file.table.results", "a file where the results folder goes\n")
     w("table_unquoted.table", TABLE.replace("'tension'", "tension"))
     w("table_negative.table", TABLE.replace("20e6", "-20e6"))
     w("table_unknown.table", TABLE.replace("sigma_c_Pa", "sigma_c").replace("s20", "s20"))
@@ -160,6 +162,7 @@ CASES = [
     ("synth-answer-read-only", "cutting", SYNTH + ["--answer", "/proc/slipcast-answer.json"], "--answer"),
     ("synth-answer-inside-out", "cutting", SYNTH + ["--answer", OUT + "/answer.json"], "outside"),
     ("synth-answer-is-dir", "cutting", SYNTH + ["--answer", f"{IN}/a_dir"], "is a directory"),
+    ("synth-hidden-twice", "cutting", SYNTH + ["--answer", OUT + ".answer.json", "--hidden", "edge_radius=20"], "twice"),
     # ---- cutting loop
     ("loop-train-unknown", "cutting", LOOP + [str(EXAMPLE), "--train", "S9"], "--train"),
     ("loop-train-empty", "cutting", LOOP + [str(EXAMPLE), "--train", ","], "--train"),
@@ -194,6 +197,8 @@ CASES = [
     ("pack-seed-negative", "slipcast", ["pack", "--out", OUT, "--seed", "-1"], "--seed"),
     ("pack-out-is-file", "slipcast", ["pack", "--out", f"{IN}/a_file"], "not a directory"),
     ("pack-out-read-only", "slipcast", ["pack", "--out", "/proc/slipcast-pack"], "cannot write"),
+    ("pack-runs-root-is-file", "slipcast", ["pack", "--out", OUT], "SLIPCAST_RUNS"),
+    ("run-runs-root-is-file", "cutting", CUT, "SLIPCAST_RUNS"),
     ("sweep-workers-0", "slipcast", SWEEP + [f"{IN}/table_ok.table", "--workers", "0"], "--workers"),
     ("sweep-scheduler-without-dask", "slipcast", SWEEP + [f"{IN}/table_ok.table", "--scheduler", "tcp://127.0.0.1:9"], "--backend dask"),
     ("sweep-table-unquoted", "slipcast", SWEEP + [f"{IN}/table_unquoted.table"], "quote strings"),
@@ -202,6 +207,7 @@ CASES = [
     ("sweep-table-short-row", "slipcast", SWEEP + [f"{IN}/table_short.table"], "line 3"),
     ("sweep-table-kind", "slipcast", SWEEP + [f"{IN}/table_kind.table"], "'kind'"),
     ("sweep-table-dir", "slipcast", SWEEP + [f"{IN}/a_dir"], "is a directory"),
+    ("sweep-results-under-file", "slipcast", SWEEP + [f"{IN}/a_file.table"], "results folder"),
     # ---- demo and loopcheck
     ("demo-campaign-missing", "slipcast.demo", ["--out", OUT, "--campaign", f"{IN}/nowhere"], "not found"),
     ("demo-campaign-latin1", "slipcast.demo", ["--out", OUT, "--campaign", f"{IN}/exp_latin1"], "not UTF-8"),
@@ -250,9 +256,11 @@ def _expand(argv, inputs, out):
 
 
 @pytest.mark.parametrize("case,cli,argv,needle", CASES, ids=[c[0] for c in CASES])
-def test_bad_input_is_refused_up_front(sandbox, capsys, case, cli, argv, needle):
+def test_bad_input_is_refused_up_front(sandbox, capsys, monkeypatch, case, cli, argv, needle):
     tmp, inputs, runs = sandbox
     out = tmp / "out"
+    if "runs-root-is-file" in case:       # SLIPCAST_RUNS names a file: no run can be stored
+        monkeypatch.setenv("SLIPCAST_RUNS", str(inputs / "a_file"))
     before = _listing(tmp)
     try:
         code = _main_of(cli)(_expand(argv, inputs, out))
