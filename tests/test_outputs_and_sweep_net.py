@@ -96,3 +96,29 @@ def test_a_failing_row_prints_its_reason_on_stderr(tmp_path, capsys, monkeypatch
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1 and "line 3" in lines[0] and "SimulationError: NaN position of particle 7" in lines[0]
     assert captured.out == ""
+
+
+def test_main_guard_turns_file_errors_into_one_line_and_keeps_real_bugs(capsys):
+    import errno
+    import signal
+    from slipcast.cli_util import main_guard
+    saved = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        def no_disk(argv):
+            raise OSError(errno.ENOSPC, "No space left on device", "/data/out/summary.json")
+
+        def not_text(argv):
+            b"\xff".decode("utf-8")
+
+        def bug(argv):
+            return 1 / 0
+        assert main_guard(no_disk, "x")([]) == 2
+        assert capsys.readouterr().err == "x: error: /data/out/summary.json: No space left on device\n"
+        assert main_guard(not_text, "x")([]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("x: error: ") and "utf-8" in err and len(err.splitlines()) == 1
+        with pytest.raises(ZeroDivisionError):       # a real bug is not turned into a quiet exit
+            main_guard(bug, "x")([])
+    finally:
+        for s, h in saved.items():
+            signal.signal(s, h)
