@@ -33,16 +33,19 @@ def _card(**targets):
     return json.dumps({**CARD, "targets": {**CARD["targets"], **targets}})
 
 
-def _campaign_folder(root, name, tests=None, forces=None):
-    """A copy of the shipped example campaign with tests.csv or a history replaced."""
+def _campaign_folder(root, name, tests=None, forces=None, meta=None, extra=None):
+    """A copy of the shipped example campaign with tests.csv, a history or campaign.json changed."""
     d = root / name
     (d / "forces").mkdir(parents=True)
-    (d / "campaign.json").write_bytes((EXAMPLE / "campaign.json").read_bytes())
+    (d / "campaign.json").write_text(json.dumps({**json.loads((EXAMPLE / "campaign.json").read_text()),
+                                                 **(meta or {})}))
     (d / "tests.csv").write_bytes(tests if tests is not None else (EXAMPLE / "tests.csv").read_bytes())
     for p in (EXAMPLE / "forces").glob("*.csv"):
         (d / "forces" / p.name).write_bytes(p.read_bytes())
     for tid, text in (forces or {}).items():
         (d / "forces" / f"{tid}.csv").write_text(text)
+    for rel, text in (extra or {}).items():
+        (d / rel).write_text(text)
 
 
 def make_inputs(root: Path):
@@ -87,6 +90,13 @@ def make_inputs(root: Path):
     _campaign_folder(root, "exp_latin1", tests=NON_UTF8)
     _campaign_folder(root, "exp_id_last_short", tests=(
         b"feed_mm,speed_m_min,width_mm,rake_deg,clearance_deg,test_id\n0.03,120.0,2.5,5.0,7.0,S1\n0.045,120\n"))
+    _campaign_folder(root, "exp_kN", meta={"units": {"force": "kN", "time": "s"}})
+    _campaign_folder(root, "exp_rate0", meta={"sample_rate_Hz": 0})
+    _campaign_folder(root, "exp_avg_negative", extra={"averages.csv": "test_id,Fc_N,Ft_N\nS1,-1.0,2.0\n"})
+    _campaign_folder(root, "exp_avg_unknown", extra={"averages.csv": "test_id,Fc_N,Ft_N\nS7,1.0,2.0\n"})
+    _campaign_folder(root, "exp_forces_dir")
+    (root / "exp_forces_dir" / "forces" / "S1.csv").unlink()
+    (root / "exp_forces_dir" / "forces" / "S1.csv").mkdir()
     _campaign_folder(root, "exp_quiet", forces={"S1": "time_s,Fc_N,Ft_N\n" + "".join(
         f"{k * 5e-7:.9e},{10.0 if k in (3, 4) else 0.0},0.0\n" for k in range(200))})
 
@@ -170,6 +180,11 @@ CASES = [
     ("loop-tests-latin1", "cutting", LOOP + [f"{IN}/exp_latin1"], "not UTF-8"),
     ("loop-id-last-short-row", "cutting", LOOP + [f"{IN}/exp_id_last_short"], "values for 6 columns"),
     ("loop-too-few-engaged", "cutting", LOOP + [f"{IN}/exp_quiet"], "test 'S1': history: too few engaged"),
+    ("loop-units-kN", "cutting", LOOP + [f"{IN}/exp_kN"], "'units'"),
+    ("loop-sample-rate-0", "cutting", LOOP + [f"{IN}/exp_rate0"], "sample_rate_Hz"),
+    ("loop-averages-negative", "cutting", LOOP + [f"{IN}/exp_avg_negative"], "averages.csv: line 2: column 'Fc_N'"),
+    ("loop-averages-unknown-test", "cutting", LOOP + [f"{IN}/exp_avg_unknown"], "S7"),
+    ("loop-history-is-dir", "cutting", LOOP + [f"{IN}/exp_forces_dir"], "is a directory"),
     ("loop-experiments-missing", "cutting", LOOP + [f"{IN}/nowhere"], "not found"),
     ("loop-experiments-file", "cutting", LOOP + [f"{IN}/a_file"], "not a campaign folder"),
     ("loop-out-read-only", "cutting", LOOP + [str(EXAMPLE), "--out", "/proc/slipcast-loop"], "cannot write"),
