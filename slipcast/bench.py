@@ -8,14 +8,13 @@ kept for each mode.  The paper-scale 1 ms wall time is extrapolated from the
 measured particle-steps/s and the step count 1 ms needs at the cut's dt,
 unless a full paper cut has been run (then its provenance wall time is used).
 """
-import argparse
 import json
 from pathlib import Path
 
 from cutting.spec_build import cutting_packing
 from slipcast import launcher
 from slipcast.bench_task import BenchSpec
-from slipcast.cli_util import main_guard
+from slipcast.cli_util import OneLineParser, check_outputs, count_at_least_one, main_guard
 from slipcast.io import atomic_write_json
 
 REPEATS = 2
@@ -35,12 +34,12 @@ def measure(preset, steps, warmup, modes=("bare", "toolkit", "nomonitor"), threa
 
 
 def _main(argv=None):
-    ap = argparse.ArgumentParser(prog="slipcast.bench")
+    ap = OneLineParser(prog="slipcast.bench")
     ap.add_argument("--out", default="bench")
-    ap.add_argument("--steps", type=int, default=4000)
+    ap.add_argument("--steps", type=count_at_least_one, default=4000)
     ap.add_argument("--paper", action="store_true", help="also measure paper scale (slower)")
     args = ap.parse_args(argv)
-    out = Path(args.out)
+    out = check_outputs(Path(args.out))        # before any run
     res = {}
     for preset in ("quick",) + (("paper",) if args.paper else ()):
         b = measure(preset, args.steps, 500)

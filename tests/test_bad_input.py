@@ -59,7 +59,7 @@ def make_inputs(root: Path):
     w("camp_id_last_short.csv", "feed_mm,speed_m_min,width_mm,rake_deg,clearance_deg,test_id\n"
                                 "0.03,120,2.5,5,7,T1\n0.05,120\n")
     (root / "camp_latin1.csv").write_bytes(NON_UTF8)
-    w("camp_unknown_col.csv", TESTS_CSV.replace("clearance_deg", "clearance_deg,colour") .replace(",7\n", ",7,red\n"))
+    w("camp_unknown_col.csv", TESTS_CSV.replace("clearance_deg", "clearance_deg,colour").replace(",7\n", ",7,red\n"))
     w("camp_dup.csv", TESTS_CSV + "T2,0.1,120,2.5,5,7\n")
     w("camp_nan.csv", TESTS_CSV.replace("0.05,120", "nan,120"))
     w("camp_no_feed.csv", "test_id,speed_m_min,width_mm,rake_deg,clearance_deg\nT1,120,2.5,5,7\n")
@@ -84,7 +84,7 @@ def make_inputs(root: Path):
     w("a_file.table.results", "a file where the results folder goes\n")
     w("table_unquoted.table", TABLE.replace("'tension'", "tension"))
     w("table_negative.table", TABLE.replace("20e6", "-20e6"))
-    w("table_unknown.table", TABLE.replace("sigma_c_Pa", "sigma_c").replace("s20", "s20"))
+    w("table_unknown.table", TABLE.replace("sigma_c_Pa", "sigma_c"))
     w("table_short.table", TABLE + "s40 'tension' 'tiny'\n")
     w("table_kind.table", TABLE.replace("'tension'", "'shear'"))
     _campaign_folder(root, "exp_latin1", tests=NON_UTF8)
@@ -223,6 +223,8 @@ CASES = [
     ("sweep-table-kind", "slipcast", SWEEP + [f"{IN}/table_kind.table"], "'kind'"),
     ("sweep-table-dir", "slipcast", SWEEP + [f"{IN}/a_dir"], "is a directory"),
     ("sweep-results-under-file", "slipcast", SWEEP + [f"{IN}/a_file.table"], "results folder"),
+    ("bench-steps-0", "slipcast.bench", ["--out", OUT, "--steps", "0"], "--steps"),
+    ("bench-out-is-file", "slipcast.bench", ["--out", f"{IN}/a_file"], "not a directory"),
     # ---- demo and loopcheck
     ("demo-campaign-missing", "slipcast.demo", ["--out", OUT, "--campaign", f"{IN}/nowhere"], "not found"),
     ("demo-campaign-latin1", "slipcast.demo", ["--out", OUT, "--campaign", f"{IN}/exp_latin1"], "not UTF-8"),
@@ -293,7 +295,8 @@ def test_bad_input_is_refused_up_front(sandbox, capsys, monkeypatch, case, cli, 
 
 def test_there_are_at_least_fifty_cases_over_every_cli():
     assert len(CASES) >= 50 and len({c[0] for c in CASES}) == len(CASES)
-    assert {c[1] for c in CASES} == {"slipcast", "calibration", "cutting", "slipcast.demo", "cutting.loopcheck"}
+    assert {c[1] for c in CASES} == {"slipcast", "calibration", "cutting", "slipcast.demo", "cutting.loopcheck",
+                                     "slipcast.bench"}
 
 
 @pytest.mark.parametrize("case", ["run-speed-1e12", "camp-id-last-short-row", "fit-max-evals-negative",
