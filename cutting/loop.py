@@ -391,6 +391,7 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
     from slipcast.bond import load_params
     from .campaign import spec_for_row
     from .measured import steady_average
+    from slipcast.errors import SpecError
     from .spec_build import default_params
     from .effects import apply as apply_effects
     bond0 = load_params(params or default_params())
@@ -411,8 +412,11 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
         for t, d in zip(tests, dirs):
             hist = pd.read_csv(d / "history.csv")
             b = t["width_mm"]
-            avg = steady_average({"time_s": hist["time_s"].to_numpy(), "Fc_N": hist["Fc_N_per_mm"].to_numpy() * b,
-                                  "Ft_N": hist["Ft_N_per_mm"].to_numpy() * b})
+            try:
+                avg = steady_average({"time_s": hist["time_s"].to_numpy(), "Fc_N": hist["Fc_N_per_mm"].to_numpy() * b,
+                                      "Ft_N": hist["Ft_N_per_mm"].to_numpy() * b})
+            except SpecError as exc:        # name the simulated cut, as the measured side names its file
+                raise SpecError(f"{d / 'history.csv'}: simulated test '{t['test_id']}': {exc}") from None
             out[t["test_id"]] = {"Fc_N": avg["Fc_N"], "Ft_N": avg["Ft_N"], "run_dir": str(d)}
         if log:
             log(f"[loop] {len(tests)} cuts ({len(fresh)} new) at strength scale {s:.4g}, effects {effects or 'none'}")
