@@ -313,3 +313,37 @@ def test_the_real_entry_points_agree(tmp_path, case):
     assert r.returncode == 2, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr and needle in r.stderr
     assert not out.exists() and list(runs.iterdir()) == []
+
+
+class _Reached(Exception):
+    """Raised where the first simulation would start."""
+
+
+GOOD = [
+    ("cut", "cutting", CUT), ("cut-seeds", "cutting", CUT + ["--seeds", "2"]),
+    ("campaign", "cutting", CAMP + [f"{IN}/camp.csv"]),
+    ("synth", "cutting", SYNTH + ["--answer", OUT + ".answer.json"]),
+    ("loop", "cutting", LOOP + [str(EXAMPLE), "--train", "S1,S2"]),
+    ("calibration-run", "calibration", ["run", "--out", OUT]), ("fit", "calibration", FIT),
+    ("signature", "calibration", ["signature", "--out", OUT, "--variants", "shipped"]),
+    ("ratecheck", "calibration", ["ratecheck", "--out", OUT]), ("pack", "slipcast", ["pack", "--out", OUT]),
+    ("sweep", "slipcast", SWEEP + [f"{IN}/table_ok.table"]), ("demo", "slipcast.demo", ["--out", OUT]),
+    ("loopcheck", "cutting.loopcheck", ["--out", OUT, "--duration-ms", "0.1"]),
+    ("bench", "slipcast.bench", ["--out", OUT]),
+]
+
+
+@pytest.mark.parametrize("case,cli,argv", GOOD, ids=[g[0] for g in GOOD])
+def test_good_input_reaches_the_simulation(sandbox, monkeypatch, capsys, case, cli, argv):
+    """The checks refuse nothing a shipped default or example asks for: each command gets as
+    far as its first simulation (stopped there)."""
+    from slipcast import launcher, sweep
+    tmp, inputs, runs = sandbox
+
+    def reached(*a, **k):
+        raise _Reached()
+    for mod, name in ((launcher, "run"), (launcher, "run_many"), (sweep, "run_row")):
+        monkeypatch.setattr(mod, name, reached)
+    with pytest.raises(_Reached):
+        _main_of(cli)(_expand(argv, inputs, tmp / "out"))
+    assert "error" not in capsys.readouterr().err
