@@ -264,6 +264,24 @@ class CutScene:
         self.bounds = (xmin, xmax, ymin, ymax)
         self.y_top = ytop
 
+    #: the Python-side attributes a checkpoint keeps (the scene itself is saved by YADE)
+    STATE_ATTRS = ("n_faced", "n_removed", "tip", "tool_ids", "tool_pts", "x0_tool", "held", "bounds", "y_top")
+
+    def state(self) -> dict:
+        return {**{k: getattr(self, k) for k in self.STATE_ATTRS}, "specimen": self.sc.state()}
+
+    @classmethod
+    def restore(cls, O, state: dict):
+        """The cut scene of a scene loaded from a checkpoint (O.load done by the caller)."""
+        from slipcast.scene import BondedSpecimen
+        cs = cls.__new__(cls)
+        for k in cls.STATE_ATTRS:
+            setattr(cs, k, state[k])
+        cs.O = O
+        cs.sc = BondedSpecimen.restore(O, state["specimen"])
+        cs.pk = cs.sc.packing
+        return cs
+
     @staticmethod
     def _erase(O, sc, gone):
         for i in gone:
@@ -304,48 +322,76 @@ class CutScene:
         return self.tip[0] + self.O.bodies[self.tool_ids[0]].state.pos[0] - self.x0_tool
 
 
-def task(spec: CutSpec, h):
-    O = h.O
-    cs = CutScene(spec, O)
-    sc, pk, held, tip, tool_pts, tool_ids = cs.sc, cs.pk, cs.held, cs.tip, cs.tool_pts, cs.tool_ids
-    xmin, xmax, ymin, ymax = cs.bounds
-    rmax = pk.spec.r_max_m
-    hfeed = spec.feed_m
-    t_scale = sc.thickness_m
-    n_steps = int(math.ceil(spec.duration_s / O.dt))
-    P = spec.monitor_period
-    n_chunks = max(1, n_steps // P)
-    snap_todo = list(SNAPSHOT_FRACTIONS)      # taken when the simulated time reaches f x duration
-    t_start = O.time
-    rows, snaps = [], []
-    per_mm = 1.0 / t_scale * MM      # N -> N/mm of width through the thickness convention
+class CutRecorder:
+    """The cut's recorder, called every monitor period: crack check, force row, snapshots,
+    state checks, progress.  Its counters and rows are plain data (checkpointed)."""
 
-    state = {"k": 0}
+    def __init__(self, spec: CutSpec, cs: CutScene, h, n_chunks: int, t_start: float):
+        self.spec, self.cs, self.h = spec, cs, h
+        self.n_chunks, self.t_start = n_chunks, t_start
+        self.per_mm = 1.0 / cs.sc.thickness_m * MM   # N -> N/mm of width through the thickness convention
+        self.k = 0
+        self.iter_start = cs.O.iter
+        self.rows, self.snaps = [], []
+        self.snap_todo = list(SNAPSHOT_FRACTIONS)   # taken when the simulated time reaches f x duration
 
-    def record(final=False):
-        k = state["k"]
+    STATE_ATTRS = ("n_chunks", "t_start", "iter_start", "k", "rows", "snaps", "snap_todo")
+
+    def state(self) -> dict:
+        return {a: getattr(self, a) for a in self.STATE_ATTRS}
+
+    def restore(self, state: dict):
+        for a in self.STATE_ATTRS:
+            setattr(self, a, state[a])
+
+    def __call__(self, final=False):
+        cs, sc, O, P = self.cs, self.cs.sc, self.cs.O, self.spec.monitor_period
+        k = self.k
         if k:
             sc.monitor.check()
         fx, fy = cs.tool_force()
         tx = cs.tool_x()
-        rows.append((O.time, fx * per_mm, fy * per_mm, sc.monitor.n_tensile, sc.monitor.n_shear, tx))
-        while snap_todo and (O.time - t_start >= snap_todo[0] * n_chunks * P * O.dt * (1 - 1e-9) or final):
-            frac = snap_todo.pop(0)
-            snaps.append((frac, O.time, sc.positions(), list(sc.monitor.records), tx, set(sc.monitor.intact)))
-            if spec.vtk:
+        self.rows.append((O.time, fx * self.per_mm, fy * self.per_mm, sc.monitor.n_tensile, sc.monitor.n_shear, tx))
+        todo = self.snap_todo
+        while todo and (O.time - self.t_start >= todo[0] * self.n_chunks * P * O.dt * (1 - 1e-9) or final):
+            frac = todo.pop(0)
+            self.snaps.append((frac, O.time, sc.positions(), list(sc.monitor.records), tx, set(sc.monitor.intact)))
+            if self.spec.vtk:
                 from yade import export
-                export.VTKExporter(str(h.run_dir / f"vtk_{int(100 * frac):03d}")).exportSpheres()
+                export.VTKExporter(str(self.h.run_dir / f"vtk_{int(100 * frac):03d}")).exportSpheres()
         if k % STATE_CHECK_EVERY == 0 and k:
-            h.check_state(sc.ids, sc.v_max)
+            self.h.check_state(sc.ids, sc.v_max)
         if k % PROGRESS_EVERY == 0:
-            h.progress(O.iter, O.time, "Fc_N_per_mm", fx * per_mm, k / n_chunks)
-        state["k"] = k + 1
+            self.h.progress(O.iter, O.time, "Fc_N_per_mm", fx * self.per_mm, k / self.n_chunks,
+                            particles=len(sc.ids))
+        self.k = k + 1
 
-    record()
-    # one O.run for the whole cut; the monitor and recorder run every period
-    run_with_hook(O, n_chunks * P, P, record)
-    if snap_todo:
-        record(final=True)     # the last snapshot(s) at the final state
+
+def task(spec: CutSpec, h):
+    """The cut, resumed from the run's checkpoint when there is one (slipcast.checkpoint)."""
+    O = h.O
+    saved = h.resume_state()
+    if saved:
+        cs = CutScene.restore(O, saved["scene"])
+        rec = CutRecorder(spec, cs, h, saved["recorder"]["n_chunks"], saved["recorder"]["t_start"])
+        rec.restore(saved["recorder"])
+    else:
+        cs = CutScene(spec, O)
+        P = spec.monitor_period
+        rec = CutRecorder(spec, cs, h, max(1, int(math.ceil(spec.duration_s / O.dt)) // P), O.time)
+        rec()
+    sc, pk, held, tip, tool_pts = cs.sc, cs.pk, cs.held, cs.tip, cs.tool_pts
+    xmin, xmax, ymin, ymax = cs.bounds
+    rmax = pk.spec.r_max_m
+    hfeed = spec.feed_m
+    t_scale = sc.thickness_m
+    P = spec.monitor_period
+    # one O.run per ~2 s of wall (checkpoints between them); the monitor and recorder run every period
+    run_with_hook(O, rec.n_chunks * P - (O.iter - rec.iter_start), P, rec,
+                  between=lambda: h.checkpoint_if_due(lambda: {"scene": cs.state(), "recorder": rec.state()}))
+    if rec.snap_todo:
+        rec(final=True)     # the last snapshot(s) at the final state
+    rows, snaps = rec.rows, rec.snaps
     cols = ["time_s", "Fc_N_per_mm", "Ft_N_per_mm", "cracks_tensile", "cracks_shear", "tool_x_m"]
     h.write_history(cols, rows)
     sc.monitor.write(h.run_dir / "cracks.csv")

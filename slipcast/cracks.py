@@ -126,6 +126,18 @@ class CrackMonitor:
             self.records.append((O.iter, O.time, x, y, pair[0], pair[1], kind))
         return len(broken)
 
+    # -- checkpoints ------------------------------------------------------
+    def state(self) -> dict:
+        """Everything but the scene, as plain data (slipcast.checkpoint)."""
+        return {k: v for k, v in self.__dict__.items() if k != "O"}
+
+    @classmethod
+    def restore(cls, O, state: dict):
+        mon = cls.__new__(cls)
+        mon.__dict__.update(state)
+        mon.O = O
+        return mon
+
     def bonded_fraction(self):
         return len(self.intact) / self.n_bonds0 if self.n_bonds0 else 0.0
 

@@ -23,22 +23,42 @@ def advance(O, n: int):
 
 #: name of the hook in __main__'s namespace that the PyRunner calls
 HOOK_NAME = "_slipcast_period_hook"
+HOOK_LABEL = "slipcastHook"
+#: wall time of one O.run call of run_with_hook: between calls the run can checkpoint and
+#: notice a stop request (Python signal handlers run only between calls); ~40 ms per call
+#: (module doc) is < 2 % of it
+CHUNK_WALL_S = 2.0
+#: longest chunk, in steps (bounds the first chunk's wall time before its speed is known)
+CHUNK_MAX_STEPS = 200_000
 
 
-def run_with_hook(O, n: int, every: int, hook):
-    """Run n steps in one ``O.run`` call, calling ``hook()`` every *every* steps.
+def run_with_hook(O, n: int, every: int, hook, between=None):
+    """Run n steps, calling ``hook()`` every *every* steps; return the steps run.
 
     In 2023.02a PyRunner only accepts a command string, executed in
     ``__main__``'s namespace; the hook function is bound there under
     :data:`HOOK_NAME` for the duration of the call only (no other global
     state).  ``hook`` may call ``O.pause()`` to stop early.  Measured: this
     avoids the ~0.4 ms/step of driving 50-step chunks from Python at quick scale.
+
+    The steps run as O.run calls of ~:data:`CHUNK_WALL_S` each; ``between()``
+    (if given) is called after each one with the simulation stopped -- where a
+    checkpoint is saved, or :class:`slipcast.checkpoint.Stopped` raised.  A
+    scene restored from a checkpoint saved there already holds the PyRunner
+    (label :data:`HOOK_LABEL`) with its step count: it is reused, so the hook
+    keeps its cadence across a resume.
     """
     import sys
+    import time
     from yade.wrapper import PyRunner
     main = sys.modules["__main__"].__dict__
-    runner = PyRunner(iterPeriod=int(every), command=HOOK_NAME + "()", label="slipcastHook")
-    runner.iterLast = O.iter      # first call after *every* steps, not on the first step
+    found = [e for e in O.engines if getattr(e, "label", "") == HOOK_LABEL]
+    if found:
+        runner = found[0]
+    else:
+        runner = PyRunner(iterPeriod=int(every), command=HOOK_NAME + "()", label=HOOK_LABEL)
+        runner.iterLast = O.iter      # first call after *every* steps, not on the first step
+        O.engines = O.engines + [runner]
     raised = []
 
     def guarded():
@@ -50,11 +70,21 @@ def run_with_hook(O, n: int, every: int, hook):
             raised.append(exc)
             O.pause()
     main[HOOK_NAME] = guarded
-    O.engines = O.engines + [runner]
+    start, chunk = O.iter, max(1, min(int(every), int(n)))
     try:
-        O.run(int(n), True)
+        while O.iter - start < n:
+            k = min(chunk, n - (O.iter - start))
+            before, t0 = O.iter, time.monotonic()
+            O.run(int(k), True)
+            if raised or O.iter - before < k:     # the hook stopped the run
+                break
+            wall = time.monotonic() - t0
+            chunk = int(min(CHUNK_MAX_STEPS, max(1, k * CHUNK_WALL_S / wall) if wall > 0 else 2 * k))
+            if between and O.iter - start < n:
+                between()
     finally:
-        O.engines = [e for e in O.engines if e is not runner and getattr(e, "label", "") != "slipcastHook"]
+        O.engines = [e for e in O.engines if e is not runner and getattr(e, "label", "") != HOOK_LABEL]
         main.pop(HOOK_NAME, None)
     if raised:
         raise raised[0]
+    return O.iter - start

@@ -8,21 +8,55 @@ from __future__ import annotations
 
 import json
 import math
+import threading
 from pathlib import Path
 
+from .checkpoint import Checkpoint, Stopped
 from .errors import SimulationError
 from .io import atomic_write_json, atomic_write_csv
 
 
 class Harness:
-    def __init__(self, run_dir, O):
+    def __init__(self, run_dir, O, spec_hash=""):
         self.run_dir = Path(run_dir)
         self.O = O
+        #: set by the entry point's signal handler: save a checkpoint and stop at the next chance
+        self.stop = threading.Event()
+        self.checkpoint = Checkpoint(self.run_dir, spec_hash, stop_requested=self.stop.is_set)
+        #: True once the task has asked for its checkpoint (it can save one when told to stop)
+        self.checkpointing = False
+
+    # -- checkpoints -----------------------------------------------------
+    def resume_state(self):
+        """The task's saved state (scene loaded into O) if the run has a checkpoint, else None.
+        A task that calls this is one that checkpoints (:meth:`checkpoint_if_due`)."""
+        self.checkpointing = True
+        if not self.checkpoint.available():
+            return None
+        state = self.checkpoint.load(self.O)
+        src = state["_resumed_from"]
+        self.meta(resumed_from_step=src["step"])
+        print("@resumed " + json.dumps({"step": src["step"], "time": src["time_s"], "saved_utc": src["saved_utc"]}),
+              flush=True)
+        return state
+
+    def checkpoint_if_due(self, state_fn):
+        """Save a checkpoint when one is due (wall time, or a stop request); raise Stopped
+        after saving if the run was asked to stop.  Call with the simulation stopped."""
+        if not self.checkpoint.due():
+            return
+        self.checkpoint.save(self.O, state_fn())
+        print("@checkpoint " + json.dumps({"step": int(self.O.iter), "time": float(self.O.time)}), flush=True)
+        if self.stop.is_set():
+            raise Stopped(f"stopped on request at step {self.O.iter}; checkpoint saved")
 
     # -- reporting -------------------------------------------------------
-    def progress(self, step, time_s, name, value, fraction):
-        print("@progress " + json.dumps({"step": int(step), "time": float(time_s), "name": name,
-                                         "value": float(value), "fraction": float(fraction)}), flush=True)
+    def progress(self, step, time_s, name, value, fraction, particles=None):
+        p = {"step": int(step), "time": float(time_s), "name": name, "value": float(value),
+             "fraction": float(fraction)}
+        if particles:
+            p["particles"] = int(particles)
+        print("@progress " + json.dumps(p), flush=True)
 
     def meta(self, **kw):
         print("@meta " + json.dumps(kw, default=float), flush=True)

@@ -17,21 +17,36 @@ Run directory ``<root>/<kind>/<hash>/`` (or a given folder)::
                      particles
 
 A run is complete iff provenance.json says so and its hash matches the spec:
-a complete run is reused (``force`` redoes it); an interrupted one is redone.
+a complete run is reused (``force`` redoes it); an interrupted one resumes
+from its checkpoint (``checkpoint/``, slipcast.checkpoint) when it left one
+for the same spec, and is redone otherwise.
+
+One run directory is built by one process at a time: :func:`run` holds an
+exclusive lock (``<run_dir>.lock``, flock) while it checks, starts and
+finishes the run, so a second process asking for the same spec waits and then
+finds it complete.  Stopping: when the caller is interrupted (Ctrl-C, or
+SIGTERM/SIGHUP through slipcast.cli_util) the YADE child is sent SIGTERM and
+given :data:`STOP_GRACE_S` to save its checkpoint and exit; a child whose
+parent dies gets SIGTERM from the kernel (PR_SET_PDEATHSIG), never runs on alone.
 """
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import datetime
+import fcntl
 import glob
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import threading
 import time
 from pathlib import Path
 
+from . import checkpoint
 from .errors import SimulationError
 from .io import atomic_write_json
 
@@ -42,6 +57,13 @@ PROGRESS_INTERVAL_S = 5.0
 PROGRESS_TAG = "@progress "
 META_TAG = "@meta "
 ERROR_TAG = "@error "
+RESUMED_TAG = "@resumed "
+CHECKPOINT_TAG = "@checkpoint "
+#: seconds a stopping child gets to write its checkpoint before it is killed (a paper-scale
+#: scene saves in ~1 s; the child notices the request within one ~2 s chunk)
+STOP_GRACE_S = 60.0
+#: prctl option: the kernel signals the child when its parent dies
+_PR_SET_PDEATHSIG = 1
 
 
 def runs_root() -> Path:
@@ -100,25 +122,70 @@ def run_dir_for(spec, out_dir=None) -> Path:
     return Path(out_dir) if out_dir else runs_root() / spec.KIND / spec.hash
 
 
+@contextlib.contextmanager
+def run_lock(run_dir):
+    """Exclusive lock on *run_dir* (a sibling file, so the directory itself may be replaced)."""
+    run_dir = Path(run_dir)
+    run_dir.parent.mkdir(parents=True, exist_ok=True)
+    with open(run_dir.parent / f".{run_dir.name}.lock", "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _die_with_parent():
+    """preexec_fn of the YADE child: SIGTERM when the launching process dies (Linux)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+
+
+def _stop_child(proc):
+    """Ask the child to checkpoint and exit (SIGTERM), kill it after STOP_GRACE_S."""
+    if proc.poll() is not None:
+        return
+    proc.send_signal(signal.SIGTERM)
+    try:
+        proc.wait(timeout=STOP_GRACE_S)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
 def run(spec, out_dir=None, force=False, timeout_s=None, quiet=False, profile=None) -> Path:
     """Run *spec* (its KIND names the task) in a YADE process; return the run dir."""
     run_dir = run_dir_for(spec, out_dir)
     if not force and is_complete(run_dir, spec):
         return run_dir
-    if run_dir.exists():
-        shutil.rmtree(run_dir)
-    run_dir.mkdir(parents=True)
+    with run_lock(run_dir):
+        if not force and is_complete(run_dir, spec):      # made by another process while we waited
+            return run_dir
+        return _run_locked(spec, run_dir, force, timeout_s, quiet, profile)
+
+
+def _run_locked(spec, run_dir, force, timeout_s, quiet, profile):
+    resume = None if force else checkpoint.valid_meta(run_dir, spec.hash)
+    if resume is None:
+        if run_dir.exists():
+            shutil.rmtree(run_dir)
+        run_dir.mkdir(parents=True)
     atomic_write_json(run_dir / "spec.json", {"kind": spec.KIND, "hash": spec.hash, "spec": spec.to_dict()})
+    (run_dir / "provenance.json").unlink(missing_ok=True)
     profile = profile or YadeProfile()
     cmd = [profile.python, str(ENTRY), spec.KIND, str(run_dir)]
     start = time.time()
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     commit = git_commit()            # the code the run started with (the checkout may move on while it runs)
     meta, error, last_print = {}, None, 0.0
+    rate = {"step": None, "t": None}
     timed_out = threading.Event()
-    with open(run_dir / "log.txt", "w") as log, \
+    with open(run_dir / "log.txt", "a" if resume else "w") as log, \
             subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                             env=profile.env(), stdin=subprocess.DEVNULL, cwd=str(run_dir)) as proc:
+                             env=profile.env(), stdin=subprocess.DEVNULL, cwd=str(run_dir),
+                             preexec_fn=_die_with_parent) as proc:
         log.write("$ " + " ".join(cmd) + "\n")
         log.flush()
 
@@ -136,22 +203,32 @@ def run(spec, out_dir=None, force=False, timeout_s=None, quiet=False, profile=No
                     log.flush()
                     p = json.loads(line[len(PROGRESS_TAG):])
                     now = time.time()
+                    if rate["step"] is None:
+                        rate.update(step=p.get("step", 0), t=now, frac=p.get("fraction", 0.0))
                     if not quiet and (now - last_print > PROGRESS_INTERVAL_S or p.get("fraction", 0) >= 1):
                         last_print = now
-                        _print_progress(spec, p, now - start)
+                        _print_progress(spec, p, rate, now)
+                elif line.startswith(RESUMED_TAG):
+                    r = json.loads(line[len(RESUMED_TAG):])
+                    if not quiet:
+                        print(f"[{spec.KIND} {spec.hash}] resumed from the checkpoint of {r['saved_utc']}: "
+                              f"step {r['step']}, t={r['time']:.4e} s", file=sys.stderr, flush=True)
                 elif line.startswith(META_TAG):
                     meta.update(json.loads(line[len(META_TAG):]))
                 elif line.startswith(ERROR_TAG):
                     error = line[len(ERROR_TAG):].strip()
             rc = proc.wait()
-        except KeyboardInterrupt:
-            proc.kill()
+        except KeyboardInterrupt:      # Ctrl-C, or SIGTERM/SIGHUP through cli_util.Terminated
+            _stop_child(proc)
             raise
         finally:
             if timer:
                 timer.cancel()
     if timed_out.is_set():
         raise SimulationError(f"{spec.KIND} run timed out after {timeout_s:.0f} s; see {run_dir}/log.txt")
+    if rc == checkpoint.EXIT_STOPPED:
+        raise SimulationError(f"{spec.KIND} run stopped on request; re-run the same spec to resume "
+                              f"({run_dir}/checkpoint)")
     if rc != 0:
         reason = error or ("segfault" if rc in (-11, 139) else f"exit status {rc}")
         raise SimulationError(f"{spec.KIND} run failed: {reason}; see {run_dir}/log.txt")
@@ -187,10 +264,18 @@ def run_many(specs, workers=PARALLEL_RUNS, quiet=True, force=False):
         return list(pool.map(lambda sp: run(sp, quiet=quiet, force=force), specs))
 
 
-def _print_progress(spec, p, elapsed):
+def _print_progress(spec, p, rate, now):
+    """One progress line: step, simulated time, the observable, particle-steps/s and the ETA,
+    both measured since the first progress line of this process (a resumed run's
+    earlier steps are not counted as its speed)."""
     frac = p.get("fraction", 0.0)
-    eta = f"{elapsed * (1 - frac) / frac:6.0f} s" if frac > 0.01 else "     ?"
+    elapsed = now - rate["t"]
+    done = frac - rate["frac"]
+    eta = f"{elapsed * (1 - frac) / done:6.0f} s" if done > 0.001 and elapsed > 0 else "     ?"
+    steps = p.get("step", 0) - rate["step"]
+    speed = (f"  {steps * p['particles'] / elapsed:.3g} particle-steps/s"
+             if p.get("particles") and elapsed > 0 and steps > 0 else "")
     obs = p.get("name", "")
     val = p.get("value", float("nan"))
     print(f"[{spec.KIND} {spec.hash}] step {p.get('step', 0):>9d}  t={p.get('time', 0):.3e} s  "
-          f"{obs}={val:.4g}  {100 * frac:5.1f}%  ETA {eta}", file=sys.stderr, flush=True)
+          f"{obs}={val:.4g}{speed}  {100 * frac:5.1f}%  ETA {eta}", file=sys.stderr, flush=True)

@@ -59,6 +59,30 @@ class BondedSpecimen:
         self.monitor = CrackMonitor(self.O, self.pairs, self.bond, self.monitor_period)
         return self.pairs
 
+    # -- checkpoints ------------------------------------------------------
+    #: the Python-side attributes a checkpoint keeps (the engines come back with the scene)
+    STATE_ATTRS = ("packing", "bond", "thickness_m", "monitor_period", "ids", "pairs", "radius_reduction", "v_max")
+
+    def state(self) -> dict:
+        out = {k: getattr(self, k) for k in self.STATE_ATTRS if hasattr(self, k)}
+        out["monitor"] = self.monitor.state() if self.monitor else None
+        return out
+
+    @classmethod
+    def restore(cls, O, state: dict):
+        """The specimen of a scene loaded from a checkpoint (O.load done by the caller):
+        the engines are found in O.engines in the order __init__ put them."""
+        sc = cls.__new__(cls)
+        sc.O = O
+        for k in cls.STATE_ATTRS:
+            if k in state:
+                setattr(sc, k, state[k])
+        _, sc.collider, sc.loop, sc.newton = O.engines[:4]
+        sc.handles = (sc.collider.boundDispatcher.functors[0], sc.loop.geomDispatcher.functors[0],
+                      sc.loop.physDispatcher.functors[0], sc.loop.lawDispatcher.functors[0])
+        sc.monitor = CrackMonitor.restore(O, state["monitor"]) if state.get("monitor") else None
+        return sc
+
     def advance(self, n=None, every=None, hook=None):
         """Run n steps (default one monitor period), then check for broken bonds.
 

@@ -17,6 +17,7 @@ TASKS = {
     "pair": ("slipcast.pair_task", "PairSpec", "task"),
     "bench": ("slipcast.bench_task", "BenchSpec", "task"),
     "selftest": ("slipcast.selftest_task", "SelfTestSpec", "task"),
+    "rest": ("validation.rest_task", "RestSpec", "task"),
 }
 
 
