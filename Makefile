@@ -7,7 +7,7 @@ PRESET  ?= quick
 OUT     ?= out
 TABLE   ?= sweeps/tension_sigma.table
 
-.PHONY: setup test test-fast demo example-campaign loop-check pack calibration-tests signature ratecheck cut bench sweep calibrate clean
+.PHONY: setup test test-fast validate demo example-campaign loop-check pack calibration-tests signature ratecheck cut bench sweep calibrate clean
 
 setup: $(STAMP)
 $(STAMP):
@@ -17,11 +17,18 @@ $(STAMP):
 	  PYTHONPATH=$$(ls -d /usr/lib/*/yade-double/py | head -1) $(PY) -c "import yade, numpy, pandas, scipy, matplotlib, pytest"
 	@touch $(STAMP)
 
+# the unit and smoke layers (pytest.ini); the slowest ten tests printed
 test: setup
-	$(PYTEST) -q --durations=12 tests
+	$(PYTEST) -q --durations=10 -m "unit or smoke" tests
 
+# the unit layer alone (no YADE)
 test-fast: setup
-	$(PYTEST) -q -m "not yade" tests
+	$(PYTEST) -q -m unit tests
+
+# the physics checks -> validation/report.md, report.json (commit them); WORKERS=1 beside another job
+WORKERS ?= 2
+validate: setup
+	$(PY) -m validation --workers $(WORKERS)
 
 demo: setup
 	$(PY) -m slipcast.demo --out $(OUT)/demo

@@ -8,9 +8,8 @@ from slipcast import launcher
 from slipcast.bench_task import BenchSpec
 from slipcast.errors import SpecError
 
-pytestmark = [pytest.mark.yade]
 
-
+@pytest.mark.smoke
 @pytest.mark.parametrize("threads", [1, 2])
 def test_bench_reports_the_settings_it_ran(threads):
     spec = BenchSpec(preset="tiny", mode="toolkit", steps=400, warmup_steps=10, threads=threads)
@@ -26,6 +25,7 @@ def test_bench_refuses_zero_threads():
         BenchSpec(threads=0)
 
 
+@pytest.mark.smoke
 def test_bench_refuses_a_thread_count_its_process_does_not_run():
     from slipcast.errors import SimulationError
     spec = BenchSpec(preset="tiny", mode="toolkit", steps=200, warmup_steps=10, threads=2)

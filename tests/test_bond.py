@@ -6,7 +6,7 @@ from slipcast import launcher
 from slipcast.bond import BondSpec
 from slipcast.pair_task import PairSpec
 
-pytestmark = pytest.mark.yade
+pytestmark = pytest.mark.smoke
 
 
 def run_pair(**kw):

@@ -1,87 +1,66 @@
-"""The four laboratory tests on the tiny preset with real YADE (shipped parameter set)."""
+"""The four laboratory tests as smoke runs (tiny, seed 1, shipped set, real YADE), and the CLI's input checks.
+
+The smoke runs load at SMOKE_LOADING (faster than the quasi-static suite): they
+check that each test runs and that its outputs agree with each other.  The
+physics (UCS/T, the Voigt bound, the servo, strength scaling, the rate check)
+is make validate's (validation/checks.py)."""
 import json
 import subprocess
 import sys
 
+import pandas as pd
 import pytest
 
-from calibration import suite
-from slipcast import launcher
-from slipcast.bond import load_params
-from tests.conftest import REPO
+from calibration import bending, biaxial, tension, ucs
+from tests.conftest import REPO, SMOKE_LOADING
 
-pytestmark = [pytest.mark.yade, pytest.mark.slow]
-
-
-@pytest.fixture(scope="module")
-def results():
-    bond = load_params(suite.DEFAULT_PARAMS)
-    out = {}
-    for name, spec in suite.suite_specs("tiny", bond).items():
-        d = launcher.run(spec, quiet=True)
-        out[name] = json.loads((d / "summary.json").read_text())
-        out[name]["_dir"] = d
-    return out
+PEAK = {"biaxial": ("peak_deviatoric_MPa", "deviatoric_stress_Pa", biaxial.COLUMNS),
+        "ucs": ("UCS_MPa", "axial_stress_Pa", ucs.COLUMNS),
+        "tension": ("T_MPa", "axial_stress_Pa", tension.COLUMNS),
+        "bending": ("MOR_MPa", "flexural_stress_Pa", bending.COLUMNS)}
 
 
-@pytest.mark.parametrize("name,key", [("biaxial", "peak_deviatoric_MPa"), ("ucs", "UCS_MPa"),
-                                      ("tension", "T_MPa"), ("bending", "MOR_MPa")])
-def test_peak_and_post_peak_drop(results, name, key):
-    r = results[name]
-    assert r[key] > 0
-    assert r["post_peak_min_fraction"] < 0.8          # the curve falls after its peak
-    for f in ("history.csv", "summary.json", "curve.png", "specimen.png", "cracks.csv"):
-        assert (r["_dir"] / f).is_file()
+@pytest.mark.smoke
+@pytest.mark.parametrize("name", list(PEAK))
+def test_smoke_lab_test_outputs_are_consistent(smoke_suite, name):
+    s, d, spec = smoke_suite[name]
+    key, col, columns = PEAK[name]
+    for f in ("spec.json", "log.txt", "history.csv", "summary.json", "curve.png", "specimen.png", "cracks.csv",
+              "provenance.json"):
+        assert (d / f).is_file(), f
+    prov = json.loads((d / "provenance.json").read_text())
+    assert prov["status"] == "complete" and prov["hash"] == spec.hash and prov["steps"] == s["steps"]
+    assert prov["particles"] == s["n_particles"] and s["velocity_m_s"] == SMOKE_LOADING["velocity_m_s"]
+    hist = pd.read_csv(d / "history.csv")
+    assert list(hist.columns) == columns
+    assert hist.time_s.is_monotonic_increasing and hist.step.is_monotonic_increasing
+    assert hist.step.iloc[-1] <= s["steps"]
+    # the summary's peak is the history's (MPa against Pa) and the run stopped after it
+    peak = hist[col].max()
+    assert peak > 0 and s[key] == pytest.approx(peak / 1e6, rel=1e-9)
+    assert hist[col].iloc[-1] < spec.stop_fraction * peak
+    assert s["post_peak_min_fraction"] == pytest.approx(hist[col].iloc[hist[col].idxmax():].min() / peak, rel=1e-9)
+    # crack counts: summary, cracks.csv and (where recorded) the history's last row
+    cracks = pd.read_csv(d / "cracks.csv")
+    assert list(cracks.columns) == ["step", "time_s", "x_m", "y_m", "id1", "id2", "type"]
+    assert len(cracks) == s["cracks_tensile"] + s["cracks_shear"] > 0
+    assert (cracks.type == "tensile").sum() == s["cracks_tensile"]
+    assert s["tensile_crack_fraction"] == pytest.approx(s["cracks_tensile"] / len(cracks))
+    assert cracks.step.is_monotonic_increasing and cracks.step.max() <= s["steps"]
+    if "cracks_tensile" in hist:
+        assert hist.cracks_tensile.is_monotonic_increasing
+        assert hist.cracks_tensile.iloc[-1] + hist.cracks_shear.iloc[-1] <= len(cracks)
 
 
-def test_biaxial_modulus_against_bond_prediction(results):
-    r = results["biaxial"]
-    assert r["initial_slope_Pa"] > 0
-    # E from Ec for the packing: the affine (Voigt) bound of the installed bonds;
-    # random 2D packings relax below it, to 40-100 % of it
-    assert 0.4 * r["E_voigt_GPa"] <= r["E_GPa"] <= 1.02 * r["E_voigt_GPa"]
-    # admissible 2D (plane-stress) isotropic range is (-1, 1); a compressed specimen expands
-    assert 0.0 < r["nu"] < 1.0
-
-
-def test_servo_holds_confinement(results):
-    r = results["biaxial"]
-    assert r["consolidated"]
-    assert r["confinement_max_rel_error_linear_range"] <= 0.05
-
-
-def test_direct_tension_fails_by_tensile_cracks(results):
-    assert results["tension"]["tensile_crack_fraction"] >= 0.9
-
-
-def test_doubling_tensile_strength_scales_T(results):
-    bond = load_params(suite.DEFAULT_PARAMS)
-    spec = suite.suite_specs("tiny", bond.replace(sigma_c_Pa=2 * bond.sigma_c_Pa))["tension"]
-    T2 = json.loads((launcher.run(spec, quiet=True) / "summary.json").read_text())["T_MPa"]
-    assert 1.6 <= T2 / results["tension"]["T_MPa"] <= 2.4
-
-
-def test_monitor_period_does_not_change_the_crack_types():
-    """The tensile share with the default period equals the exact one (period 1)."""
-    bond = load_params(suite.DEFAULT_PARAMS)
-    base = suite.suite_specs("tiny", bond)["tension"]
-    a = json.loads((launcher.run(base, quiet=True) / "summary.json").read_text())
-    b = json.loads((launcher.run(base.replace(monitor_period=1), quiet=True) / "summary.json").read_text())
-    assert abs(a["tensile_crack_fraction"] - b["tensile_crack_fraction"]) <= 0.05
-    # the peak is sampled once per period: a coarser sampling may miss up to a few % of it
-    assert a["T_MPa"] == pytest.approx(b["T_MPa"], rel=0.05)
-
-
-def test_flat_joint_signature_against_the_parallel_bond_like_law(results):
-    """The shipped set reaches UCS/T >= 10; the parallel-bond-like law on the same
-    packing (bending breaks bonds, nothing resists rotation once broken) falls to
-    at most half of it."""
-    from calibration.signature import signature_table
-    rows = {r["key"]: r for r in signature_table("tiny", load_params(suite.DEFAULT_PARAMS),
-                                                 keys=["shipped", "parallel_bond"])}
-    assert rows["shipped"]["UCS_MPa"] == pytest.approx(results["ucs"]["UCS_MPa"])   # the same cached run
-    assert rows["shipped"]["UCS_over_T"] >= 10
-    assert rows["parallel_bond"]["UCS_over_T"] <= 0.5 * rows["shipped"]["UCS_over_T"]
+@pytest.mark.smoke
+def test_smoke_biaxial_reports_its_confinement(smoke_suite):
+    s, d, spec = smoke_suite["biaxial"]
+    assert s["confining_stress_MPa"] == pytest.approx(spec.confining_stress_Pa / 1e6)
+    hist = pd.read_csv(d / "history.csv")
+    assert (hist.deviatoric_stress_Pa - (hist.axial_stress_Pa - hist.lateral_stress_Pa)).abs().max() <= 1e-6 * hist.axial_stress_Pa.abs().max()
+    assert (hist.volumetric_strain - (hist.axial_strain - hist.lateral_strain)).abs().max() <= 1e-12
+    for k in ("E_GPa", "nu", "E_voigt_GPa", "consolidated", "confinement_max_rel_error_linear_range"):
+        assert k in s
 
 
 def test_signature_refuses_an_unknown_variant(tmp_path):

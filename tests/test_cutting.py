@@ -1,36 +1,10 @@
-"""Orthogonal cutting on the tiny preset (0.4 x 0.3 mm, ~580 particles) with real YADE.
+"""Orthogonal cutting: the smoke cut (tiny, 0.04 ms, real YADE) and the CLI's input checks.
 
-The runs use 120 m/min and 0.15 ms (0.3 mm of tool travel) with the time step
-at 1.0 x the bond law's bound (timestep_safety 1.0; measured on one tiny cut:
-mean Fc within 10 % of safety 0.5, well inside its own scatter).  Faster
-cutting is not an option: at 10 m/s the impact stress rho c v (~110 MPa) alone
-breaks the 40 MPa bonds.  0.15 ms, not 0.1: at 0.1 ms the steady window of a
-50 um cut (after the 87 um entry taper plus one h) is only 80 um of travel,
-about five grain diameters, against 132 um at 25 um, so the two feeds were
-averaged over different and very short stretches of cutting.
-
-The two trend checks of the issue are measured on seed ensembles: a single
-tiny cut is a few chips long, so one packing's answer scatters by more than
-the effect.  Measured with the faced top (packing generated 4 Rmax taller),
-h 25 -> 50 um, Fc per seed (N/mm):
-  0.1 ms,  seeds 1-3: 2.49 -> 3.15, 0.75 -> 0.96, 0.98 -> 0.86 (means 1.41 -> 1.66, ratio 1.18);
-  0.15 ms, seeds 1-5: 1.51 -> 4.05, 0.56 -> 2.69, 1.27 -> 1.86, 2.24 -> 4.33, 2.56 -> 3.26
-  (per-seed ratios 2.68, 4.83, 1.47, 1.93, 1.28; means 1.63 -> 3.24, ratio 1.99; seeds
-  1-3 alone 2.58, at the edge of the range).
-The feed check therefore uses the mean of TREND_SEEDS = 5 packings.  The
-edge-radius check compares the means of Ft at h 50 um over the same five
-packings (the sharp cuts are the feed check's): measured, sharp -> 20 um edge,
-seeds 1-5: 3.32 -> 4.76, 1.77 -> 0.03, 0.22 -> 1.08, 1.35 -> 1.73, 0.10 -> 0.31
-N/mm (means 1.35 -> 1.58; higher in 4 of 5 packings; seeds 1-2 alone, the
-check's earlier ensemble, 2.54 -> 2.40: in seed 2 the edged tool lifted a
-slab early and cut air, Fc 0.64 N/mm).  It was run at h 25 um before the top
-was faced.  Faced, h 25 um (1.7 mean grain diameters)
-is too shallow for a tiny cut to say anything about the edge: for both tools
-the layer of one or two grains ahead splits off along the cut line and the
-tool moves through air over most of the window (Fc per 20 um of travel ~0
-for 100-150 um, seeds 1-3), and the 3-seed means of Ft were 0.66 (sharp) and
-0.33 N/mm (20 um edge), each set by a few contact events.
-"""
+The smoke cut checks that a cut runs and that its outputs agree with each other
+(columns and units, monotone time, the tool moving one way, the summary's counts
+against cracks.csv and the history, N against N/mm x width).  What the forces
+are (the feed trend, the edge radius) is make validate's: seed ensembles of
+0.15 ms cuts (validation/checks.py)."""
 import json
 import subprocess
 import sys
@@ -39,75 +13,87 @@ import pandas as pd
 import pytest
 
 from cutting.campaign import load_campaign
-from cutting.spec_build import cut_spec
 from slipcast import launcher
 from slipcast.errors import SpecError
-from tests.conftest import REPO
+from tests.conftest import REPO, ROUNDED_CUT, SMOKE_CUT, SMOKE_FEED_MM, SMOKE_TIMESTEP_SAFETY, smoke_cut_spec
 
-pytestmark = [pytest.mark.yade, pytest.mark.slow]
-FAST = dict(speed_m_min=120.0, duration_ms=0.15)
-TEST_TIMESTEP_SAFETY = 1.0
-
-
-def tiny_spec(**kw):
-    return cut_spec("tiny", **{**FAST, **kw}).replace(timestep_safety=TEST_TIMESTEP_SAFETY)
+HISTORY_COLUMNS = ["time_s", "Fc_N_per_mm", "Ft_N_per_mm", "cracks_tensile", "cracks_shear", "tool_x_m"]
+SUMMARY_KEYS = ("Fc_mean_N_per_mm", "Ft_mean_N_per_mm", "Fc_std_N_per_mm", "Ft_std_N_per_mm", "Fc_mean_N",
+                "Ft_mean_N", "cracks_tensile", "cracks_shear", "tensile_fraction", "n_chips", "chip_sizes_particles",
+                "subsurface_damage_um", "Ra_um", "Rz_um", "steady_window_s", "facing_removed_particles",
+                "n_particles", "steps", "dt_s")
 
 
-def cut(**kw):
-    d = launcher.run(tiny_spec(**kw), quiet=True)
-    return json.loads((d / "summary.json").read_text()), d
-
-
-def test_cut_outputs_and_physics():
-    s, d = cut(feed_mm=0.025, seed=1)
+@pytest.mark.smoke
+def test_smoke_cut_outputs_are_consistent(smoke_cut):
+    s, d = smoke_cut
+    spec = smoke_cut_spec()
+    for f in ("spec.json", "log.txt", "history.csv", "summary.json", "cracks.csv", "provenance.json",
+              "forces.png", "snapshot_000.png", "snapshot_100.png"):
+        assert (d / f).is_file(), f
+    prov = json.loads((d / "provenance.json").read_text())
+    assert prov["status"] == "complete" and prov["hash"] == spec.hash and prov["steps"] == s["steps"]
+    for k in SUMMARY_KEYS:
+        assert k in s, k
     hist = pd.read_csv(d / "history.csv")
-    assert list(hist.columns) == ["time_s", "Fc_N_per_mm", "Ft_N_per_mm", "cracks_tensile", "cracks_shear", "tool_x_m"]
-    assert hist.time_s.is_monotonic_increasing and hist.tool_x_m.is_monotonic_decreasing
-    for k in ("Fc_mean_N_per_mm", "Ft_mean_N_per_mm", "Fc_std_N_per_mm", "Ft_std_N_per_mm", "cracks_tensile",
-              "cracks_shear", "tensile_fraction", "n_chips", "subsurface_damage_um", "Ra_um"):
-        assert k in s
-    assert s["Fc_mean_N_per_mm"] > 0 and s["Ft_mean_N_per_mm"] > 0
-    assert s["cracks_tensile"] > s["cracks_shear"]
-    assert s["n_chips"] >= 1
-    assert s["facing_removed_particles"] > 0 and s["facing_depth_um"] > 0
-    assert s["Fc_mean_N"] == pytest.approx(s["Fc_mean_N_per_mm"] * 2.5)
-    for f in ("forces.png", "snapshot_000.png", "snapshot_100.png", "cracks.csv"):
-        assert (d / f).is_file()
+    assert list(hist.columns) == HISTORY_COLUMNS
+    assert hist.time_s.is_monotonic_increasing and hist.time_s.iloc[-1] == pytest.approx(spec.duration_s, rel=0.02)
+    assert hist.tool_x_m.is_monotonic_decreasing
+    travel = hist.tool_x_m.iloc[0] - hist.tool_x_m.iloc[-1]
+    assert travel == pytest.approx(spec.speed_m_s * (hist.time_s.iloc[-1] - hist.time_s.iloc[0]), rel=0.02)
+    # the first records are before contact (the tool starts outside the specimen)
+    assert (hist.Fc_N_per_mm.iloc[:2].abs() < 1e-9).all()
+    # counts: the history's last row, the summary and cracks.csv say the same
+    cracks = pd.read_csv(d / "cracks.csv")
+    assert list(cracks.columns) == ["step", "time_s", "x_m", "y_m", "id1", "id2", "type"]
+    assert len(cracks) == s["cracks_tensile"] + s["cracks_shear"]
+    assert (cracks.type == "tensile").sum() == s["cracks_tensile"]
+    assert (hist.cracks_tensile.iloc[-1], hist.cracks_shear.iloc[-1]) == (s["cracks_tensile"], s["cracks_shear"])
+    assert hist.cracks_tensile.is_monotonic_increasing and hist.cracks_shear.is_monotonic_increasing
+    assert cracks.time_s.is_monotonic_increasing and (cracks.time_s <= hist.time_s.iloc[-1] * (1 + 1e-9)).all()
+    # units: N for the width of cut = N/mm x mm; the mean is the mean over the steady window
+    assert s["Fc_mean_N"] == pytest.approx(s["Fc_mean_N_per_mm"] * spec.width_of_cut_m * 1e3)
+    lo, hi = s["steady_window_s"]
+    win = hist[(hist.time_s >= lo) & (hist.time_s <= hi)]
+    assert len(win) > 0 and s["Fc_mean_N_per_mm"] == pytest.approx(win.Fc_N_per_mm.mean(), rel=1e-6)
+    assert s["n_chips"] == len(s["chip_sizes_particles"]) and s["facing_removed_particles"] > 0
+    assert s["cracks_tensile"] + s["cracks_shear"] > 0        # the tool engaged and broke bonds
 
 
-#: packing seeds averaged by the trend checks (see the module docstring)
-TREND_SEEDS = (1, 2, 3, 4, 5)
-EDGE_SEEDS = TREND_SEEDS
+@pytest.mark.smoke
+def test_rounded_tool_starts_outside_the_specimen(smoke_runs):
+    """The first recorded force of a cut is zero whatever the edge radius (the tool starts
+    START_GAP x Rmax from the specimen, measured from its leading point; a 40 um edge started
+    inside it by up to r_e - START_GAP x Rmax before KIND_VERSION 2)."""
+    d = smoke_runs[smoke_cut_spec(**ROUNDED_CUT).hash]
+    hist = pd.read_csv(d / "history.csv")
+    assert (hist.Fc_N_per_mm.iloc[:2].abs() < 1e-9).all() and (hist.Ft_N_per_mm.iloc[:2].abs() < 1e-9).all()
+    assert (hist.Fc_N_per_mm.abs() > 0).any()                 # and it does reach the specimen
 
 
-def mean_of(key, seeds, **kw):
-    """Mean of a summary number over packing seeds; the cuts run two at a time (launcher.run_many)."""
-    dirs = launcher.run_many([tiny_spec(**kw, seed=s) for s in seeds])
-    return sum(json.loads((d / "summary.json").read_text())[key] for d in dirs) / len(seeds)
-
-
-def test_doubling_feed_raises_cutting_force():
-    f1 = mean_of("Fc_mean_N_per_mm", TREND_SEEDS, feed_mm=0.025)
-    f2 = mean_of("Fc_mean_N_per_mm", TREND_SEEDS, feed_mm=0.05)
-    assert 1.4 <= f2 / f1 <= 2.6, (f1, f2)
-
-
-#: uncut chip thickness of the edge-radius check (see the module docstring: at 25 um the
-#: tiny cut is not engaged over its whole window)
-EDGE_FEED_MM = 0.05
-
-
-def test_edge_radius_raises_thrust():
-    sharp = mean_of("Ft_mean_N_per_mm", EDGE_SEEDS, feed_mm=EDGE_FEED_MM)
-    round_ = mean_of("Ft_mean_N_per_mm", EDGE_SEEDS, feed_mm=EDGE_FEED_MM, edge_radius_um=20.0)
-    assert round_ > sharp, (sharp, round_)
+@pytest.mark.smoke
+def test_seed_ensemble_of_a_cut(tmp_path, smoke_cut):
+    """--seeds 2: one cut per packing seed, ensemble.json with their mean and standard deviation."""
+    out = tmp_path / "ens"
+    r = subprocess.run([sys.executable, "-m", "cutting", "run", "--preset", "tiny", "--feed-mm", str(SMOKE_FEED_MM),
+                        "--speed-m-min", str(SMOKE_CUT["speed_m_min"]), "--duration-ms", str(SMOKE_CUT["duration_ms"]),
+                        "--timestep-safety", str(SMOKE_TIMESTEP_SAFETY), "--seeds", "2", "--out", str(out)],
+                       cwd=REPO, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    ens = json.loads((out / "ensemble.json").read_text())
+    assert ens["seeds"] == [1, 2]
+    assert ens["runs"]["1"] == str(smoke_cut[1])              # seed 1 is the smoke cut, reused from the cache
+    fc = [json.loads((launcher.run(smoke_cut_spec(seed=s), quiet=True) / "summary.json").read_text())
+          ["Fc_mean_N_per_mm"] for s in (1, 2)]
+    assert ens["mean"]["Fc_mean_N_per_mm"] == pytest.approx(sum(fc) / 2)
+    assert ens["std"]["Fc_mean_N_per_mm"] == pytest.approx(abs(fc[0] - fc[1]) / 2 ** 0.5)
 
 
 @pytest.mark.parametrize("args,needle", [
-    (["--feed-mm", "-0.1"], "feed_mm"),
-    (["--feed-mm", "0.1", "--rake-deg", "95"], "rake_deg"),
-    (["--feed-mm", "5"], "feed_m"),
-    (["--feed-mm", "0.05", "--facing-rmax", "-1"], "facing_depth_rmax"),
+    (["--feed-mm", "-0.1"], "--feed-mm"),
+    (["--feed-mm", "0.1", "--rake-deg", "95"], "--rake-deg"),
+    (["--feed-mm", "5"], "--feed-mm"),
+    (["--feed-mm", "0.05", "--facing-rmax", "-1"], "--facing-rmax"),
 ])
 def test_bad_options_one_line(tmp_path, args, needle):
     out = tmp_path / "o"
@@ -128,30 +114,6 @@ def test_campaign_validation(tmp_path):
         load_campaign(p)
     rows = load_campaign(REPO / "cutting" / "campaigns" / "reference.csv")
     assert [r["feed_mm"] for r in rows] == [0.05, 0.10, 0.15, 0.20]
-
-
-def test_rounded_tool_starts_outside_the_specimen():
-    """The first recorded force of a cut is zero whatever the edge radius (the tool starts
-    START_GAP x Rmax from the specimen, measured from its leading point)."""
-    s, d = cut(feed_mm=0.025, seed=1, edge_radius_um=40.0, duration_ms=0.03)
-    hist = pd.read_csv(d / "history.csv")
-    assert (hist.Fc_N_per_mm.iloc[:2].abs() < 1e-9).all() and (hist.Ft_N_per_mm.iloc[:2].abs() < 1e-9).all()
-
-
-def test_seed_ensemble_of_a_cut(tmp_path):
-    """--seeds 2: one cut per packing seed, ensemble.json with their mean and standard deviation."""
-    out = tmp_path / "ens"
-    r = subprocess.run([sys.executable, "-m", "cutting", "run", "--preset", "tiny", "--feed-mm", "0.025",
-                        "--speed-m-min", str(FAST["speed_m_min"]), "--duration-ms", str(FAST["duration_ms"]),
-                        "--timestep-safety", str(TEST_TIMESTEP_SAFETY), "--seeds", "2", "--out", str(out)],
-                       cwd=REPO, capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    ens = json.loads((out / "ensemble.json").read_text())
-    assert ens["seeds"] == [1, 2]
-    fc = [cut(feed_mm=0.025, seed=s)[0]["Fc_mean_N_per_mm"] for s in (1, 2)]   # the same cached runs
-    assert ens["mean"]["Fc_mean_N_per_mm"] == pytest.approx(sum(fc) / 2)
-    assert ens["std"]["Fc_mean_N_per_mm"] == pytest.approx(abs(fc[0] - fc[1]) / 2 ** 0.5)
-    assert ens["std"]["Fc_mean_N_per_mm"] > 0          # two packings, two answers
 
 
 def test_seed_ensemble_refuses_zero_seeds(tmp_path):

@@ -1,4 +1,4 @@
-"""The calibrator: pure logic on a synthetic response, and a real tiny-preset recovery."""
+"""The calibrator: pure logic on a synthetic response (the recovery with YADE is make validate's fit_recovery)."""
 import json
 import math
 import subprocess
@@ -62,26 +62,3 @@ def test_a_target_without_a_parameter_is_reported_not_chased():
               log=lambda *_: None)
     assert abs(res["relative_errors"]["T_MPa"]) <= 0.01 and "MOR_MPa" in res["out_of_reach"]
     assert res["n_evaluations"] < 10
-
-
-@pytest.mark.yade
-@pytest.mark.slow
-def test_fit_recovers_known_parameters_with_yade(tmp_path):
-    """A card made from a known parameter set (tiny preset, tension + UCS) is recovered."""
-    from calibration import suite
-    known = BondSpec(sigma_c_Pa=30e6, cohesion_Pa=150e6)
-    macro, _ = suite.run_suite("tiny", known, only=("ucs", "tension"))
-    card = tmp_path / "card.json"
-    card.write_text(json.dumps({"targets": {"T_MPa": macro["T_MPa"], "UCS_MPa": macro["UCS_MPa"]}}))
-    start = tmp_path / "start.json"
-    start.write_text(json.dumps({**known.to_dict(), "sigma_c_Pa": 45e6, "cohesion_Pa": 250e6}))
-    out = tmp_path / "fit"
-    r = subprocess.run([sys.executable, "-m", "calibration", "fit", "--card", str(card), "--params", str(start),
-                        "--preset", "tiny", "--max-evals", "10", "--out", str(out)],
-                       cwd=REPO, capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    res = json.loads((out / "fit.json").read_text())
-    assert res["converged"], res["message"]
-    assert res["params"]["sigma_c_Pa"] == pytest.approx(30e6, rel=0.15)
-    assert res["params"]["cohesion_Pa"] == pytest.approx(150e6, rel=0.25)
-    assert (out / "convergence.png").is_file() and (out / "fitted_params.json").is_file()

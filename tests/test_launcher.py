@@ -6,7 +6,7 @@ from slipcast import launcher
 from slipcast.errors import SimulationError
 from slipcast.selftest_task import SelfTestSpec
 
-pytestmark = pytest.mark.yade
+pytestmark = pytest.mark.smoke
 
 
 def test_ok_run_writes_run_dir_and_opens_no_socket():

@@ -177,3 +177,44 @@ def test_held_out_scale_is_not_blown_up_by_a_test_that_ignores_the_strength():
     scale = np.exp((np.log(2.0) + b * np.log(3.0)) / (1.0 + b * b))
     assert by["A"]["Fc_error_pct"] == pytest.approx(100 * (scale - 2.0) / 2.0)
     assert abs(by["A"]["Fc_error_pct"]) < 10 and abs(by["B"]["Fc_error_pct"]) < 10
+
+
+@pytest.mark.smoke
+def test_smoke_loop_on_dem_cuts_of_a_cached_example(tmp_path, smoke_cut):
+    """The loop CLI end to end on DEM cuts, all from the session's cache: a one-test campaign
+    whose measured averages are the smoke cut's own (seed 1), the model's scatter from seeds
+    1 and 2.  Measured = simulated, so updating leaves the strength at 1 (no new cut), the
+    residual is zero and the verdict names nothing; the report's numbers agree with the cuts."""
+    import json
+    import subprocess
+    import sys
+    from slipcast import launcher
+    from tests.conftest import REPO, SMOKE_CUT, SMOKE_FEED_MM, SMOKE_TIMESTEP_SAFETY, smoke_cut_spec
+    launcher.run(smoke_cut_spec(seed=2), quiet=True)               # the scatter's second packing (smoke_runs)
+    test = {"test_id": "A", "feed_mm": SMOKE_FEED_MM, "speed_m_min": SMOKE_CUT["speed_m_min"], "width_mm": 2.5,
+            "rake_deg": 5.0, "clearance_deg": 7.0}
+    sim = loop.dem_simulator("tiny", duration_ms=SMOKE_CUT["duration_ms"], timestep_safety=SMOKE_TIMESTEP_SAFETY)
+    f = sim([test], {}, 1.0)["A"]
+    assert sim.count["runs"] == 0 and f["run_dir"] == str(smoke_cut[1])      # the smoke cut itself
+    camp = tmp_path / "campaign"
+    (camp).mkdir()
+    (camp / "campaign.json").write_text(json.dumps({"material": "smoke test: the DEM's own forces",
+                                                    "units": {"force": "N", "time": "s"},
+                                                    "sample_rate_Hz": 2e6, "notes": "synthetic"}))
+    (camp / "tests.csv").write_text(",".join(test) + "\n" + ",".join(str(v) for v in test.values()) + "\n")
+    (camp / "averages.csv").write_text(f"test_id,Fc_N,Ft_N\nA,{f['Fc_N']!r},{f['Ft_N']!r}\n")
+    out = tmp_path / "loop"
+    r = subprocess.run([sys.executable, "-m", "cutting", "loop", "--experiments", str(camp), "--preset", "tiny",
+                        "--duration-ms", str(SMOKE_CUT["duration_ms"]), "--timestep-safety",
+                        str(SMOKE_TIMESTEP_SAFETY), "--scatter-seeds", "2", "--out", str(out)],
+                       cwd=REPO, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    rep = json.loads((out / "loop_report.json").read_text())
+    for name in ("loop_report.md", "residual_vs_feed.png"):
+        assert (out / name).is_file()
+    assert rep["dem_cuts"] == 0                                   # every cut came from the cache
+    assert rep["strength_scale"] == 1.0 and rep["effects_found"] == []
+    assert rep["verdict"] == "no significant missing effect"
+    assert rep["baseline"]["Fc_mape"] == pytest.approx(0.0, abs=1e-9)
+    assert rep["model_scatter"]["Fc"] > 0                         # two packings, two forces
+    assert rep["verdict"] in (out / "loop_report.md").read_text()

@@ -9,7 +9,7 @@ import pytest
 from slipcast import launcher, packing
 from tests.conftest import REPO
 
-pytestmark = pytest.mark.yade
+pytestmark = pytest.mark.smoke
 
 
 def test_tiny_packing_properties(tmp_path):
@@ -35,10 +35,13 @@ def test_tiny_packing_properties(tmp_path):
     assert 0.4 < left < 0.6
 
 
-def test_same_seed_identical_packing_other_seed_differs():
-    spec = packing.preset("tiny", seed=7)
-    a = pd.read_csv(launcher.run(spec, quiet=True, force=True) / packing.PACKING_CSV).to_numpy()
+def test_same_seed_identical_packing_other_seed_differs(smoke_cut):
+    """A forced re-run of a cached packing gives the same particles; another seed of the same
+    shape (the smoke cuts' packings, seeds 1 and 2) does not."""
+    from tests.conftest import smoke_cut_spec
+    spec = smoke_cut_spec().packing
+    a = pd.read_csv(launcher.run(spec, quiet=True) / packing.PACKING_CSV).to_numpy()
     b = pd.read_csv(launcher.run(spec, quiet=True, force=True) / packing.PACKING_CSV).to_numpy()
     assert np.array_equal(a, b)
-    c = pd.read_csv(launcher.run(spec.replace(seed=8), quiet=True) / packing.PACKING_CSV).to_numpy()
+    c = pd.read_csv(launcher.run(spec.replace(seed=2), quiet=True) / packing.PACKING_CSV).to_numpy()
     assert a.shape != c.shape or not np.array_equal(a, c)

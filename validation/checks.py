@@ -264,7 +264,7 @@ SERVO_TOL = 0.05
 
 def servo_confinement(ctx):
     """The biaxial servo holds the confining stress: consolidated before loading and within
-    5 % of its target over the linear range, every seed (1-3)."""
+    5 % of its target over the linear range, every seed of LAB_SEEDS."""
     runs = ctx.summaries(_lab("biaxial", LAB_SEEDS))
     err = [s["confinement_max_rel_error_linear_range"] for s in runs]
     ok = all(s["consolidated"] for s in runs) and all(e <= SERVO_TOL for e in err)
@@ -370,7 +370,8 @@ def run_check(name, ctx):
     ctx.reset()
     t0 = time.time()
     res = CHECKS[name](ctx)
-    doc = (CHECKS[name].__doc__ or "").strip()
+    import inspect
+    doc = inspect.cleandoc(CHECKS[name].__doc__ or "")
     return {"name": name, "title": " ".join(doc.split("\n\n")[0].split()), "why": doc, **res, "passed": bool(res["passed"]),
             "kind_versions": dict(sorted(ctx.kinds.items())), "wall_s": round(time.time() - t0, 1),
             "runs": sorted({f"{d.parent.name}/{d.name}" for d in ctx.dirs})}

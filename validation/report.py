@@ -67,13 +67,16 @@ def render_md(rep):
              f"- run kinds used (KIND_VERSION): " + ", ".join(f"{k} {v}" for k, v in rep["kind_versions"].items()),
              f"- started {rep['started_utc']}, ended {rep['ended_utc']}, workers {rep['workers']}", "",
              "| check | passed | figures | SE (seed to seed) | rule |", "|---|---|---|---|---|"]
+    def cell(text):
+        return str(text).replace("|", "\\|")
     for c in rep["checks"]:
         figs = "; ".join(f"{k} {_fmt(v)}" for k, v in c["figures"].items() if not k.startswith("per_seed"))
         se = "; ".join(f"{k} {_fmt(v)}" for k, v in (c["se"] or {}).items()) or "single run"
-        lines.append(f"| {c['name']} | {'PASS' if c['passed'] else 'FAIL'} | {figs} | {se} | {c['rule']} |")
+        lines.append(f"| {c['name']} | {'PASS' if c['passed'] else 'FAIL'} | {cell(figs)} | {cell(se)} | {cell(c['rule'])} |")
     lines += ["", "## The checks", ""]
     for c in rep["checks"]:
-        lines += [f"### {c['name']}: {'PASS' if c['passed'] else 'FAIL'}", "", c["why"], "",
+        import inspect
+        lines += [f"### {c['name']}: {'PASS' if c['passed'] else 'FAIL'}", "", inspect.cleandoc(c["why"]), "",
                   f"Seeds {c['seeds']}; {c['wall_s']:.0f} s; commit `{c['git_commit']}`; kinds "
                   + ", ".join(f"{k} {v}" for k, v in c["kind_versions"].items()) + ".", ""]
         per = {k: v for k, v in c["figures"].items() if k.startswith("per_seed")}
