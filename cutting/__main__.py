@@ -34,6 +34,10 @@ def _add_common(p):
     p.add_argument("--max-steps", type=count_at_least_one, default=DEFAULT_MAX_STEPS,
                    help=f"refuse a cut estimated to need more explicit steps (default {DEFAULT_MAX_STEPS:.0e})")
     p.add_argument("--force", action="store_true")
+    p.add_argument("--backend", choices=["local", "dask"], default="local",
+                   help="where the cuts run: YADE processes here, or a dask cluster (one task per cut)")
+    p.add_argument("--scheduler", default=None,
+                   help="dask scheduler address (default with --backend dask: a LocalCluster on 127.0.0.1)")
     p.add_argument("--out", required=True)
 
 
@@ -53,6 +57,12 @@ def _main(argv=None):
     r.add_argument("--vtk", action="store_true")
     r.add_argument("--facing-rmax", type=finite_float, default=None,
                    help="facing cut before bonding, in Rmax (default: the cut's 4; 0: the top as generated)")
+    r.add_argument("--checkpoint-every-steps", type=count_at_least_zero, default=0,
+                   help="checkpoint on a fixed step grid (a resumed run ends bit-identical to one never "
+                        "stopped); 0: every SLIPCAST_CHECKPOINT_S of wall time")
+    r.add_argument("--threads", type=count_at_least_one, default=1,
+                   help="OpenMP threads of the YADE process (1: bit-reproducible; 2 gains ~1.2-1.3 x on one "
+                        "paper-scale cut alone, see make bench)")
     r.add_argument("--seeds", type=count_at_least_one, default=1,
                    help="run packing seeds 1..N (two at a time): mean +- std of the summary in ensemble.json")
     c = sub.add_parser("campaign", help="a campaign CSV of cuts")
@@ -78,6 +88,8 @@ def _main(argv=None):
     sy.add_argument("--rng-seed", type=count_at_least_zero, default=0)
     args = ap.parse_args(argv)
     out = Path(args.out)
+    from slipcast import launcher as _launcher
+    _launcher.use_backend(args.backend, args.scheduler)
     # every option, input file and output place is checked before any simulation starts
     if args.cmd == "synth":
         from . import synthetic
@@ -138,6 +150,8 @@ def _main(argv=None):
                             facing_depth_rmax=args.facing_rmax, max_steps=args.max_steps)
         from slipcast import launcher
         spec = spec_for(args.seed)
+        if args.checkpoint_every_steps:
+            spec = spec.replace(checkpoint_every_steps=args.checkpoint_every_steps)
         if args.seeds > 1:
             [spec_for(s) for s in range(1, args.seeds + 1)]     # every seed's spec checked before any run
         check_outputs(out)
@@ -146,7 +160,7 @@ def _main(argv=None):
             print(f"cutting run: warning: {warn}", file=sys.stderr)
         if args.seeds > 1:
             return _run_ensemble(spec_for, args.seeds, out, args.force)
-        d = launcher.run(spec, force=args.force)
+        d = launcher.run(spec, force=args.force, profile=launcher.YadeProfile(threads=args.threads))
         publish(d, out, RESULT_FILES + [p.name for p in d.glob("*.png")])
         print(json.dumps({k: v for k, v in json.loads((d / "summary.json").read_text()).items()
                           if not isinstance(v, list)}, indent=1))

@@ -61,6 +61,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 
 import numpy as np
 
@@ -92,7 +93,8 @@ ENTRY_END_FREE_BAND_RMAX = 4.0
 #: snapshot times as fractions of the duration (reference study: 0, .1, .3, .7, 1 ms of 1 ms)
 SNAPSHOT_FRACTIONS = (0.0, 0.1, 0.3, 0.7, 1.0)
 STATE_CHECK_EVERY = 50
-PROGRESS_EVERY = 200
+#: wall seconds between progress lines (the launcher prints at most one per 5 s)
+PROGRESS_WALL_S = 5.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,6 +107,7 @@ class CutSpec(Spec):
     #: 5: development only (faced top, h from the highest particle); 6: the top faced before
     #: bonding (facing_depth_rmax), h measured from the top surface's mean line
     KIND_VERSION = 6
+    LATER_FIELDS = ("checkpoint_every_steps",)
     #: generated taller by the facing depth (cutting.spec_build.cutting_packing): 2 x 1 mm once faced
     packing: PackingSpec = PackingSpec(width_m=2 * MM, height_m=1 * MM + DEFAULT_FACING_DEPTH_RMAX * PackingSpec.r_max_m)
     bond: BondSpec = BondSpec()
@@ -132,6 +135,12 @@ class CutSpec(Spec):
     #: hold the entry end below the machined surface (see module doc)
     entry_end_held: bool = True
     vtk: bool = False
+    #: 0: checkpoints every SLIPCAST_CHECKPOINT_S of wall time (a resumed run is a
+    #: statistically equivalent continuation, not the same numbers); N > 0: a checkpoint
+    #: every N steps, from which the run itself carries on, so that a run resumed from any
+    #: of them ends bit-identical to one never stopped (at one thread).  Part of the spec:
+    #: the reload perturbs the trajectory at the last bit
+    checkpoint_every_steps: int = 0
 
     def check(self):
         from . import bounds
@@ -159,6 +168,9 @@ class CutSpec(Spec):
         require(0 < self.timestep_safety <= 1.5, "timestep_safety",
                 f"must be within (0, 1.5] (got {self.timestep_safety:g})")
         require(self.monitor_period >= 1, "monitor_period", "must be >= 1")
+        require(self.checkpoint_every_steps >= 0 and self.checkpoint_every_steps % self.monitor_period == 0,
+                "checkpoint_every_steps", f"must be 0 or a multiple of monitor_period {self.monitor_period} "
+                f"(got {self.checkpoint_every_steps})")
         require(self.far_end_free_feeds >= 0, "far_end_free_feeds", f"must be >= 0 (got {self.far_end_free_feeds})")
         require(self.far_end_free_feeds * self.feed_m < self.packing.height_m - 2 * HOLD_DEPTH * self.packing.r_max_m,
                 "far_end_free_feeds", "leaves no held far end below the free depth")
@@ -334,6 +346,7 @@ class CutRecorder:
         self.iter_start = cs.O.iter
         self.rows, self.snaps = [], []
         self.snap_todo = list(SNAPSHOT_FRACTIONS)   # taken when the simulated time reaches f x duration
+        self.last_progress = 0.0                   # wall clock of the last progress line (not checkpointed)
 
     STATE_ATTRS = ("n_chunks", "t_start", "iter_start", "k", "rows", "snaps", "snap_todo")
 
@@ -343,6 +356,7 @@ class CutRecorder:
     def restore(self, state: dict):
         for a in self.STATE_ATTRS:
             setattr(self, a, state[a])
+        self.last_progress = 0.0
 
     def __call__(self, final=False):
         cs, sc, O, P = self.cs, self.cs.sc, self.cs.O, self.spec.monitor_period
@@ -361,7 +375,9 @@ class CutRecorder:
                 export.VTKExporter(str(self.h.run_dir / f"vtk_{int(100 * frac):03d}")).exportSpheres()
         if k % STATE_CHECK_EVERY == 0 and k:
             self.h.check_state(sc.ids, sc.v_max)
-        if k % PROGRESS_EVERY == 0:
+        now = time.monotonic()
+        if k == 0 or now - self.last_progress >= PROGRESS_WALL_S:
+            self.last_progress = now
             self.h.progress(O.iter, O.time, "Fc_N_per_mm", fx * self.per_mm, k / self.n_chunks,
                             particles=len(sc.ids))
         self.k = k + 1
@@ -380,15 +396,31 @@ def task(spec: CutSpec, h):
         P = spec.monitor_period
         rec = CutRecorder(spec, cs, h, max(1, int(math.ceil(spec.duration_s / O.dt)) // P), O.time)
         rec()
+    P = spec.monitor_period
+
+    def state():
+        return {"scene": rec.cs.state(), "recorder": rec.state()}
+
+    def restore(saved):
+        rec.cs = CutScene.restore(O, saved["scene"])
+        rec.restore(saved["recorder"])
+
+    def between(on_grid=False):
+        if not spec.checkpoint_every_steps:
+            h.checkpoint_if_due(state)
+        elif on_grid:
+            h.checkpoint_and_reload(state, restore)
+        else:
+            h.stop_if_requested()
+    # one O.run per ~2 s of wall (checkpoints between them); the monitor and recorder run every period
+    grid = (rec.iter_start, spec.checkpoint_every_steps) if spec.checkpoint_every_steps else None
+    run_with_hook(O, rec.n_chunks * P - (O.iter - rec.iter_start), P, rec, between=between, grid=grid)
+    cs = rec.cs               # a grid checkpoint replaced the scene objects
     sc, pk, held, tip, tool_pts = cs.sc, cs.pk, cs.held, cs.tip, cs.tool_pts
     xmin, xmax, ymin, ymax = cs.bounds
     rmax = pk.spec.r_max_m
     hfeed = spec.feed_m
     t_scale = sc.thickness_m
-    P = spec.monitor_period
-    # one O.run per ~2 s of wall (checkpoints between them); the monitor and recorder run every period
-    run_with_hook(O, rec.n_chunks * P - (O.iter - rec.iter_start), P, rec,
-                  between=lambda: h.checkpoint_if_due(lambda: {"scene": cs.state(), "recorder": rec.state()}))
     if rec.snap_todo:
         rec(final=True)     # the last snapshot(s) at the final state
     rows, snaps = rec.rows, rec.snaps

@@ -32,7 +32,7 @@ CHUNK_WALL_S = 2.0
 CHUNK_MAX_STEPS = 200_000
 
 
-def run_with_hook(O, n: int, every: int, hook, between=None):
+def run_with_hook(O, n: int, every: int, hook, between=None, grid=None):
     """Run n steps, calling ``hook()`` every *every* steps; return the steps run.
 
     In 2023.02a PyRunner only accepts a command string, executed in
@@ -47,6 +47,11 @@ def run_with_hook(O, n: int, every: int, hook, between=None):
     scene restored from a checkpoint saved there already holds the PyRunner
     (label :data:`HOOK_LABEL`) with its step count: it is reused, so the hook
     keeps its cadence across a resume.
+
+    ``grid = (origin, G)``: no O.run call crosses a step origin + k G, and
+    ``between(on_grid)`` is told whether the run stands on one (where a run
+    that checkpoints deterministically saves; see cutting.run).  Without a
+    grid ``between()`` takes no argument.
     """
     import sys
     import time
@@ -74,6 +79,9 @@ def run_with_hook(O, n: int, every: int, hook, between=None):
     try:
         while O.iter - start < n:
             k = min(chunk, n - (O.iter - start))
+            if grid:
+                origin, G = grid
+                k = min(k, G - (O.iter - origin) % G)
             before, t0 = O.iter, time.monotonic()
             O.run(int(k), True)
             if raised or O.iter - before < k:     # the hook stopped the run
@@ -81,7 +89,10 @@ def run_with_hook(O, n: int, every: int, hook, between=None):
             wall = time.monotonic() - t0
             chunk = int(min(CHUNK_MAX_STEPS, max(1, k * CHUNK_WALL_S / wall) if wall > 0 else 2 * k))
             if between and O.iter - start < n:
-                between()
+                if grid:
+                    between((O.iter - grid[0]) % grid[1] == 0)
+                else:
+                    between()
     finally:
         O.engines = [e for e in O.engines if e is not runner and getattr(e, "label", "") != HOOK_LABEL]
         main.pop(HOOK_NAME, None)

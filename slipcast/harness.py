@@ -40,6 +40,25 @@ class Harness:
               flush=True)
         return state
 
+    def checkpoint_and_reload(self, state_fn, restore_fn):
+        """A checkpoint on the step grid: save, then carry on from what was saved -- the scene
+        loaded back from the file and the task's state through *restore_fn* -- exactly as a
+        run resumed from it will.  (YADE's load is deterministic but does not reproduce the
+        in-memory scene bit for bit, so a run that did not reload would part from one that
+        resumed.)  Raises Stopped afterwards if the run was asked to stop."""
+        self.checkpoint.save(self.O, state_fn())
+        print("@checkpoint " + json.dumps({"step": int(self.O.iter), "time": float(self.O.time)}), flush=True)
+        restore_fn(self.checkpoint.load(self.O))
+        if self.stop.is_set():
+            raise Stopped(f"stopped on request at step {self.O.iter}; checkpoint saved")
+
+    def stop_if_requested(self):
+        """Off the step grid: a stop request ends the run now; it resumes from the last grid checkpoint."""
+        if self.stop.is_set():
+            last = self.checkpoint.available()
+            where = f"the checkpoint of step {last['step']}" if last else "the start (no checkpoint yet)"
+            raise Stopped(f"stopped on request at step {self.O.iter}; a re-run resumes from {where}")
+
     def checkpoint_if_due(self, state_fn):
         """Save a checkpoint when one is due (wall time, or a stop request); raise Stopped
         after saving if the run was asked to stop.  Call with the simulation stopped."""

@@ -248,18 +248,71 @@ def _run_locked(spec, run_dir, force, timeout_s, quiet, profile):
 
 
 #: YADE processes run side by side by run_many: this machine has 2 cores and one
-#: thread per process is the fastest setting (../shared/yade-notes.md)
+#: thread per process is the fastest setting (docs/yade.md)
 PARALLEL_RUNS = 2
+#: run controls of run_many (like SLIPCAST_RUNS, they say where runs go, not what is computed):
+#: "local" (YADE processes on this machine) or "dask" (one task per run on a dask cluster:
+#: a LocalCluster on 127.0.0.1, or the scheduler at SLIPCAST_SCHEDULER)
+ENV_BACKEND = "SLIPCAST_BACKEND"
+ENV_SCHEDULER = "SLIPCAST_SCHEDULER"
+BACKENDS = ("local", "dask")
 
 
-def run_many(specs, workers=PARALLEL_RUNS, quiet=True, force=False):
+def use_backend(backend, scheduler=None):
+    """Make *backend* (and *scheduler*) the default of every run_many in this process and
+    the processes it starts; the CLIs' --backend / --scheduler.  A given scheduler is
+    contacted now, so an address where nothing answers fails before any run."""
+    from .errors import SpecError
+    if backend not in BACKENDS:
+        raise SpecError(f"--backend: must be one of {', '.join(BACKENDS)} (got {backend!r})")
+    if scheduler and backend != "dask":
+        raise SpecError("--scheduler: only with --backend dask")
+    if backend == "dask":
+        from .sweep import connect, require_dask
+        require_dask()
+        if scheduler:
+            connect(scheduler).close()
+    os.environ[ENV_BACKEND] = backend
+    if scheduler:
+        os.environ[ENV_SCHEDULER] = scheduler
+    else:
+        os.environ.pop(ENV_SCHEDULER, None)
+
+
+def _run_quietly(spec, force):
+    """One run on a dask worker (a plain function: dask pickles it by reference)."""
+    return str(run(spec, quiet=True, force=force))
+
+
+def _run_on_dask(specs, workers, force, scheduler):
+    from dask.distributed import Client
+    from .sweep import connect, local_cluster
+    cluster = None if scheduler else local_cluster(workers)
+    client = connect(scheduler) if scheduler else Client(cluster)
+    try:
+        futures = [client.submit(_run_quietly, sp, force, pure=False) for sp in specs]
+        return [Path(p) for p in client.gather(futures)]
+    finally:
+        client.close()
+        if cluster:
+            cluster.close()
+
+
+def run_many(specs, workers=PARALLEL_RUNS, quiet=True, force=False, backend=None, scheduler=None):
     """Run *specs* (in their order, *workers* YADE processes at a time; cached by spec hash);
     return their run dirs.  Their packings are made first, one each, so that processes
-    running side by side never race to make the same packing."""
+    running side by side never race to make the same packing (the run lock would make
+    the second wait).  *backend* / *scheduler* default to SLIPCAST_BACKEND /
+    SLIPCAST_SCHEDULER (:func:`use_backend`); on dask the run directories must be on a
+    file system the workers share (SLIPCAST_RUNS)."""
     from concurrent.futures import ThreadPoolExecutor
     specs = list(specs)
+    backend = backend or os.environ.get(ENV_BACKEND, "local")
+    scheduler = scheduler or os.environ.get(ENV_SCHEDULER) or None
     for pk in {sp.packing.hash: sp.packing for sp in specs if hasattr(sp, "packing")}.values():
         run(pk, quiet=True)
+    if backend == "dask":
+        return _run_on_dask(specs, max(1, workers), force, scheduler)
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
         return list(pool.map(lambda sp: run(sp, quiet=quiet, force=force), specs))
 

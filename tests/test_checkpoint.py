@@ -75,8 +75,10 @@ def test_every_s_from_env(monkeypatch):
 
 
 # ------------------------------------------------------------------ real YADE
-#: the resume check's cut: the smoke cut, twice as long, so that the kill lands well inside it
-RESUME_CUT = dict(duration_ms=0.06)
+#: the resume check's cut: the smoke cut (0.03 ms) on a step grid
+RESUME_CUT = dict(duration_ms=0.03)
+#: its step grid: ~44 000 steps at dt 6.8e-10 s, so four grid checkpoints before the end
+RESUME_GRID_STEPS = 10_000
 
 
 def _children_of_run(run_dir):
@@ -84,10 +86,14 @@ def _children_of_run(run_dir):
     return out.stdout.split()
 
 
+#: the stop check's cut: a spec no other test runs (a cached run would end before the signal)
+SIGTERM_CUT = dict(duration_ms=0.035)
+
+
 def _start_cli(out, env):
-    spec = smoke_cut_spec(**RESUME_CUT)
+    spec = smoke_cut_spec(**SIGTERM_CUT)
     cmd = [sys.executable, "-m", "cutting", "run", "--preset", "tiny", "--feed-mm", str(spec.feed_m * 1e3),
-           "--speed-m-min", "120", "--duration-ms", str(RESUME_CUT["duration_ms"]),
+           "--speed-m-min", "120", "--duration-ms", str(SIGTERM_CUT["duration_ms"]),
            "--timestep-safety", str(spec.timestep_safety), "--out", str(out)]
     return subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
@@ -106,14 +112,13 @@ def test_killed_run_resumes_to_the_uninterrupted_result(runs_root, tmp_path):
     (parent-death signal), nothing keeps running, and the re-run resumes from the
     checkpoint and ends with the same files as an uninterrupted run."""
     from slipcast import launcher
-    spec = smoke_cut_spec(**RESUME_CUT)
+    spec = smoke_cut_spec(**RESUME_CUT).replace(checkpoint_every_steps=RESUME_GRID_STEPS)
     ref = launcher.run(spec, out_dir=tmp_path / "ref", quiet=True)
     run_dir = tmp_path / "killed"
-    env = dict(os.environ, **{checkpoint.ENV_EVERY: "2"})
     code = ("import sys; sys.path.insert(0, %r); from slipcast import launcher; from tests.conftest import "
-            "smoke_cut_spec; launcher.run(smoke_cut_spec(duration_ms=%r), out_dir=%r, quiet=True)"
-            % (str(REPO), RESUME_CUT["duration_ms"], str(run_dir)))
-    p = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, env=env)
+            "smoke_cut_spec; launcher.run(smoke_cut_spec(duration_ms=%r).replace(checkpoint_every_steps=%d), "
+            "out_dir=%r, quiet=True)" % (str(REPO), RESUME_CUT["duration_ms"], RESUME_GRID_STEPS, str(run_dir)))
+    p = subprocess.Popen([sys.executable, "-c", code], cwd=REPO)
     _wait_for(lambda: valid_meta(run_dir, spec.hash) is not None)
     p.kill()
     p.wait()
@@ -132,7 +137,7 @@ def test_sigterm_to_the_cli_leaves_a_checkpoint_and_no_child(tmp_path):
     out = tmp_path / "o"
     env = dict(os.environ, **{checkpoint.ENV_EVERY: "0"})      # only the checkpoint the stop writes
     p = _start_cli(out, env)
-    spec = smoke_cut_spec(**RESUME_CUT)
+    spec = smoke_cut_spec(**SIGTERM_CUT)
     from slipcast import launcher
     run_dir = launcher.run_dir_for(spec)
     _wait_for(lambda: "@progress" in ((run_dir / "log.txt").read_text() if (run_dir / "log.txt").exists() else ""))
