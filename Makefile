@@ -7,7 +7,7 @@ PRESET  ?= quick
 OUT     ?= out
 TABLE   ?= sweeps/tension_sigma.table
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check pack calibration-tests signature ratecheck cut bench sweep calibrate clean
+.PHONY: setup test test-fast validate demo example-campaign loop-check pack calibration-tests signature ratecheck cut bench sweep calibrate clean timestep-study paper-cut paper-cut-save
 
 setup: $(STAMP)
 $(STAMP):
@@ -69,3 +69,17 @@ calibrate: setup
 
 clean:
 	rm -rf $(OUT) .pytest_cache
+
+# the time-step study (paired seeds; rest energy + cut ensemble; ~1 h on 2 cores)
+timestep-study: setup
+	$(PY) -m validation.timestep --out $(OUT)/timestep
+
+# the reference study's paper-scale cut (hours): checkpoints every 20 000 steps, resumes from
+# runs/ or from the committed examples/paper_cut/checkpoint.tar.xz; THREADS=2 for one cut alone
+THREADS ?= 1
+paper-cut: setup
+	$(PY) -m cutting.paper_cut run --threads $(THREADS)
+
+# pack the paper cut's latest checkpoint into examples/paper_cut/ (commit it to carry the run on)
+paper-cut-save: setup
+	$(PY) -m cutting.paper_cut save-checkpoint
