@@ -14,7 +14,7 @@ with A = H t its area, k_w the sum of the normal stiffnesses of its contacts,
 alpha = ``SERVO_ALPHA``.  PFC's purely proportional servo lags a dilating
 specimen by (dilation rate / G); the integral term removes that lag.  Clamped to |v| <= ``SERVO_VMAX_FACTOR`` x the platen
 velocity (the servo must be allowed to outrun the platen or confinement
-drifts once dilation starts: ../shared/yade-notes.md).  Running it every S
+drifts once dilation starts: docs/yade.md).  Running it every S
 steps instead of every step keeps its cost small (a Python servo every step
 cost ~35 %; every 10 steps it reads 4 forces and ~80 contacts).
 

@@ -15,7 +15,7 @@ orthogonal cutting:
 Each face is ONE facet whose cross-section with z = 0 is exactly the face
 segment (a triangle with its apex above and its base below the particle
 plane, see :func:`face_triangle`): coplanar facets sharing an edge would
-give a particle two contacts (../shared/yade-notes.md).
+give a particle two contacts (docs/yade.md).
 """
 from __future__ import annotations
 

@@ -57,7 +57,7 @@ gives a parallel-bond-like law (no moment once broken).
 
 Bonds are installed once, stress-free (``unp`` = current penetration, shear
 force and moment zeroed) with the integrator paused for the creation step, as
-measured in ../shared/yade-notes.md; contacts that form later are frictional.
+measured in docs/yade.md; contacts that form later are frictional.
 Then the locked-in overlaps of the genesis are removed from the contact
 geometry (:func:`remove_locked_in_overlap`), so a broken bond leaves two
 particles that touch at their installation gap, not overlapping ones.
@@ -256,7 +256,7 @@ def critical_timestep(O, ids, bond: BondSpec, coordination_bound: float = 6.0) -
     The stiffest contact has kn <= Ec * t (A/L <= t); a particle with
     ``coordination_bound`` such contacts has k <= c * Ec * t, so
     dt = min sqrt(m / k) over particles, a conservative 2D bound that does not
-    skip stress-free bonds (GlobalStiffnessTimeStepper does: yade-notes).
+    skip stress-free bonds (GlobalStiffnessTimeStepper does: docs/yade.md).
     """
     mins = min(O.bodies[i].state.mass for i in ids)
     r = [O.bodies[i].shape.radius for i in ids]

@@ -90,7 +90,7 @@ class YadeProfile:
         env["PYTHONPATH"] = os.pathsep.join([self.pythonpath, str(REPO)])
         if self.threads:
             env["OMP_NUM_THREADS"] = str(int(self.threads))
-        env.setdefault("OMP_NUM_THREADS", "1")   # -j1 is fastest here (yade-notes; make bench re-measures -j2)
+        env.setdefault("OMP_NUM_THREADS", "1")   # -j1 is fastest here (docs/yade.md; make bench re-measures -j2)
         env["PYTHONUNBUFFERED"] = "1"
         env["MPLBACKEND"] = "Agg"
         return env

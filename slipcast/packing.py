@@ -8,7 +8,7 @@ Genesis follows PFC's material genesis (Potyondy & Cundall 2004) in spirit:
 2. Centres are placed at random in the box and the radii shrunk by
    ``GROWTH_START``; the radii are then expanded in ``GROWTH_STAGES`` stages to
    their drawn values inside four fixed frictionless walls (radius expansion:
-   the fast genesis in 2D, see ../shared/yade-notes.md), with heavy numerical
+   the fast genesis in 2D, see docs/yade.md), with heavy numerical
    damping so that the expansion is isotropic and quasi-static.
 3. The packing is relaxed (frictionless, damped) until the unbalanced force
    falls below ``RELAX_UNBALANCED``: the locked-in contact forces that remain
@@ -43,7 +43,7 @@ RELAX_MAX_STEPS = 60000
 GENESIS_YOUNG_PA = 28e9
 #: non-viscous damping of the genesis (quasi-static expansion)
 GENESIS_DAMPING = 0.7
-#: reference values used only to express locked-in stress (SCFS card; ../shared/scfs)
+#: reference values used only to express locked-in stress (SCFS card; docs/scfs.md)
 REFERENCE_EC_PA = 28.0e9
 REFERENCE_STRENGTH_PA = 25e6
 
