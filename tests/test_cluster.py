@@ -16,10 +16,10 @@ def test_backend_options_are_checked(monkeypatch):
 
 @pytest.mark.smoke
 def test_cuts_on_a_local_dask_cluster_match_local_runs(tmp_path):
-    """Two short tiny cuts as dask tasks on a LocalCluster (127.0.0.1, launcher.run_many),
+    """Two smoke cuts (seeds 2, 3) as dask tasks on a LocalCluster (127.0.0.1, launcher.run_many),
     then one of them again as a local YADE process: the same summary, byte for byte."""
     pytest.importorskip("dask.distributed")
-    specs = [smoke_cut_spec(duration_ms=0.02, seed=s) for s in (1, 2)]
+    specs = [smoke_cut_spec(seed=s) for s in (2, 3)]
     dirs = launcher.run_many(specs, workers=2, backend="dask")
     assert all(launcher.is_complete(d, sp) for d, sp in zip(dirs, specs))
     local = launcher.run(specs[1], out_dir=tmp_path / "local", quiet=True)
