@@ -51,3 +51,22 @@ def test_interrupted_run_is_not_complete():
     assert not launcher.is_complete(d, spec)
     launcher.run(spec, quiet=True)
     assert launcher.is_complete(d, spec)
+
+
+def test_two_processes_asking_for_one_run_build_it_once(tmp_path):
+    """Two launchers (separate processes) start the same spec at once: the run lock makes
+    the second wait and reuse the first's complete run; the YADE process starts once."""
+    import subprocess
+    import sys
+    from tests.conftest import REPO
+    spec = SelfTestSpec(mode="sleep", steps=7)
+    code = ("import sys; sys.path.insert(0, %r); from slipcast import launcher; "
+            "from slipcast.selftest_task import SelfTestSpec; "
+            "print(launcher.run(SelfTestSpec(mode='sleep', steps=7), quiet=True))" % str(REPO))
+    procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True) for _ in range(2)]
+    outs = [p.communicate(timeout=600)[0].strip() for p in procs]
+    assert all(p.returncode == 0 for p in procs)
+    d = launcher.run_dir_for(spec)
+    assert outs == [str(d), str(d)]
+    assert (d / "log.txt").read_text().count("$ ") == 1          # one YADE process wrote it
+    assert launcher.is_complete(d, spec)
