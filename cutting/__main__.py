@@ -30,7 +30,7 @@ def _add_common(p):
     p.add_argument("--duration-ms", type=finite_float, default=None)
     p.add_argument("--mass-scaling", type=finite_float, default=1.0)
     p.add_argument("--timestep-safety", type=finite_float, default=None,
-                   help="explicit step as a fraction of the bond law's bound (default: the cut's 0.5)")
+                   help="explicit step as a fraction of the bond law's bound (default: the cut's 1.0, the time-step study's choice)")
     p.add_argument("--max-steps", type=count_at_least_one, default=DEFAULT_MAX_STEPS,
                    help=f"refuse a cut estimated to need more explicit steps (default {DEFAULT_MAX_STEPS:.0e})")
     p.add_argument("--force", action="store_true")

@@ -120,7 +120,10 @@ class CutSpec(Spec):
     #: masses x f (dt x sqrt f).  Measured to change the answer (tiny, 3-seed means of Fc at
     #: h 25/50 um: 1.50/2.53 unscaled, 2.66/1.73 at f 4, 4.25/5.36 at f 16): off by default
     mass_scaling: float = 1.0
-    timestep_safety: float = 0.5
+    #: explicit step as a fraction of slipcast.bond.critical_timestep: the largest step whose
+    #: statistics agree with the smallest's in the time-step study (README; validation/timestep.py):
+    #: 1.5 already breaks more bonds (paired, 5 seeds: +31 +- 11 tensile cracks vs 0.5)
+    timestep_safety: float = 1.0
     #: steps between crack checks and force records.  One check is a Python pass
     #: over all interactions (~12 ms at quick scale, measured): every 100 steps
     #: cost 7.4 % (make bench), every 200 steps halves that; forces are still

@@ -171,7 +171,7 @@ def _main(argv=None):
     md = markdown(rows, chosen, seeds)
     print(md)
     atomic_write_json(out / "timestep.json", {"rows": rows, "chosen_timestep_safety": chosen, "seeds": seeds,
-                                              "cut": CUT, "runs": [str(d) for d in dirs],
+                                              "cut": CUT, "runs": [f"{d.parent.name}/{d.name}" for d in dirs],
                                               "rule": {"AGREE_Z": AGREE_Z, "AGREE_REL": AGREE_REL,
                                                        "REST_DRIFT_MAX": REST_DRIFT_MAX}})
     atomic_write_text(out / "timestep.md", md)
