@@ -9,16 +9,20 @@ friction 0.2, 1 ms of cutting, packing seed 1, the cut's default time step.
 A cut of that size takes hours on a 2-core machine, so it checkpoints
 (slipcast.checkpoint) and can be carried from one machine or sitting to the
 next through the repository: ``save-checkpoint`` packs the run's latest
-checkpoint into ``examples/paper_cut/checkpoint.tar.xz`` (xz: the scene file
-compresses further), and ``run`` unpacks it into the run directory when that
-holds no newer checkpoint of the same spec, then resumes.  Once the cut is
-complete ``run`` publishes its small result files into ``examples/paper_cut/``
-and removes the packed checkpoint.
+checkpoint into ``examples/paper_cut/checkpoint/`` (each file xz-compressed, the
+scene from its raw binary archive: 16 MB raw, 6.2 MB gzip, 4.8 MB xz at paper
+scale), and ``run`` unpacks it into the run directory when that holds no newer
+checkpoint of the same spec, then resumes.  The payload is the same bytes, so a
+resumed grid run stays bit-identical.  Once the cut is complete ``run``
+publishes its small result files into ``examples/paper_cut/`` and removes the
+packed checkpoint.
 """
 from __future__ import annotations
 
+import gzip
 import json
-import tarfile
+import lzma
+import shutil
 from pathlib import Path
 
 from slipcast import checkpoint, launcher
@@ -27,7 +31,10 @@ from slipcast.io import atomic_write_json, read_json
 from .spec_build import RESULT_FILES, cut_spec
 
 EXAMPLE = launcher.REPO / "examples" / "paper_cut"
-ARCHIVE = EXAMPLE / "checkpoint.tar.xz"
+PACKED = EXAMPLE / "checkpoint"
+#: (file in a checkpoint, file in the packed copy): the scene is stored raw-then-xz, not gzip-then-xz
+PACKED_FILES = ((checkpoint.SCENE_FILE, "scene.yade.xz"), (checkpoint.STATE_FILE, checkpoint.STATE_FILE + ".xz"))
+XZ_PRESET = 9 | lzma.PRESET_EXTREME
 #: the study's cutting conditions (README: the paper-scale reference cut)
 STUDY_CUT = dict(feed_mm=0.1, speed_m_min=60.0, rake_deg=5.0, clearance_deg=7.0, friction=0.2,
                  duration_ms=1.0, seed=1)
@@ -43,18 +50,17 @@ def study_spec():
                     **STUDY_CUT).replace(checkpoint_every_steps=PAPER_CHECKPOINT_EVERY_STEPS)
 
 
-def _archive_meta():
-    if not ARCHIVE.is_file():
+def _packed_meta():
+    try:
+        return json.loads((PACKED / checkpoint.META_FILE).read_text())
+    except (OSError, ValueError):
         return None
-    with tarfile.open(ARCHIVE, "r:xz") as tar:
-        fh = tar.extractfile(f"{checkpoint.DIR_NAME}/{checkpoint.META_FILE}")
-        return json.loads(fh.read()) if fh else None
 
 
-def restore_archive(spec, run_dir: Path) -> bool:
+def restore_packed(spec, run_dir: Path) -> bool:
     """Unpack the committed checkpoint into *run_dir* if it is of *spec* and newer than the
     run directory's own; returns whether it did."""
-    meta = _archive_meta()
+    meta = _packed_meta()
     if not meta or meta.get("hash") != spec.hash:
         return False
     own = checkpoint.valid_meta(run_dir, spec.hash)
@@ -62,27 +68,37 @@ def restore_archive(spec, run_dir: Path) -> bool:
         return False
     run_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_json(run_dir / "spec.json", {"kind": spec.KIND, "hash": spec.hash, "spec": spec.to_dict()})
+    tmp = run_dir / f"{checkpoint.DIR_NAME}.unpack"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    for name, packed in PACKED_FILES:
+        data = lzma.decompress((PACKED / packed).read_bytes())
+        (tmp / name).write_bytes(gzip.compress(data) if name.endswith(".gz") else data)
+    shutil.copyfile(PACKED / checkpoint.META_FILE, tmp / checkpoint.META_FILE)
     for name in (checkpoint.DIR_NAME, checkpoint.DIR_NAME + ".old"):
-        target = run_dir / name
-        if target.exists():
-            import shutil
-            shutil.rmtree(target)
-    with tarfile.open(ARCHIVE, "r:xz") as tar:
-        tar.extractall(run_dir, filter="data")
+        shutil.rmtree(run_dir / name, ignore_errors=True)
+    tmp.rename(run_dir / checkpoint.DIR_NAME)
     return True
 
 
-def save_archive(spec, run_dir: Path):
+def save_packed(spec, run_dir: Path):
     meta = checkpoint.valid_meta(run_dir, spec.hash)
     if meta is None:
         raise SystemExit(f"cutting.paper_cut: error: no checkpoint of {spec.hash} in {run_dir}")
-    EXAMPLE.mkdir(parents=True, exist_ok=True)
-    tmp = ARCHIVE.with_name("." + ARCHIVE.name + ".tmp")
-    with tarfile.open(tmp, "w:xz", preset=9) as tar:
-        tar.add(meta["dir"], arcname=checkpoint.DIR_NAME)
-    tmp.replace(ARCHIVE)
-    print(f"checkpoint of step {meta['step']} (t = {meta['time_s']:.4e} s) -> {ARCHIVE} "
-          f"({ARCHIVE.stat().st_size / 1e6:.1f} MB)")
+    src = Path(meta["dir"])
+    tmp = EXAMPLE / ".checkpoint.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    for name, packed in PACKED_FILES:
+        data = (src / name).read_bytes()
+        if name.endswith(".gz"):
+            data = gzip.decompress(data)
+        (tmp / packed).write_bytes(lzma.compress(data, preset=XZ_PRESET))
+    shutil.copyfile(src / checkpoint.META_FILE, tmp / checkpoint.META_FILE)
+    shutil.rmtree(PACKED, ignore_errors=True)
+    tmp.rename(PACKED)
+    size = sum(p.stat().st_size for p in PACKED.iterdir())
+    print(f"checkpoint of step {meta['step']} (t = {meta['time_s']:.4e} s) -> {PACKED} ({size / 1e6:.1f} MB)")
 
 
 def _main(argv=None):
@@ -95,13 +111,13 @@ def _main(argv=None):
     spec = study_spec()
     run_dir = launcher.run_dir_for(spec)
     if args.cmd == "save-checkpoint":
-        save_archive(spec, run_dir)
+        save_packed(spec, run_dir)
         return 0
-    if not launcher.is_complete(run_dir, spec) and restore_archive(spec, run_dir):
-        print(f"restored the committed checkpoint ({ARCHIVE}) into {run_dir}")
+    if not launcher.is_complete(run_dir, spec) and restore_packed(spec, run_dir):
+        print(f"restored the committed checkpoint ({PACKED}) into {run_dir}")
     d = launcher.run(spec, profile=launcher.YadeProfile(threads=args.threads))
     publish(d, EXAMPLE, RESULT_FILES + [p.name for p in d.glob("*.png")])
-    ARCHIVE.unlink(missing_ok=True)
+    shutil.rmtree(PACKED, ignore_errors=True)
     s = read_json(d / "summary.json")
     print(json.dumps({k: v for k, v in s.items() if not isinstance(v, list)}, indent=1))
     return 0
