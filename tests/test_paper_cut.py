@@ -1,0 +1,56 @@
+"""The paper cut's committed checkpoint: packed per file and unpacked to the same payload."""
+import gzip
+import json
+
+from cutting import paper_cut
+from slipcast import checkpoint
+
+
+def _fake_checkpoint(run_dir, spec_hash, step):
+    d = run_dir / checkpoint.DIR_NAME
+    d.mkdir(parents=True)
+    (d / checkpoint.SCENE_FILE).write_bytes(gzip.compress(b"scene bytes " * 1000))
+    (d / checkpoint.STATE_FILE).write_bytes(b"state bytes " * 100)
+    (d / checkpoint.META_FILE).write_text(json.dumps({"hash": spec_hash, "step": step, "time_s": 1e-6,
+                                                       "saved_utc": "2026-01-01T00:00:00Z"}))
+
+
+def test_pack_then_unpack_gives_the_same_payload(tmp_path, monkeypatch):
+    monkeypatch.setattr(paper_cut, "EXAMPLE", tmp_path / "example")
+    monkeypatch.setattr(paper_cut, "PACKED", tmp_path / "example" / "checkpoint")
+    spec = paper_cut.study_spec()
+    src = tmp_path / "run_a"
+    _fake_checkpoint(src, spec.hash, 20001)
+    paper_cut.save_packed(spec, src)
+    assert sorted(p.name for p in (tmp_path / "example" / "checkpoint").iterdir()) == \
+        sorted([checkpoint.META_FILE] + [packed for _, packed in paper_cut.PACKED_FILES])
+    dst = tmp_path / "run_b"
+    assert paper_cut.restore_packed(spec, dst)
+    a, b = src / checkpoint.DIR_NAME, dst / checkpoint.DIR_NAME
+    assert gzip.decompress((b / checkpoint.SCENE_FILE).read_bytes()) == \
+        gzip.decompress((a / checkpoint.SCENE_FILE).read_bytes())
+    assert (b / checkpoint.STATE_FILE).read_bytes() == (a / checkpoint.STATE_FILE).read_bytes()
+    assert checkpoint.valid_meta(dst, spec.hash)["step"] == 20001
+    assert not paper_cut.restore_packed(spec, dst)          # not newer than the run's own
+
+
+def test_a_packed_checkpoint_of_another_spec_is_not_used(tmp_path, monkeypatch):
+    monkeypatch.setattr(paper_cut, "EXAMPLE", tmp_path / "example")
+    monkeypatch.setattr(paper_cut, "PACKED", tmp_path / "example" / "checkpoint")
+    spec = paper_cut.study_spec()
+    (tmp_path / "example" / "checkpoint").mkdir(parents=True)
+    (tmp_path / "example" / "checkpoint" / checkpoint.META_FILE).write_text(json.dumps({"hash": "0123456789ab",
+                                                                                      "step": 5}))
+    assert not paper_cut.restore_packed(spec, tmp_path / "run_b")
+    assert not (tmp_path / "run_b").exists()
+
+
+def test_the_committed_paper_cut_is_of_the_study_spec():
+    """The repository holds either the cut's checkpoint, of the spec the code builds today
+    (a change to the cut that changes its hash makes it stale: re-run or drop it), or the
+    finished cut's results."""
+    if paper_cut.PACKED.exists():
+        meta = json.loads((paper_cut.PACKED / checkpoint.META_FILE).read_text())
+        assert meta["hash"] == paper_cut.study_spec().hash
+    else:
+        assert (paper_cut.EXAMPLE / "summary.json").is_file()
