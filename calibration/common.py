@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 from slipcast.bond import BondSpec
 from slipcast.packing import PackingSpec
+from slipcast.scene import DEFAULT_TIMESTEP_SAFETY
 from slipcast.spec import Spec, require
 
 #: checks for NaN / runaway every this many monitor periods
@@ -39,14 +40,15 @@ def estimated_max_steps(spec) -> int:
     stop earlier, after the peak: this is an upper estimate."""
     import math
     from slipcast.bond import estimated_timestep
-    from slipcast.scene import DEFAULT_TIMESTEP_SAFETY          # the laboratory tests' step
-    dt = estimated_timestep(spec.packing, spec.bond, DEFAULT_TIMESTEP_SAFETY, spec.density_scaling)
+    dt = estimated_timestep(spec.packing, spec.bond, spec.timestep_safety, spec.density_scaling)
     length = max(spec.packing.width_m, spec.packing.height_m)
     return int(math.ceil(spec.max_strain * length / spec.velocity_m_s / dt))
 
 
 @dataclasses.dataclass(frozen=True)
 class QuasiStaticSpec(Spec):
+    #: timestep_safety came after the laboratory runs: left out of the hash at its default
+    LATER_FIELDS = ("timestep_safety",)
     packing: PackingSpec = PackingSpec()
     bond: BondSpec = BondSpec()
     velocity_m_s: float = 0.05
@@ -55,6 +57,9 @@ class QuasiStaticSpec(Spec):
     max_strain: float = 0.05
     stop_fraction: float = 0.6
     monitor_period: int = 50
+    #: explicit step as a fraction of slipcast.bond.critical_timestep (the laboratory tests'
+    #: default, slipcast.scene.DEFAULT_TIMESTEP_SAFETY; the cuts run at 1.0, README)
+    timestep_safety: float = DEFAULT_TIMESTEP_SAFETY
 
     def check(self):
         import math
@@ -70,6 +75,7 @@ class QuasiStaticSpec(Spec):
         require(0 < self.max_strain <= 0.5, "max_strain", f"must be within (0, 0.5] (got {self.max_strain})")
         require(0 < self.stop_fraction < 1, "stop_fraction", "must be within (0, 1)")
         require(self.monitor_period >= 1, "monitor_period", "must be >= 1")
+        require(0 < self.timestep_safety <= 1.5, "timestep_safety", f"must be within (0, 1.5] (got {self.timestep_safety})")
 
 
 def make_specimen(spec: QuasiStaticSpec, h):
@@ -79,7 +85,7 @@ def make_specimen(spec: QuasiStaticSpec, h):
     from slipcast.specimen import ensure_packing
     pk = ensure_packing(spec.packing)
     sc = BondedSpecimen(h.O, pk, spec.bond, damping=spec.damping, density_scaling=spec.density_scaling,
-                        monitor_period=spec.monitor_period)
+                        monitor_period=spec.monitor_period, timestep_safety=spec.timestep_safety)
     sc.install_bonds()
     return pk, sc
 
