@@ -27,7 +27,7 @@ from pathlib import Path
 
 from slipcast import checkpoint, launcher
 from slipcast.cli_util import OneLineParser, count_at_least_one, main_guard, publish
-from slipcast.io import atomic_write_json, read_json
+from slipcast.io import read_json
 from .spec_build import RESULT_FILES, cut_spec
 
 EXAMPLE = launcher.REPO / "examples" / "paper_cut"
@@ -66,8 +66,7 @@ def restore_packed(spec, run_dir: Path) -> bool:
     own = checkpoint.valid_meta(run_dir, spec.hash)
     if own and own["step"] >= meta["step"]:
         return False
-    run_dir.mkdir(parents=True, exist_ok=True)
-    atomic_write_json(run_dir / "spec.json", {"kind": spec.KIND, "hash": spec.hash, "spec": spec.to_dict()})
+    run_dir.mkdir(parents=True, exist_ok=True)      # the launcher writes spec.json when it resumes
     tmp = run_dir / f"{checkpoint.DIR_NAME}.unpack"
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir()

@@ -16,26 +16,24 @@ def _one_line(exc):
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
-def count_at_least_one(text):
-    """argparse type of a count such as --seeds: an int >= 1 (the parser names the option)."""
+def _count_at_least(text, low):
     try:
         n = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be an integer (got {text!r})") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1 (got {n})")
+    if n < low:
+        raise argparse.ArgumentTypeError(f"must be >= {low} (got {n})")
     return n
+
+
+def count_at_least_one(text):
+    """argparse type of a count such as --seeds: an int >= 1 (the parser names the option)."""
+    return _count_at_least(text, 1)
 
 
 def count_at_least_zero(text):
     """argparse type of a count that may be 0 (e.g. --scatter-seeds): an int >= 0."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer (got {text!r})") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0 (got {n})")
-    return n
+    return _count_at_least(text, 0)
 
 
 def finite_float(text):

@@ -40,14 +40,17 @@ class Harness:
               flush=True)
         return state
 
+    def _save(self, state_fn):
+        self.checkpoint.save(self.O, state_fn())
+        print("@checkpoint " + json.dumps({"step": int(self.O.iter), "time": float(self.O.time)}), flush=True)
+
     def checkpoint_and_reload(self, state_fn, restore_fn):
         """A checkpoint on the step grid: save, then carry on from what was saved -- the scene
         loaded back from the file and the task's state through *restore_fn* -- exactly as a
         run resumed from it will.  (YADE's load is deterministic but does not reproduce the
         in-memory scene bit for bit, so a run that did not reload would part from one that
         resumed.)  Raises Stopped afterwards if the run was asked to stop."""
-        self.checkpoint.save(self.O, state_fn())
-        print("@checkpoint " + json.dumps({"step": int(self.O.iter), "time": float(self.O.time)}), flush=True)
+        self._save(state_fn)
         restore_fn(self.checkpoint.load(self.O))
         if self.stop.is_set():
             raise Stopped(f"stopped on request at step {self.O.iter}; checkpoint saved")
@@ -64,8 +67,7 @@ class Harness:
         after saving if the run was asked to stop.  Call with the simulation stopped."""
         if not self.checkpoint.due():
             return
-        self.checkpoint.save(self.O, state_fn())
-        print("@checkpoint " + json.dumps({"step": int(self.O.iter), "time": float(self.O.time)}), flush=True)
+        self._save(state_fn)
         if self.stop.is_set():
             raise Stopped(f"stopped on request at step {self.O.iter}; checkpoint saved")
 

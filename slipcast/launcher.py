@@ -58,7 +58,6 @@ PROGRESS_TAG = "@progress "
 META_TAG = "@meta "
 ERROR_TAG = "@error "
 RESUMED_TAG = "@resumed "
-CHECKPOINT_TAG = "@checkpoint "
 #: seconds a stopping child gets to write its checkpoint before it is killed (a paper-scale
 #: scene saves in ~1 s; the child notices the request within one ~2 s chunk)
 STOP_GRACE_S = 60.0
