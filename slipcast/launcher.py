@@ -123,15 +123,17 @@ def run_dir_for(spec, out_dir=None) -> Path:
 
 @contextlib.contextmanager
 def run_lock(run_dir):
-    """Exclusive lock on *run_dir* (a sibling file, so the directory itself may be replaced)."""
+    """Exclusive lock on *run_dir* (a sibling file, so the directory itself may be replaced).
+    Yields the lock file's descriptor: a YADE child given it (``pass_fds``) holds the lock
+    as long as it lives, so a launcher killed before its child cannot let a second launcher
+    recreate the run directory under a child that is still writing (or checkpointing) it."""
     run_dir = Path(run_dir)
     run_dir.parent.mkdir(parents=True, exist_ok=True)
     with open(run_dir.parent / f".{run_dir.name}.lock", "a") as fh:
         fcntl.flock(fh, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+        # released when the last descriptor of this open file closes (ours at the end of the
+        # with, a child's when it exits): no explicit LOCK_UN, which would free the child's too
+        yield fh.fileno()
 
 
 def _die_with_parent():
@@ -159,13 +161,30 @@ def run(spec, out_dir=None, force=False, timeout_s=None, quiet=False, profile=No
     run_dir = run_dir_for(spec, out_dir)
     if not force and is_complete(run_dir, spec):
         return run_dir
-    with run_lock(run_dir):
+    with run_lock(run_dir) as lock_fd:
         if not force and is_complete(run_dir, spec):      # made by another process while we waited
             return run_dir
-        return _run_locked(spec, run_dir, force, timeout_s, quiet, profile)
+        return _run_locked(spec, run_dir, force, timeout_s, quiet, profile, lock_fd)
 
 
-def _run_locked(spec, run_dir, force, timeout_s, quiet, profile):
+#: the YADE children running now (every launching thread's), so that a stop request that
+#: reaches the main thread can stop them all before the process exits
+_LIVE = set()
+_LIVE_LOCK = threading.Lock()
+
+
+def stop_all_children():
+    """SIGTERM every running YADE child (each checkpoints and exits) and wait for them."""
+    with _LIVE_LOCK:
+        procs = list(_LIVE)
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGTERM)
+    for p in procs:
+        _stop_child(p)
+
+
+def _run_locked(spec, run_dir, force, timeout_s, quiet, profile, lock_fd=None):
     resume = None if force else checkpoint.valid_meta(run_dir, spec.hash)
     if resume is None:
         if run_dir.exists():
@@ -184,7 +203,9 @@ def _run_locked(spec, run_dir, force, timeout_s, quiet, profile):
     with open(run_dir / "log.txt", "a" if resume else "w") as log, \
             subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                              env=profile.env(), stdin=subprocess.DEVNULL, cwd=str(run_dir),
-                             preexec_fn=_die_with_parent) as proc:
+                             preexec_fn=_die_with_parent, pass_fds=(lock_fd,) if lock_fd is not None else ()) as proc:
+        with _LIVE_LOCK:
+            _LIVE.add(proc)
         log.write("$ " + " ".join(cmd) + "\n")
         log.flush()
 
@@ -221,6 +242,8 @@ def _run_locked(spec, run_dir, force, timeout_s, quiet, profile):
             _stop_child(proc)
             raise
         finally:
+            with _LIVE_LOCK:
+                _LIVE.discard(proc)
             if timer:
                 timer.cancel()
     if timed_out.is_set():
@@ -312,8 +335,15 @@ def run_many(specs, workers=PARALLEL_RUNS, quiet=True, force=False, backend=None
         run(pk, quiet=True)
     if backend == "dask":
         return _run_on_dask(specs, max(1, workers), force, scheduler)
-    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+    pool = ThreadPoolExecutor(max_workers=max(1, workers))
+    try:
         return list(pool.map(lambda sp: run(sp, quiet=quiet, force=force), specs))
+    except KeyboardInterrupt:      # Ctrl-C or SIGTERM/SIGHUP reach the main thread, not the pool's
+        pool.shutdown(wait=False, cancel_futures=True)
+        stop_all_children()
+        raise
+    finally:
+        pool.shutdown(wait=True)
 
 
 def _print_progress(spec, p, rate, now):

@@ -148,3 +148,32 @@ def test_sigterm_to_the_cli_leaves_a_checkpoint_and_no_child(tmp_path):
     assert not _children_of_run(run_dir)
     assert valid_meta(run_dir, spec.hash) is not None
     assert not (run_dir / "provenance.json").exists()
+
+
+#: two cuts no other test runs, launched side by side by run_many
+RUN_MANY_CUTS = (dict(duration_ms=0.036), dict(duration_ms=0.037))
+
+
+@pytest.mark.smoke
+def test_sigterm_to_a_run_many_caller_stops_every_child_with_a_checkpoint(tmp_path):
+    """A command running cuts side by side (launcher.run_many: campaigns, the effect library,
+    the loop) that gets SIGTERM stops all its YADE children -- each leaves a checkpoint -- and
+    exits; nothing keeps running to race a re-run for the run directory."""
+    from slipcast import launcher
+    specs = [smoke_cut_spec(**kw) for kw in RUN_MANY_CUTS]
+    dirs = [launcher.run_dir_for(sp) for sp in specs]
+    code = ("import sys; sys.path.insert(0, %r); from slipcast import launcher, cli_util; "
+            "from tests.conftest import smoke_cut_spec; cli_util.install_stop_signals(); "
+            "launcher.run_many([smoke_cut_spec(**kw) for kw in %r], workers=2)" % (str(REPO), RUN_MANY_CUTS))
+    env = dict(os.environ, **{checkpoint.ENV_EVERY: "0"})      # only the checkpoints the stop writes
+    p = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, env=env, stderr=subprocess.PIPE, text=True)
+
+    def both_stepping():
+        return all("@progress" in ((d / "log.txt").read_text() if (d / "log.txt").exists() else "") for d in dirs)
+    _wait_for(both_stepping)
+    p.send_signal(signal.SIGTERM)
+    p.communicate(timeout=180)
+    for sp, d in zip(specs, dirs):
+        assert not _children_of_run(d), d
+        assert valid_meta(d, sp.hash) is not None, d
+        assert not (d / "provenance.json").exists()

@@ -70,3 +70,24 @@ def test_two_processes_asking_for_one_run_build_it_once(tmp_path):
     assert outs == [str(d), str(d)]
     assert (d / "log.txt").read_text().count("$ ") == 1          # one YADE process wrote it
     assert launcher.is_complete(d, spec)
+
+
+def test_a_child_given_the_lock_keeps_it_after_the_launcher_lets_go(tmp_path):
+    """The run lock passes to the YADE child (pass_fds): while the child lives, a second
+    launcher cannot take the run directory, even after the first has left run_lock."""
+    import fcntl
+    import subprocess
+    from slipcast.launcher import run_lock
+    run_dir = tmp_path / "runs" / "abc"
+    with run_lock(run_dir) as fd:
+        child = subprocess.Popen(["sleep", "30"], pass_fds=(fd,))
+    lock = run_dir.parent / ".abc.lock"
+    try:
+        with open(lock, "a") as fh:
+            with pytest.raises(BlockingIOError):
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    finally:
+        child.kill()
+        child.wait()
+    with open(lock, "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)     # free once the child is gone

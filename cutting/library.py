@@ -1,0 +1,293 @@
+"""The effect library: a designed ensemble of DEM cuts on common random numbers.
+
+Every arm of the design (the baseline, and one level of one candidate effect:
+edge radius, wear land, friction, strength scale) is cut at every feed on the
+SAME model packing seeds, so an effect's signature is a paired difference
+(arm - baseline on one seed) and the seed-to-seed scatter of the packing
+largely cancels in it.  The library is cut once; the loop reads it.
+
+One row per cut (``library.csv``): its arm, feed, seed, spec hash, the steady
+mean forces and their within-cut standard errors (batch means over the steady
+window of the cut's own history).  ``library.json`` holds the design and the
+provenance.  :func:`load` rebuilds every row's spec with the current code and
+refuses a row whose hash differs (a library made by other code) in one line.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from slipcast.errors import SpecError
+
+#: model packing seeds start here: no campaign default uses them (the synthetic
+#: campaigns start at seed 1), so the loop's model never shares a packing with the
+#: data it is judged on
+MODEL_SEED_BASE = 1001
+#: batch means over the steady window: this many batches (fewer when the window
+#: holds fewer samples than MIN_BATCH_SAMPLES x this); ten batches leave nine degrees of
+#: freedom for the within-cut standard error while each batch still spans several
+#: monitor samples
+N_BATCHES = 10
+MIN_BATCH_SAMPLES = 4
+#: arm name of the reference cuts (no effect, strength scale 1)
+BASELINE = "baseline"
+#: the effects a library arm can carry, with the cut_spec keyword (user units) each sets;
+#: strength_scale multiplies the bond strengths (sigma_c and c together)
+ARM_KEYWORD = {"edge_radius": "edge_radius_um", "wear_land": "wear_land_um", "friction": "friction",
+               "strength_scale": None}
+ARM_UNIT = {"edge_radius": "um", "wear_land": "um", "friction": "1", "strength_scale": "1"}
+COLUMNS = ["arm", "effect", "level", "unit", "feed_mm", "seed", "spec_hash", "Fc_N_per_mm", "Ft_N_per_mm",
+           "Fc_se_N_per_mm", "Ft_se_N_per_mm", "window_um", "cracks_tensile", "cracks_shear", "n_chips"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Arm:
+    effect: str           # BASELINE or a key of ARM_KEYWORD
+    level: float = 0.0
+
+    @property
+    def name(self):
+        return BASELINE if self.effect == BASELINE else f"{self.effect}={self.level:g}"
+
+
+@dataclasses.dataclass(frozen=True)
+class LibraryDesign:
+    """What the library cuts: arms x feeds x seeds, and the conditions they share."""
+    preset: str = "tiny"
+    feeds_mm: tuple = (0.03, 0.06)
+    arms: tuple = (Arm(BASELINE), Arm("edge_radius", 60.0), Arm("strength_scale", 1.2),
+                   Arm("wear_land", 40.0), Arm("edge_radius", 30.0))
+    seeds: tuple = (MODEL_SEED_BASE, MODEL_SEED_BASE + 1, MODEL_SEED_BASE + 2, MODEL_SEED_BASE + 3)
+    speed_m_min: float = 120.0
+    duration_ms: float = 0.15
+    width_mm: float = 2.5
+    rake_deg: float = 5.0
+    clearance_deg: float = 7.0
+    timestep_safety: float | None = None       # None: the CutSpec default
+
+    def __post_init__(self):
+        if not self.feeds_mm:
+            raise SpecError("library design: feeds_mm must name at least one feed")
+        if len(self.seeds) < 2:
+            raise SpecError(f"library design: seeds must hold at least 2 packing seeds (got {len(self.seeds)}): "
+                            f"a paired difference needs a seed-to-seed standard error")
+        if not any(a.effect == BASELINE for a in self.arms):
+            raise SpecError("library design: arms must include the baseline")
+        for a in self.arms:
+            if a.effect != BASELINE and a.effect not in ARM_KEYWORD:
+                raise SpecError(f"library design: arm effect '{a.effect}' unknown "
+                                f"(choose from {', '.join([BASELINE, *ARM_KEYWORD])})")
+
+    def to_json(self):
+        d = dataclasses.asdict(self)
+        d["arms"] = [dataclasses.asdict(a) for a in self.arms]
+        return d
+
+    @classmethod
+    def from_json(cls, d, source="library.json"):
+        try:
+            d = dict(d)
+            d["arms"] = tuple(Arm(a["effect"], float(a["level"])) for a in d["arms"])
+            d["feeds_mm"] = tuple(float(f) for f in d["feeds_mm"])
+            d["seeds"] = tuple(int(s) for s in d["seeds"])
+            return cls(**d)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise SpecError(f"{source}: design: {exc}") from None
+
+
+def cut_of(design: LibraryDesign, arm: Arm, feed_mm: float, seed: int, bond=None):
+    """The CutSpec of one cell of the design (validated; errors name the arm)."""
+    from slipcast.bond import load_params
+    from .spec_build import cut_spec, default_params
+    bond = bond or load_params(default_params())
+    kw = {}
+    if arm.effect == "strength_scale":
+        bond = bond.replace(sigma_c_Pa=bond.sigma_c_Pa * arm.level, cohesion_Pa=bond.cohesion_Pa * arm.level)
+    elif arm.effect != BASELINE:
+        kw[ARM_KEYWORD[arm.effect]] = arm.level
+    return cut_spec(design.preset, feed_mm=feed_mm, speed_m_min=design.speed_m_min, rake_deg=design.rake_deg,
+                    clearance_deg=design.clearance_deg, width_mm=design.width_mm, seed=seed,
+                    duration_ms=design.duration_ms, bond=bond, timestep_safety=design.timestep_safety,
+                    source=f"library arm {arm.name}", **kw)
+
+
+def cells(design: LibraryDesign, bond=None):
+    """[(arm, feed, seed, spec)] seed-major: a library cut part-way still holds complete pairs."""
+    return [(a, f, s, cut_of(design, a, f, s, bond)) for s in design.seeds for a in design.arms
+            for f in design.feeds_mm]
+
+
+def batch_means_se(t, x, window):
+    """Standard error of the mean of *x* over *window* (t0, t1) from batch means."""
+    sel = (t >= window[0]) & (t <= window[1])
+    v = np.asarray(x, dtype=float)[sel]
+    nb = min(N_BATCHES, len(v) // MIN_BATCH_SAMPLES)
+    if nb < 2:
+        return float("nan")
+    means = [b.mean() for b in np.array_split(v, nb)]
+    return float(np.std(means, ddof=1) / math.sqrt(nb))
+
+
+def row_of(arm: Arm, feed_mm, seed, spec, run_dir):
+    """The library row of one finished cut."""
+    import pandas as pd
+    run_dir = Path(run_dir)
+    summ = json.loads((run_dir / "summary.json").read_text())
+    hist = pd.read_csv(run_dir / "history.csv")
+    t = hist["time_s"].to_numpy()
+    w = summ["steady_window_s"]
+    return {"arm": arm.name, "effect": arm.effect, "level": arm.level, "unit": ARM_UNIT.get(arm.effect, ""),
+            "feed_mm": feed_mm, "seed": seed, "spec_hash": spec.hash,
+            "Fc_N_per_mm": summ["Fc_mean_N_per_mm"], "Ft_N_per_mm": summ["Ft_mean_N_per_mm"],
+            "Fc_se_N_per_mm": batch_means_se(t, hist["Fc_N_per_mm"].to_numpy(), w),
+            "Ft_se_N_per_mm": batch_means_se(t, hist["Ft_N_per_mm"].to_numpy(), w),
+            "window_um": (w[1] - w[0]) * spec.speed_m_s * 1e6,
+            "cracks_tensile": summ["cracks_tensile"], "cracks_shear": summ["cracks_shear"],
+            "n_chips": summ["n_chips"]}
+
+
+def write(design, rows, out):
+    """library.csv and library.json (atomic; design + provenance)."""
+    from slipcast import launcher
+    from slipcast.io import atomic_write_json, atomic_write_text
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    lines = [",".join(COLUMNS)] + [",".join(repr(r[c]) if isinstance(r[c], float) else str(r[c]) for c in COLUMNS)
+                                   for r in rows]
+    atomic_write_text(out / "library.csv", "\n".join(lines) + "\n")
+    atomic_write_json(out / "library.json", {"design": design.to_json(), "n_rows": len(rows),
+                                             "n_cells": len(design.arms) * len(design.feeds_mm) * len(design.seeds),
+                                             "git_commit": launcher.git_commit(), "columns": COLUMNS})
+
+
+def _existing_rows(out, todo):
+    """Rows of an earlier (partial) build in *out* whose spec hash is still the one the current
+    code builds for their cell: a library is extended, not re-cut."""
+    if not (Path(out) / "library.csv").is_file():
+        return {}
+    import csv
+    wanted = {sp.hash for *_, sp in todo}
+    with open(Path(out) / "library.csv", newline="") as fh:
+        return {r["spec_hash"]: r for r in csv.DictReader(fh) if r.get("spec_hash") in wanted}
+
+
+def build(design: LibraryDesign, out, log=print, bond=None):
+    """Cut the design seed-major (cached by spec hash) and rewrite the library after every cut,
+    so an interrupted build keeps what it cut; rows already in *out* for the same spec are kept."""
+    from slipcast import launcher
+    todo = cells(design, bond)                        # every spec validated before the first cut
+    have = _existing_rows(out, todo)
+    rows = []
+    for k, (a, f, s, sp) in enumerate(todo, start=1):
+        if sp.hash in have:
+            r = dict(have[sp.hash])
+            rows.append({c: (r[c] if c in ("arm", "effect", "unit", "spec_hash") else
+                             int(r[c]) if c == "seed" else float(r[c])) for c in COLUMNS})
+            continue
+        d = launcher.run_many([sp], workers=1, quiet=True)[0]
+        rows.append(row_of(a, f, s, sp, d))
+        write(design, rows, out)
+        log(f"[library] {k}/{len(todo)}: {a.name} h={f:g} mm seed {s}: Fc {rows[-1]['Fc_N_per_mm']:.3g}, "
+            f"Ft {rows[-1]['Ft_N_per_mm']:.3g} N/mm ({sp.hash})", flush=True)
+    write(design, rows, out)
+    return rows
+
+
+def load(folder, bond=None, check=True):
+    """(design, rows) of a library folder; with *check* every row's spec hash must be the one
+    the current code builds for its cell (one line naming the row otherwise)."""
+    import csv
+    folder = Path(folder)
+    meta_path, csv_path = folder / "library.json", folder / "library.csv"
+    for p in (meta_path, csv_path):
+        if not p.is_file():
+            raise SpecError(f"{p}: no such library file")
+    try:
+        meta = json.loads(meta_path.read_text())
+    except json.JSONDecodeError as exc:
+        raise SpecError(f"{meta_path}: not JSON ({exc})") from None
+    design = LibraryDesign.from_json(meta.get("design", {}), str(meta_path))
+    arms = {a.name: a for a in design.arms}
+    rows = []
+    with open(csv_path, newline="") as fh:
+        for k, r in enumerate(csv.DictReader(fh), start=2):
+            try:
+                row = {c: r[c] for c in COLUMNS}
+                for c in COLUMNS[4:]:
+                    if c not in ("spec_hash",):
+                        row[c] = float(row[c])
+                row["seed"], row["level"] = int(row["seed"]), float(row["level"])
+            except (KeyError, TypeError, ValueError) as exc:
+                raise SpecError(f"{csv_path}: line {k}: bad or missing column ({exc})") from None
+            if row["arm"] not in arms:
+                raise SpecError(f"{csv_path}: line {k}: arm '{row['arm']}' is not in the design")
+            if check:
+                want = cut_of(design, arms[row["arm"]], row["feed_mm"], row["seed"], bond).hash
+                if want != row["spec_hash"]:
+                    raise SpecError(f"{csv_path}: line {k}: row {row['arm']} h={row['feed_mm']} seed {row['seed']} "
+                                    f"has spec hash {row['spec_hash']}, the current code builds {want} "
+                                    f"(a library made by other code: rebuild it)")
+            rows.append(row)
+    return design, rows
+
+
+def paired_differences(rows, arm, baseline=BASELINE):
+    """{feed: (dFc array, dFt array)} of *arm* - baseline on the seeds both hold (N/mm)."""
+    base = {(r["feed_mm"], r["seed"]): r for r in rows if r["arm"] == baseline}
+    out = {}
+    for r in rows:
+        if r["arm"] != arm or (r["feed_mm"], r["seed"]) not in base:
+            continue
+        b = base[(r["feed_mm"], r["seed"])]
+        dc, dt = out.setdefault(r["feed_mm"], ([], []))
+        dc.append(r["Fc_N_per_mm"] - b["Fc_N_per_mm"])
+        dt.append(r["Ft_N_per_mm"] - b["Ft_N_per_mm"])
+    return {f: (np.array(c), np.array(t)) for f, (c, t) in sorted(out.items())}
+
+
+def summarise(rows):
+    """Per arm and feed: n seeds, mean and seed-to-seed SD of Fc, Ft; paired mean difference
+    to the baseline with its standard error, and the SD an unpaired difference would have."""
+    out = []
+    arms = sorted({r["arm"] for r in rows}, key=lambda a: (a != BASELINE, a))
+    for arm in arms:
+        for feed in sorted({r["feed_mm"] for r in rows if r["arm"] == arm}):
+            sel = [r for r in rows if r["arm"] == arm and r["feed_mm"] == feed]
+            d = {"arm": arm, "feed_mm": feed, "n": len(sel)}
+            for k in ("Fc", "Ft"):
+                v = np.array([r[f"{k}_N_per_mm"] for r in sel])
+                d[f"{k}_mean_N_per_mm"] = float(v.mean())
+                d[f"{k}_sd_N_per_mm"] = float(v.std(ddof=1)) if len(v) > 1 else float("nan")
+                d[f"{k}_within_se_N_per_mm"] = float(np.sqrt(np.nanmean([r[f"{k}_se_N_per_mm"] ** 2 for r in sel])))
+            if arm != BASELINE:
+                pd_ = paired_differences(rows, arm).get(feed)
+                if pd_ is not None and len(pd_[0]) > 0:
+                    for k, v in zip(("Fc", "Ft"), pd_):
+                        d[f"d{k}_N_per_mm"] = float(v.mean())
+                        d[f"d{k}_se_N_per_mm"] = float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else float("nan")
+                        d[f"d{k}_paired_sd_N_per_mm"] = float(v.std(ddof=1)) if len(v) > 1 else float("nan")
+            out.append(d)
+    return out
+
+
+def _main(argv=None):
+    from slipcast.cli_util import OneLineParser
+    ap = OneLineParser(prog="cutting.library")
+    ap.add_argument("--preset", default="tiny")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--seeds", type=int, default=4, help="model packing seeds (from MODEL_SEED_BASE)")
+    args = ap.parse_args(argv)
+    if args.seeds < 2:
+        raise SpecError(f"--seeds must be >= 2 (got {args.seeds})")
+    design = LibraryDesign(preset=args.preset, seeds=tuple(MODEL_SEED_BASE + k for k in range(args.seeds)))
+    build(design, args.out)
+
+
+if __name__ == "__main__":
+    import sys
+    from slipcast.cli_util import main_guard
+    sys.exit(main_guard(_main, "cutting.library")())
