@@ -11,6 +11,10 @@ import os
 import sys
 from pathlib import Path
 
+# one BLAS thread: the small matrices of the unit tests gain nothing from more, and beside
+# running YADE processes a threaded BLAS spends 20 ms on a 10 x 10 inverse (measured)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent

@@ -1,0 +1,416 @@
+"""A residual test that knows the noise: measured - model, fitted by generalised least squares.
+
+The model's forces come from the effect library (``cutting.library``): for each
+model packing seed s and library feed f, the baseline cut's mean forces and,
+for every arm (one candidate effect at one level), the same seed's cut with the
+effect added.  A test of the campaign at feed h, width b, with the candidate at
+value x is predicted seed by seed as
+
+    P_s = b * sum_f w_f(h) * V_s,f(x),
+
+V_s,f(x) interpolating piecewise-linearly over the effect's library levels
+(level 0 = the baseline; beyond the last level linearly extrapolated) and w_f(h)
+the linear interpolation weights of h between library feeds.  The prediction is
+the mean over seeds; its covariance is the seed-to-seed covariance of P_s over
+the seeds, divided by their number, taken feed by feed (cuts on one packing at
+different feeds fracture independently, so cross-feed terms are set to zero) --
+an effect's signature is therefore a *paired* difference on common seeds and
+its own uncertainty is part of C.
+
+For measured forces y (Fc and Ft of every test, N) with covariance C_meas (from
+each test's own history or its K packings, ``uncertainty``), and a change a of
+ln(strength) along the direction g = dF/d ln s (the library's strength arm, or
+F itself without one), the deviance of a candidate at value x is
+
+    D(x) = min_a  r^T C^-1 r + ln det C,   r = y - mu(x) - a g,  C = C_meas + C_model(x),
+
+and its evidence is D(0) - min_x D(x) >= 0: the fit gained by the candidate
+beside a strength change (which an Ft/Fc split unlike the strength's cannot be
+mimicked by).  Evidence grows with signal-to-noise and falls when either noise
+grows.  The threshold is the (1 - alpha) quantile of the largest evidence over
+all candidates under the null -- Gaussian draws from the model's own covariance,
+scaled by the inflation lambda that seed splits of the library measure
+(:func:`split_null`) -- so alpha is a false-alarm rate per campaign.
+"""
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+
+import numpy as np
+
+from slipcast.errors import SpecError
+
+#: false alarms per campaign, over all candidates together
+ALPHA = 0.05
+#: power the detection limit is quoted at
+POWER = 0.8
+#: one-sided standard normal quantile of POWER (scipy-free: Phi^-1(0.8))
+Z_POWER = 0.8416212335729143
+#: draws of the Gaussian null (the 95 % quantile of the max over candidates to ~1 % of itself)
+NULL_DRAWS = 4000
+#: points of the value scan per candidate (then refined around the minimum)
+SCAN_POINTS = 61
+#: the scan reaches this multiple of the largest library level (linear extrapolation
+#: beyond the library is only trusted this far)
+EXTRAPOLATE = 1.5
+#: the chi2/dof of the final model is flagged outside this two-sided range of chi2_dof
+CHI2_FLAG_PROB = 0.01
+#: the library arm that gives the strength direction
+STRENGTH_EFFECT = "strength_scale"
+#: reference value each effect's library level is counted from (friction: the tool's 0.2)
+LEVEL_ORIGIN = {"edge_radius": 0.0, "wear_land": 0.0, "friction": 0.2}
+
+
+def level_of(effect, value, test):
+    """The library level a candidate at *value* puts on *test* (wear land grows with cut order)."""
+    if effect == "wear_land":
+        return value * float(test.get("cut_order", 1))
+    return LEVEL_ORIGIN.get(effect, 0.0) + value
+
+
+@dataclasses.dataclass
+class LibraryModel:
+    """The library as arrays: base[s, f, k] (k = 0 Fc, 1 Ft; N/mm) and, per effect, its levels
+    and arm values on the same seeds."""
+    feeds: np.ndarray
+    seeds: tuple
+    base: np.ndarray
+    levels: dict           # effect -> sorted array of levels (excluding the origin)
+    arms: dict             # effect -> array [level, s, f, k]
+
+    @classmethod
+    def from_rows(cls, rows, seeds=None):
+        """From library rows; only seeds holding every arm at every feed are used (paired)."""
+        feeds = np.array(sorted({float(r["feed_mm"]) for r in rows}))
+        arm_names = sorted({r["arm"] for r in rows})
+        cell = {(r["arm"], float(r["feed_mm"]), int(r["seed"])): r for r in rows}
+        complete = [s for s in sorted({int(r["seed"]) for r in rows})
+                    if all((a, f, s) in cell for a in arm_names for f in feeds)]
+        if seeds is not None:
+            complete = [s for s in complete if s in set(seeds)]
+        if len(complete) < 2:
+            raise SpecError(f"effect library: {len(complete)} seed(s) hold every arm at every feed; "
+                            f"the paired test needs at least 2")
+
+        def grid(arm):
+            return np.array([[[cell[(arm, f, s)]["Fc_N_per_mm"], cell[(arm, f, s)]["Ft_N_per_mm"]]
+                              for f in feeds] for s in complete], dtype=float)
+        levels, arms = {}, {}
+        for a in arm_names:
+            if a == "baseline":
+                continue
+            r0 = next(r for r in rows if r["arm"] == a)
+            levels.setdefault(r0["effect"], []).append((float(r0["level"]), grid(a)))
+        for eff, lv in levels.items():
+            lv.sort(key=lambda x: x[0])
+            arms[eff] = np.array([g for _, g in lv])
+            levels[eff] = np.array([l for l, _ in lv])
+        return cls(feeds=feeds, seeds=tuple(complete), base=grid("baseline"), levels=levels, arms=arms)
+
+    def subset(self, seeds):
+        idx = [self.seeds.index(s) for s in seeds]
+        return dataclasses.replace(self, seeds=tuple(seeds), base=self.base[idx],
+                                   arms={e: a[:, idx] for e, a in self.arms.items()})
+
+    @property
+    def candidates(self):
+        return [e for e in self.levels if e != STRENGTH_EFFECT]
+
+    def feed_weights(self, test):
+        """Linear interpolation weights of the test's feed between library feeds."""
+        h = float(test["feed_mm"])
+        f = self.feeds
+        tol = 1e-9
+        if h < f[0] - tol or h > f[-1] + tol:
+            raise SpecError(f"test '{test['test_id']}': feed {h} mm lies outside the effect library's feeds "
+                            f"({f[0]:g} to {f[-1]:g} mm); extend the library or drop the test")
+        w = np.zeros(len(f))
+        if len(f) == 1 or h <= f[0]:
+            w[0] = 1.0
+            return w
+        k = min(int(np.searchsorted(f, h, side="right")) - 1, len(f) - 2)
+        t = (h - f[k]) / (f[k + 1] - f[k])
+        w[k], w[k + 1] = 1 - t, t
+        return w
+
+    def values_at(self, effect, level):
+        """V[s, f, k] of the library interpolated to *level* of *effect* (per seed, paired)."""
+        origin = LEVEL_ORIGIN.get(effect, 0.0)
+        lv = np.concatenate([[origin], self.levels[effect]])
+        vals = np.concatenate([self.base[None], self.arms[effect]])
+        k = int(np.clip(np.searchsorted(lv, level, side="right") - 1, 0, len(lv) - 2))
+        t = (level - lv[k]) / (lv[k + 1] - lv[k])
+        return (1 - t) * vals[k] + t * vals[k + 1]
+
+    def scan_range(self, effect, tests):
+        """(lo, hi) of the candidate's value scan: to EXTRAPOLATE x the largest library level."""
+        top = self.levels[effect][-1] - LEVEL_ORIGIN.get(effect, 0.0)
+        per = max(float(t.get("cut_order", 1)) for t in tests) if effect == "wear_land" else 1.0
+        hi = EXTRAPOLATE * top / per
+        lo = -hi if effect == "friction" else 0.0
+        return lo, hi
+
+
+def contributions(model: LibraryModel, tests, effect=None, value=0.0):
+    """Q[f, s, j]: feed f's share of seed s's prediction of force j (Fc, Ft of each test, N)."""
+    S, F = len(model.seeds), len(model.feeds)
+    Q = np.zeros((F, S, 2 * len(tests)))
+    for i, t in enumerate(tests):
+        w = model.feed_weights(t)
+        V = model.values_at(effect, level_of(effect, value, t)) if effect else model.base
+        Q[:, :, 2 * i:2 * i + 2] = float(t["width_mm"]) * w[:, None, None] * np.transpose(V, (1, 0, 2))
+    return Q
+
+
+def predict(model, tests, effect=None, value=0.0):
+    """(mean forces mu [2n], model covariance [2n, 2n]) of the campaign's tests (N)."""
+    Q = contributions(model, tests, effect, value)
+    mu = Q.sum(axis=0).mean(axis=0)
+    S = Q.shape[1]
+    C = sum(np.cov(Q[f], rowvar=False, ddof=1).reshape(len(mu), len(mu)) for f in range(Q.shape[0])) / S
+    return mu, C
+
+
+def strength_direction(model, tests):
+    """g = dF/d ln s of every force (N): the strength arm's paired mean difference / ln(level)
+    per library strength level, or the baseline force itself (F proportional to s) without one."""
+    if STRENGTH_EFFECT in model.levels:
+        lv = model.levels[STRENGTH_EFFECT][-1]
+        Q1 = contributions(model, tests, STRENGTH_EFFECT, lv - LEVEL_ORIGIN.get(STRENGTH_EFFECT, 0.0))
+        Q0 = contributions(model, tests)
+        return (Q1.sum(axis=0).mean(axis=0) - Q0.sum(axis=0).mean(axis=0)) / math.log(lv)
+    return predict(model, tests)[0]
+
+
+def measured_vector(tests, measured):
+    """(y [2n], C_meas [2n, 2n]) from {test_id: {"Fc_N", "Ft_N", "cov_N2": 2x2}}."""
+    y = np.array([[measured[t["test_id"]]["Fc_N"], measured[t["test_id"]]["Ft_N"]] for t in tests]).ravel()
+    C = np.zeros((len(y), len(y)))
+    for i, t in enumerate(tests):
+        c = np.asarray(measured[t["test_id"]]["cov_N2"], dtype=float)
+        if c.shape != (2, 2) or not np.all(np.isfinite(c)) or c[0, 0] <= 0 or np.linalg.det(c) <= 0:
+            raise SpecError(f"test '{t['test_id']}': the covariance of its measured mean forces is not "
+                            f"positive definite ({c.tolist()}): its record is too short to estimate it")
+        C[2 * i:2 * i + 2, 2 * i:2 * i + 2] = c
+    return y, C
+
+
+def _inverse(C):
+    """(C^-1, ln det C) of a covariance."""
+    sign, logdet = np.linalg.slogdet(C)
+    if sign <= 0:
+        raise np.linalg.LinAlgError("covariance not positive definite")
+    return np.linalg.inv(C), logdet
+
+
+def _deviance(Y, mu, Ci, logdet, g):
+    """Deviance of each row of Y (draws x 2n) with the strength change profiled out; (D, a)."""
+    R = np.atleast_2d(Y) - mu
+    Cig = Ci @ g
+    gCg = float(g @ Cig)
+    a = (R @ Cig) / gCg if gCg > 0 else np.zeros(len(R))
+    R = R - a[:, None] * g
+    return np.einsum("ij,jk,ik->i", R, Ci, R) + logdet, a
+
+
+@dataclasses.dataclass
+class Fixed:
+    """What the scan of one campaign design needs, computed once: per candidate the grid of
+    values with the mean, covariance and its inverse at each, and the baseline's."""
+    tests: list
+    C_meas: np.ndarray
+    g: np.ndarray
+    mu0: np.ndarray
+    C0: np.ndarray
+    inv0: tuple
+    grids: dict            # effect -> (values, [mu], [C], [(C^-1, ln det C)])
+
+    @classmethod
+    def build(cls, model, tests, C_meas, points=SCAN_POINTS):
+        mu0, Cm0 = predict(model, tests)
+        grids = {}
+        for e in model.candidates:
+            lo, hi = model.scan_range(e, tests)
+            xs = np.linspace(lo, hi, points)
+            pr = [predict(model, tests, e, x) for x in xs]
+            Cs = [C_meas + p[1] for p in pr]
+            grids[e] = (xs, [p[0] for p in pr], Cs, [_inverse(C) for C in Cs])
+        return cls(tests=tests, C_meas=C_meas, g=strength_direction(model, tests), mu0=mu0,
+                   C0=C_meas + Cm0, inv0=_inverse(C_meas + Cm0), grids=grids)
+
+    def evidence(self, Y):
+        """{effect: (evidence [draws], best value [draws], deviance [grid, draws])} and the
+        baseline deviance [draws]."""
+        D0, _ = _deviance(Y, self.mu0, *self.inv0, self.g)
+        out = {}
+        for e, (xs, mus, Cs, invs) in self.grids.items():
+            Ds = np.array([_deviance(Y, m, Ci, ld, self.g)[0] for m, (Ci, ld) in zip(mus, invs)])
+            k = np.argmin(Ds, axis=0)
+            out[e] = (np.maximum(D0 - Ds[k, np.arange(Ds.shape[1])], 0.0), xs[k], Ds)
+        return out, D0
+
+
+def gaussian_null(fx: Fixed, n_draws=NULL_DRAWS, rng=None):
+    """Largest evidence over the candidates for campaigns drawn from the model's own
+    covariance with no effect (the strength direction free): [n_draws]."""
+    rng = rng or np.random.default_rng(0)
+    Y = rng.multivariate_normal(fx.mu0, fx.C0, size=n_draws)
+    ev, _ = fx.evidence(Y)
+    return np.max(np.array([v[0] for v in ev.values()]), axis=0)
+
+
+def _pseudo_measured(model, tests, seeds):
+    """A pseudo-measured campaign from the library's *seeds*: each test the mean of its own
+    disjoint share of them (tests at one feed never share a cut, as real tests do not),
+    its covariance the seeds' pooled per-feed 2x2 covariance / the share's size."""
+    per_feed = {}
+    for t in tests:
+        per_feed.setdefault(float(t["feed_mm"]), []).append(t["test_id"])
+    k = max(1, len(seeds) // max(len(v) for v in per_feed.values()))
+    sub = model.subset(list(seeds))
+    out = {}
+    for t in tests:
+        j = per_feed[float(t["feed_mm"])].index(t["test_id"])
+        share = [seeds[(j * k + m) % len(seeds)] for m in range(k)]
+        Q = contributions(sub.subset(share), [t])
+        cuts = Q.sum(axis=0)                                   # [share, 2]
+        Qall = contributions(sub, [t]).sum(axis=0)             # [seeds, 2]
+        out[t["test_id"]] = {"Fc_N": float(cuts[:, 0].mean()), "Ft_N": float(cuts[:, 1].mean()),
+                             "cov_N2": np.cov(Qall, rowvar=False) / k}
+    return out
+
+
+def split_null(model: LibraryModel, tests, max_splits=70, points=41):
+    """The measured null: the library's seeds split into a model half and a pseudo-measured
+    half (:func:`_pseudo_measured`), every way (up to *max_splits*), with no effect in either.
+    Returns (chi2/dof of the baseline fit, largest evidence over candidates) per split; with
+    the covariances right chi2/dof scatters about 1."""
+    S = len(model.seeds)
+    k = S // 2
+    if k < 2 or S - k < 2:
+        return np.array([]), np.array([])
+    chi, T = [], []
+    for mod_seeds in itertools.islice(itertools.combinations(model.seeds, k), max_splits):
+        rest = [s for s in model.seeds if s not in mod_seeds]
+        meas = _pseudo_measured(model, tests, rest)
+        y, C_meas = measured_vector(tests, meas)
+        fx = Fixed.build(model.subset(list(mod_seeds)), tests, C_meas, points=points)
+        ev, D0 = fx.evidence(y[None])
+        chi.append(float((D0[0] - fx.inv0[1]) / (len(y) - 1)))
+        T.append(float(max(v[0][0] for v in ev.values())))
+    return np.array(chi), np.array(T)
+
+
+def inflation(chi2_splits):
+    """The covariance inflation lambda the seed splits measure: their mean chi2/dof, never
+    below 1 (a null fitting better than its noise does not make the test bolder)."""
+    return float(max(1.0, np.mean(chi2_splits))) if len(chi2_splits) else 1.0
+
+
+@dataclasses.dataclass(frozen=True)
+class NullCalibration:
+    """The measured null of one library and campaign design (:func:`split_null`)."""
+    chi2_per_dof: tuple
+    max_evidence: tuple
+
+    @property
+    def inflation(self):
+        return inflation(np.array(self.chi2_per_dof))
+
+    def quantile(self, alpha=ALPHA):
+        # "higher": the fraction of splits above the threshold is at most alpha, never just over it
+        return float(np.quantile(self.max_evidence, 1 - alpha, method="higher")) if self.max_evidence else 0.0
+
+    def to_json(self):
+        return {"splits": len(self.max_evidence), "inflation": self.inflation,
+                "chi2_per_dof_mean": float(np.mean(self.chi2_per_dof)) if self.chi2_per_dof else None,
+                "max_evidence_quantile": self.quantile()}
+
+
+def calibrate(model, tests, max_splits=70):
+    chi, T = split_null(model, tests, max_splits)
+    return NullCalibration(tuple(float(c) for c in chi), tuple(float(t) for t in T))
+
+
+def detection_limit(fx: Fixed, effect, threshold, power_z=Z_POWER):
+    """Smallest |value| whose expected evidence reaches the threshold with POWER:
+    sqrt(noncentrality) >= sqrt(threshold) + z_power, the noncentrality being the signal's
+    chi2 beside a strength change.  inf when no value in the scan range reaches it."""
+    xs, mus, Cs, invs = fx.grids[effect]
+    need = math.sqrt(threshold) + power_z
+    best = math.inf
+    for x, m, (Ci, _) in zip(xs, mus, invs):
+        if x == 0:
+            continue
+        d = m - fx.mu0
+        gCg = float(fx.g @ Ci @ fx.g)
+        a = float(fx.g @ Ci @ d) / gCg if gCg > 0 else 0.0
+        r = d - a * fx.g
+        if math.sqrt(max(float(r @ Ci @ r), 0.0)) >= need:
+            best = min(best, abs(float(x)))
+    return best
+
+
+def _chi2_quantiles(dof, p):
+    """(low, high) two-sided quantiles of chi2_dof (Wilson-Hilferty; scipy-free)."""
+    from statistics import NormalDist
+    z = NormalDist().inv_cdf(1 - p / 2)
+    q = [dof * (1 - 2 / (9 * dof) + s * z * math.sqrt(2 / (9 * dof))) ** 3 for s in (-1, 1)]
+    return max(q[0], 0.0), q[1]
+
+
+def test_campaign(model: LibraryModel, tests, measured, alpha=ALPHA, calibration=None, rng=None,
+                  null_draws=NULL_DRAWS):
+    """The noise-aware test of one campaign: per candidate its value, 95 % interval,
+    evidence, per-campaign p-value, detection limit and call; the threshold; chi2/dof.
+
+    The threshold is the larger of the Gaussian null's (1 - alpha) quantile of the largest
+    evidence, scaled by the seed splits' inflation, and the seed splits' own quantile
+    (*calibration*, :func:`calibrate`; without it the Gaussian null alone).  The split null
+    runs its model on half the seeds, so it is the more pessimistic of the two."""
+    lam = calibration.inflation if calibration else 1.0
+    y, C_meas = measured_vector(tests, measured)
+    fx = Fixed.build(model, tests, C_meas)
+    null = gaussian_null(fx, null_draws, rng) * lam
+    threshold = float(np.quantile(null, 1 - alpha))
+    split_q = calibration.quantile(alpha) if calibration else 0.0
+    threshold = max(threshold, split_q)
+    ev, D0 = fx.evidence(y[None])
+    out = []
+    for e, (E, xbest, Ds) in ev.items():
+        xs = fx.grids[e][0]
+        prof = Ds[:, 0]
+        inside = xs[prof - prof.min() <= 3.841458820694124 * lam]      # chi2_1 95 %
+        limit = detection_limit(fx, e, threshold)
+        val = float(xbest[0])
+        evidence = float(E[0])
+        found = evidence > threshold
+        call = ("found" if found else "below the detection limit" if abs(val) < limit
+                else "not significant")
+        out.append({"name": e, "value": val, "ci_low": float(inside.min()), "ci_high": float(inside.max()),
+                    "evidence": evidence, "p_value": float(np.mean(null >= evidence)),
+                    "detection_limit": limit, "call": call})
+    out.sort(key=lambda d: -d["evidence"])
+    best = out[0] if out and out[0]["call"] == "found" else None
+    if best:
+        xs, mus, Cs, invs = fx.grids[best["name"]]
+        k = int(np.argmin(np.abs(xs - best["value"])))
+        mu, (Ci, ld) = mus[k], invs[k]
+    else:
+        mu, (Ci, ld) = fx.mu0, fx.inv0
+    D, a = _deviance(y[None], mu, Ci, ld, fx.g)
+    r = y - mu - a[0] * fx.g
+    dof = len(y) - 1 - (1 if best else 0)
+    chi2 = float(r @ Ci @ r)
+    lo, hi = _chi2_quantiles(dof, CHI2_FLAG_PROB) if dof > 0 else (0.0, math.inf)
+    flag = ("fit far better than its noise (covariance overstated?)" if chi2 < lo else
+            "fit far worse than its noise (structure no candidate explains, or covariance understated)"
+            if chi2 > hi else "")
+    fa = (float(np.mean(np.array(calibration.max_evidence) > threshold))
+          if calibration and calibration.max_evidence else float(np.mean(null > threshold)))
+    return {"candidates": out, "effect_found": best, "threshold": threshold, "alpha": alpha,
+            "inflation": lam, "false_alarm_rate": fa,
+            "null": calibration.to_json() if calibration else {"splits": 0}, "chi2_per_dof": chi2 / dof if dof > 0 else float("nan"), "dof": dof,
+            "chi2_flag": flag, "strength_log_change": float(a[0]), "fixed": fx}
