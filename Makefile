@@ -31,7 +31,7 @@ validate: setup
 	$(PY) -m validation --workers $(WORKERS)
 
 demo: setup
-	$(PY) -m slipcast.demo --out $(OUT)/demo
+	$(PY) -m cutting.demo --out $(OUT)/demo
 
 # the shipped synthetic example campaign (hidden: a 30 um edge radius; truth in the answer file)
 SYNTH_CUT := --preset tiny --duration-ms 0.1 --timestep-safety 1.0
@@ -59,10 +59,10 @@ cut: setup
 	$(PY) -m cutting campaign --campaign cutting/campaigns/reference.csv --preset quick --out $(OUT)/cut-quick
 
 bench: setup
-	$(PY) -m slipcast.bench --out bench --paper
+	$(PY) -m cutting.bench --out bench --paper
 
 sweep: setup
-	$(PY) -m slipcast sweep $(TABLE)
+	$(PY) -m calibration sweep $(TABLE)
 
 calibrate: setup
 	$(PY) -m calibration fit --card calibration/materials/scfs.json --preset quick --save-params calibration/params/fitted.json --out $(OUT)/fit-quick

@@ -4,6 +4,7 @@
     python3 -m calibration ratecheck --preset P [--params FILE] --out DIR
     python3 -m calibration signature --preset P [--params FILE] [--variants shipped,parallel_bond,...] --out DIR
     python3 -m calibration fit --card FILE --preset P [--params START] [--tol 0.03] [--max-evals 20] --out DIR
+    python3 -m calibration sweep TABLE [--backend local|dask] [--workers N] [--scheduler ADDR]
 
 ``--seeds N`` (run, fit) repeats over packing seeds 1..N: mean +- std of every
 macro-property (the fit then works on the seed means).
@@ -32,6 +33,26 @@ def _fmt_table(rows):
     return "\n".join(lines)
 
 
+def _sweep(args):
+    """calibration sweep: every row checked (and the scheduler reached) before any runs."""
+    from . import sweep
+    sweep.check_table(args.table)
+    if args.scheduler is not None and args.backend != "dask":
+        raise SpecError("--scheduler is a dask scheduler address: give it with --backend dask")
+    check_outputs(sweep.results_dir(args.table), "the table's results folder")
+    if args.backend == "dask":
+        sweep.require_dask()
+    if args.backend == "dask" and args.scheduler:
+        sweep.connect(args.scheduler).close()          # an unreachable scheduler fails here, fast
+    res = sweep.run_table(args.table, workers=args.workers, backend=args.backend, scheduler=args.scheduler)
+    df = sweep.collect(args.table)
+    atomic_write_text(sweep.results_dir(args.table) / "collected.csv", df.to_csv(index=False))
+    print(df.to_string(index=False))
+    print(f"ran {len(res['ran'])} rows, {len(res['failed'])} failed; collected {len(df)} -> "
+          f"{sweep.results_dir(args.table) / 'collected.csv'}")
+    return 1 if res["failed"] else 0
+
+
 def _main(argv=None):
     ap = OneLineParser(prog="calibration")
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -51,7 +72,14 @@ def _main(argv=None):
         p.add_argument("--save-params", default=None, help="fit: where to save the fitted parameter file")
         p.add_argument("--variants", default=None, help="signature: comma-separated variant keys (default all)")
         p.add_argument("--out", required=True)
+    sw = sub.add_parser("sweep", help="run a yade-batch table's missing rows and collect all results")
+    sw.add_argument("table")
+    sw.add_argument("--backend", choices=["local", "dask"], default="local")
+    sw.add_argument("--workers", type=count_at_least_one, default=2)
+    sw.add_argument("--scheduler", default=None, help="dask scheduler address (default: a LocalCluster)")
     args = ap.parse_args(argv)
+    if args.cmd == "sweep":
+        return _sweep(args)
     # every option, input file and output place is checked before any simulation starts
     bond = load_params(args.params)
     targets = suite.load_card(args.card)

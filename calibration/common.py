@@ -1,9 +1,10 @@
-"""Shared machinery of the quasi-static laboratory tests.
+"""What the quasi-static laboratory tests share outside YADE.
 
-Each test file (ucs.py, biaxial.py, tension.py, bending.py) holds its own
-physics: boundaries, loading, what is measured.  This module holds what they
-share: the spec fields of a quasi-static test, the loading loop with the crack
-monitor, the peak/post-peak logic, the history and the figures.
+Each test file (ucs.py, biaxial.py, tension.py, bending.py) holds its spec and says what
+the test measures; its YADE side (boundaries, loading) is slipcast/yade/lab/<test>.py,
+which shares the loading loop with the crack monitor (slipcast/yade/lab/common.py).  This
+module holds the spec fields of a quasi-static test, the step estimate, the peak/post-peak
+logic and the figures.
 
 Quasi-static loading: a test is run with a loading velocity and an optional
 density-scaling factor (masses x f, so the stable step grows by sqrt(f)); the
@@ -14,15 +15,10 @@ The factor used is recorded in summary.json and provenance.
 from __future__ import annotations
 
 import dataclasses
-from slipcast.bond import BondSpec
+from slipcast.bond import BondSpec, DEFAULT_TIMESTEP_SAFETY
 from slipcast.packing import PackingSpec
-from slipcast.scene import DEFAULT_TIMESTEP_SAFETY
 from slipcast.spec import Spec, require
 
-#: checks for NaN / runaway every this many monitor periods
-STATE_CHECK_EVERY = 20
-#: progress line every this many monitor periods
-PROGRESS_EVERY = 40
 
 
 #: a platen faster than 1 % of the (density-scaled) P-wave speed is an impact: its stress
@@ -57,8 +53,8 @@ class QuasiStaticSpec(Spec):
     max_strain: float = 0.05
     stop_fraction: float = 0.6
     monitor_period: int = 50
-    #: explicit step as a fraction of slipcast.bond.critical_timestep (the laboratory tests'
-    #: default, slipcast.scene.DEFAULT_TIMESTEP_SAFETY; the cuts run at 1.0, README)
+    #: explicit step as a fraction of the bond law's stable step (the laboratory tests'
+    #: default, slipcast.bond.DEFAULT_TIMESTEP_SAFETY; the cuts run at 1.0, README)
     timestep_safety: float = DEFAULT_TIMESTEP_SAFETY
 
     def check(self):
@@ -76,62 +72,6 @@ class QuasiStaticSpec(Spec):
         require(0 < self.stop_fraction < 1, "stop_fraction", "must be within (0, 1)")
         require(self.monitor_period >= 1, "monitor_period", "must be >= 1")
         require(0 < self.timestep_safety <= 1.5, "timestep_safety", f"must be within (0, 1.5] (got {self.timestep_safety})")
-
-
-def make_specimen(spec: QuasiStaticSpec, h):
-    """The bonded specimen of a test, bonds installed: boundaries are then placed on the
-    bonded contact geometry (``sc.extent()``)."""
-    from slipcast.scene import BondedSpecimen
-    from slipcast.specimen import ensure_packing
-    pk = ensure_packing(spec.packing)
-    sc = BondedSpecimen(h.O, pk, spec.bond, damping=spec.damping, density_scaling=spec.density_scaling,
-                        monitor_period=spec.monitor_period, timestep_safety=spec.timestep_safety)
-    sc.install_bonds()
-    return pk, sc
-
-
-def load_until_failure(sc, h, spec, measure, strain_of, stress_key, max_steps=None, every=None, hook=None):
-    """Load (one O.run, see BondedSpecimen.run_periods), recording ``measure()`` rows
-    every monitor period, until the post-peak drop.
-
-    Stops when the stress has fallen below ``stop_fraction`` x peak after the
-    peak, or when the strain reaches ``max_strain``.  Returns the rows.
-    """
-    rows = []
-    st = {"peak": 0.0, "k": 0}
-
-    def on_period():
-        st["k"] += 1
-        k = st["k"]
-        row = measure()
-        row["cracks_tensile"] = sc.monitor.n_tensile
-        row["cracks_shear"] = sc.monitor.n_shear
-        rows.append(row)
-        s = row[stress_key]
-        st["peak"] = max(st["peak"], s)
-        eps = strain_of(row)
-        if k % STATE_CHECK_EVERY == 0:
-            h.check_state(sc.ids, sc.v_max)
-        if k % PROGRESS_EVERY == 0:
-            h.progress(sc.O.iter, sc.O.time, stress_key, s, min(1.0, eps / spec.max_strain))
-        if st["peak"] > 0 and s < spec.stop_fraction * st["peak"] and sc.monitor.n_total > 0:
-            return True
-        return eps >= spec.max_strain or bool(max_steps and sc.O.iter >= max_steps)
-
-    sc.run_periods(on_period, every=every, hook=hook)
-    return rows
-
-
-def finish(h, spec, sc):
-    """Provenance of a finished test and the summary keys every test shares."""
-    O, mon = sc.O, sc.monitor
-    h.meta(seed=spec.packing.seed, particles=len(sc.ids), steps=int(O.iter),
-           density_scaling=spec.density_scaling, dt_s=O.dt)
-    return {"cracks_tensile": mon.n_tensile, "cracks_shear": mon.n_shear,
-            "tensile_crack_fraction": mon.n_tensile / mon.n_total if mon.n_total else float("nan"),
-            "cracks_bending": mon.n_bending,
-            "n_particles": len(sc.ids), "steps": int(O.iter), "dt_s": O.dt,
-            "density_scaling": spec.density_scaling, "velocity_m_s": spec.velocity_m_s}
 
 
 def peak_info(rows, stress_key, strain_key):
@@ -152,16 +92,6 @@ def secant_modulus(rows, stress_key, strain_key, fraction=0.5):
         if r[stress_key] >= fraction * info["peak"] and r[strain_key] > 0:
             return r[stress_key] / r[strain_key]
     return float("nan")
-
-
-def write_outputs(h, rows, columns, sc, title, strain_key, stress_key, xlabel, ylabel, stress_scale=1e-6):
-    """history.csv, the curve figure (cracks on a second axis) and the failed specimen."""
-    h.write_history(columns, [[r[c] for c in columns] for r in rows])
-    sc.monitor.write(h.run_dir / "cracks.csv")
-    plot_curve(h.run_dir / "curve.png", [r[strain_key] for r in rows],
-               [r[stress_key] * stress_scale for r in rows],
-               [r["cracks_tensile"] for r in rows], [r["cracks_shear"] for r in rows], title, xlabel, ylabel)
-    plot_specimen(h.run_dir / "specimen.png", sc.positions(), sc.monitor.records, title)
 
 
 def plot_curve(path, x, y, ct, cs, title, xlabel, ylabel):

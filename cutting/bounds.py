@@ -11,7 +11,7 @@ from slipcast.units import MM, UM
 #: strength); faster, the tool meets the specimen as a shock front, not as a cut
 MAX_SPEED_OVER_WAVE_SPEED = 0.1
 #: an edge radius above half the faced specimen height indents the whole specimen instead of
-#: cutting a layer off it (the rake face is 0.3 x the height long, cutting/run.py)
+#: cutting a layer off it (the rake face is 0.3 x the height long, slipcast/yade/cut.py)
 EDGE_RADIUS_MAX_OVER_HEIGHT = 0.5
 #: a flank wear land longer than the specimen cannot rub it over its length (the loop's
 #: wear_land effect, 100 um per cut at most, stays within it for four cuts of a tiny specimen)

@@ -9,7 +9,7 @@ from slipcast import packing
 from slipcast.bond import load_params
 from slipcast.errors import SpecError
 from slipcast.units import MM, UM, M_PER_MIN
-from .run import CutSpec, DEFAULT_FACING_DEPTH_RMAX
+from .cut import CutSpec, DEFAULT_FACING_DEPTH_RMAX
 from .tool import ToolSpec
 from .bounds import DEFAULT_MAX_STEPS, step_budget_reason
 

@@ -14,7 +14,7 @@ orthogonal cutting:
 
 Each face is ONE facet whose cross-section with z = 0 is exactly the face
 segment (a triangle with its apex above and its base below the particle
-plane, see :func:`face_triangle`): coplanar facets sharing an edge would
+plane, see :func:`face_triangle`; slipcast.yade.cut builds them): coplanar facets sharing an edge would
 give a particle two contacts (docs/yade.md).
 """
 from __future__ import annotations
@@ -98,16 +98,3 @@ def face_triangle(p1, p2):
     b = (2 * p2[0] - mx, 2 * p2[1] - my, -z)
     c = (mx, my, z)
     return a, b, c
-
-
-def build(O, tool: ToolSpec, tip_xy, rake_len, clearance_len, material, velocity):
-    """Facets of the tool in scene O, edge at *tip_xy*, moving with *velocity*; returns ids."""
-    from yade import utils
-    pts = [(x + tip_xy[0], y + tip_xy[1]) for x, y in profile(tool, rake_len, clearance_len)]
-    faces = list(zip(pts[:-1], pts[1:])) + [(pts[-1], pts[0])]   # the top face closes it
-    ids = []
-    for p1, p2 in faces:
-        f = utils.facet(face_triangle(p1, p2), material=material, fixed=True)
-        f.state.vel = velocity
-        ids.append(O.bodies.append(f))
-    return ids, pts

@@ -5,19 +5,10 @@
 py folder on PYTHONPATH; it opens no socket (the ``yade`` launcher opens a
 telnet console and an XMLRPC server on all interfaces).
 
-Run directory ``<root>/<kind>/<hash>/`` (or a given folder)::
-
-    spec.json        written first: kind, hash, spec
-    log.txt          the child's stdout+stderr
-    history.csv      time histories (task-specific columns, units in names)
-    summary.json     the task's results
-    *.png            figures
-    provenance.json  written last, atomically: status "complete", git commit,
-                     YADE version, command, seed, start/end, wall time, steps,
-                     particles
-
-A run is complete iff provenance.json says so and its hash matches the spec:
-a complete run is reused (``force`` redoes it); an interrupted one resumes
+The run directory's files and the child's tagged stdout lines are
+:mod:`slipcast.results`'s.  Before a run starts, the runs it depends on
+(``spec.requires()``: its packing) are run, so a YADE process never starts another.
+A complete run is reused (``force`` redoes it); an interrupted one resumes
 from its checkpoint (``checkpoint/``, slipcast.checkpoint) when it left one
 for the same spec, and is redone otherwise.
 
@@ -46,27 +37,23 @@ import threading
 import time
 from pathlib import Path
 
-from . import checkpoint
+from . import checkpoint, tasks
 from .errors import SimulationError
 from .io import atomic_write_json
+from .results import (ERROR_TAG, META_TAG, PROGRESS_TAG, PROVENANCE_FILE, REPO, RESUMED_TAG, SPEC_FILE,
+                      SUMMARY_FILE, LOG_FILE, is_complete, run_dir_for, runs_root)
 
-REPO = Path(__file__).resolve().parent.parent
+__all__ = ["REPO", "ENTRY", "YadeProfile", "run", "run_many", "use_backend", "is_complete", "run_dir_for",
+           "runs_root", "git_commit", "run_lock", "PARALLEL_RUNS"]
+
 ENTRY = REPO / "yade_scripts" / "run.py"
 #: progress lines are printed at most this often (s)
 PROGRESS_INTERVAL_S = 5.0
-PROGRESS_TAG = "@progress "
-META_TAG = "@meta "
-ERROR_TAG = "@error "
-RESUMED_TAG = "@resumed "
 #: seconds a stopping child gets to write its checkpoint before it is killed (a paper-scale
 #: scene saves in ~1 s; the child notices the request within one ~2 s chunk)
 STOP_GRACE_S = 60.0
 #: prctl option: the kernel signals the child when its parent dies
 _PR_SET_PDEATHSIG = 1
-
-
-def runs_root() -> Path:
-    return Path(os.environ.get("SLIPCAST_RUNS", REPO / "runs"))
 
 
 class YadeProfile:
@@ -106,21 +93,6 @@ def git_commit() -> str:
         return "unknown"
 
 
-def is_complete(run_dir, spec) -> bool:
-    prov = Path(run_dir) / "provenance.json"
-    if not prov.is_file():
-        return False
-    try:
-        data = json.loads(prov.read_text())
-    except json.JSONDecodeError:
-        return False
-    return data.get("status") == "complete" and data.get("hash") == spec.hash
-
-
-def run_dir_for(spec, out_dir=None) -> Path:
-    return Path(out_dir) if out_dir else runs_root() / spec.KIND / spec.hash
-
-
 @contextlib.contextmanager
 def run_lock(run_dir):
     """Exclusive lock on *run_dir* (a sibling file, so the directory itself may be replaced)."""
@@ -155,10 +127,13 @@ def _stop_child(proc):
 
 
 def run(spec, out_dir=None, force=False, timeout_s=None, quiet=False, profile=None) -> Path:
-    """Run *spec* (its KIND names the task) in a YADE process; return the run dir."""
+    """Run *spec* (its KIND names the task) in a YADE process, after the runs it requires;
+    return the run dir."""
     run_dir = run_dir_for(spec, out_dir)
     if not force and is_complete(run_dir, spec):
         return run_dir
+    for dep in spec.requires():
+        run(dep, quiet=True, timeout_s=timeout_s)
     with run_lock(run_dir):
         if not force and is_complete(run_dir, spec):      # made by another process while we waited
             return run_dir
@@ -171,8 +146,9 @@ def _run_locked(spec, run_dir, force, timeout_s, quiet, profile):
         if run_dir.exists():
             shutil.rmtree(run_dir)
         run_dir.mkdir(parents=True)
-    atomic_write_json(run_dir / "spec.json", {"kind": spec.KIND, "hash": spec.hash, "spec": spec.to_dict()})
-    (run_dir / "provenance.json").unlink(missing_ok=True)
+    atomic_write_json(run_dir / SPEC_FILE, {"kind": spec.KIND, "hash": spec.hash, "spec": spec.to_dict(),
+                                            "spec_class": tasks.ref_of(type(spec)), "task": tasks.task_of(spec)})
+    (run_dir / PROVENANCE_FILE).unlink(missing_ok=True)
     profile = profile or YadeProfile()
     cmd = [profile.python, str(ENTRY), spec.KIND, str(run_dir)]
     start = time.time()
@@ -181,7 +157,7 @@ def _run_locked(spec, run_dir, force, timeout_s, quiet, profile):
     meta, error, last_print = {}, None, 0.0
     rate = {"step": None, "t": None}
     timed_out = threading.Event()
-    with open(run_dir / "log.txt", "a" if resume else "w") as log, \
+    with open(run_dir / LOG_FILE, "a" if resume else "w") as log, \
             subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                              env=profile.env(), stdin=subprocess.DEVNULL, cwd=str(run_dir),
                              preexec_fn=_die_with_parent) as proc:
@@ -231,8 +207,8 @@ def _run_locked(spec, run_dir, force, timeout_s, quiet, profile):
     if rc != 0:
         reason = error or ("segfault" if rc in (-11, 139) else f"exit status {rc}")
         raise SimulationError(f"{spec.KIND} run failed: {reason}; see {run_dir}/log.txt")
-    if not (run_dir / "summary.json").is_file():
-        raise SimulationError(f"{spec.KIND} run wrote no summary.json; see {run_dir}/log.txt")
+    if not (run_dir / SUMMARY_FILE).is_file():
+        raise SimulationError(f"{spec.KIND} run wrote no {SUMMARY_FILE}; see {run_dir}/{LOG_FILE}")
     wall = time.time() - start
     prov = {
         "status": "complete", "kind": spec.KIND, "hash": spec.hash,
@@ -242,7 +218,7 @@ def _run_locked(spec, run_dir, force, timeout_s, quiet, profile):
         "wall_s": round(wall, 3), "python": profile.python, "yade_py": profile.pythonpath,
         **meta,
     }
-    atomic_write_json(run_dir / "provenance.json", prov)
+    atomic_write_json(run_dir / PROVENANCE_FILE, prov)
     return run_dir
 
 
@@ -267,7 +243,7 @@ def use_backend(backend, scheduler=None):
     if scheduler and backend != "dask":
         raise SpecError("--scheduler: only with --backend dask")
     if backend == "dask":
-        from .sweep import connect, require_dask
+        from .cluster import connect, require_dask
         require_dask()
         if scheduler:
             connect(scheduler).close()
@@ -285,7 +261,7 @@ def _run_quietly(spec, force):
 
 def _run_on_dask(specs, workers, force, scheduler):
     from dask.distributed import Client
-    from .sweep import connect, local_cluster
+    from .cluster import connect, local_cluster
     cluster = None if scheduler else local_cluster(workers)
     client = connect(scheduler) if scheduler else Client(cluster)
     try:
@@ -299,17 +275,16 @@ def _run_on_dask(specs, workers, force, scheduler):
 
 def run_many(specs, workers=PARALLEL_RUNS, quiet=True, force=False, backend=None, scheduler=None):
     """Run *specs* (in their order, *workers* YADE processes at a time; cached by spec hash);
-    return their run dirs.  Their packings are made first, one each, so that processes
-    running side by side never race to make the same packing (the run lock would make
-    the second wait).  *backend* / *scheduler* default to SLIPCAST_BACKEND /
+    return their run dirs.  The runs they require (their packings) are made first, one
+    each, so that processes running side by side never wait on the same packing's lock.  *backend* / *scheduler* default to SLIPCAST_BACKEND /
     SLIPCAST_SCHEDULER (:func:`use_backend`); on dask the run directories must be on a
     file system the workers share (SLIPCAST_RUNS)."""
     from concurrent.futures import ThreadPoolExecutor
     specs = list(specs)
     backend = backend or os.environ.get(ENV_BACKEND, "local")
     scheduler = scheduler or os.environ.get(ENV_SCHEDULER) or None
-    for pk in {sp.packing.hash: sp.packing for sp in specs if hasattr(sp, "packing")}.values():
-        run(pk, quiet=True)
+    for dep in {d.hash: d for sp in specs for d in sp.requires()}.values():
+        run(dep, quiet=True)
     if backend == "dask":
         return _run_on_dask(specs, max(1, workers), force, scheduler)
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:

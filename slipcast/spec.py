@@ -94,6 +94,12 @@ class Spec:
     def check(self):
         """Physical range checks; raise SpecError naming the field."""
 
+    def requires(self) -> tuple:
+        """Specs whose complete runs this run reads (the launcher builds them first, so no
+        YADE process starts another): by default its ``packing`` field, if it has one."""
+        pk = getattr(self, "packing", None)
+        return (pk,) if isinstance(pk, Spec) else ()
+
     # ------------------------------------------------------------ identity
     def to_dict(self) -> dict:
         out = {}

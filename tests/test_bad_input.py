@@ -214,22 +214,22 @@ CASES = [
     ("pack-out-read-only", "slipcast", ["pack", "--out", "/proc/slipcast-pack"], "cannot write"),
     ("pack-runs-root-is-file", "slipcast", ["pack", "--out", OUT], "SLIPCAST_RUNS"),
     ("run-runs-root-is-file", "cutting", CUT, "SLIPCAST_RUNS"),
-    ("sweep-workers-0", "slipcast", SWEEP + [f"{IN}/table_ok.table", "--workers", "0"], "--workers"),
-    ("sweep-scheduler-without-dask", "slipcast", SWEEP + [f"{IN}/table_ok.table", "--scheduler", "tcp://127.0.0.1:9"], "--backend dask"),
-    ("sweep-table-unquoted", "slipcast", SWEEP + [f"{IN}/table_unquoted.table"], "quote strings"),
-    ("sweep-table-negative", "slipcast", SWEEP + [f"{IN}/table_negative.table"], "sigma_c_Pa"),
-    ("sweep-table-unknown-column", "slipcast", SWEEP + [f"{IN}/table_unknown.table"], "sigma_c"),
-    ("sweep-table-short-row", "slipcast", SWEEP + [f"{IN}/table_short.table"], "line 3"),
-    ("sweep-table-kind", "slipcast", SWEEP + [f"{IN}/table_kind.table"], "'kind'"),
-    ("sweep-table-dir", "slipcast", SWEEP + [f"{IN}/a_dir"], "is a directory"),
-    ("sweep-results-under-file", "slipcast", SWEEP + [f"{IN}/a_file.table"], "results folder"),
-    ("bench-steps-0", "slipcast.bench", ["--out", OUT, "--steps", "0"], "--steps"),
-    ("bench-out-is-file", "slipcast.bench", ["--out", f"{IN}/a_file"], "not a directory"),
+    ("sweep-workers-0", "calibration", SWEEP + [f"{IN}/table_ok.table", "--workers", "0"], "--workers"),
+    ("sweep-scheduler-without-dask", "calibration", SWEEP + [f"{IN}/table_ok.table", "--scheduler", "tcp://127.0.0.1:9"], "--backend dask"),
+    ("sweep-table-unquoted", "calibration", SWEEP + [f"{IN}/table_unquoted.table"], "quote strings"),
+    ("sweep-table-negative", "calibration", SWEEP + [f"{IN}/table_negative.table"], "sigma_c_Pa"),
+    ("sweep-table-unknown-column", "calibration", SWEEP + [f"{IN}/table_unknown.table"], "sigma_c"),
+    ("sweep-table-short-row", "calibration", SWEEP + [f"{IN}/table_short.table"], "line 3"),
+    ("sweep-table-kind", "calibration", SWEEP + [f"{IN}/table_kind.table"], "'kind'"),
+    ("sweep-table-dir", "calibration", SWEEP + [f"{IN}/a_dir"], "is a directory"),
+    ("sweep-results-under-file", "calibration", SWEEP + [f"{IN}/a_file.table"], "results folder"),
+    ("bench-steps-0", "cutting.bench", ["--out", OUT, "--steps", "0"], "--steps"),
+    ("bench-out-is-file", "cutting.bench", ["--out", f"{IN}/a_file"], "not a directory"),
     # ---- demo and loopcheck
-    ("demo-campaign-missing", "slipcast.demo", ["--out", OUT, "--campaign", f"{IN}/nowhere"], "not found"),
-    ("demo-campaign-latin1", "slipcast.demo", ["--out", OUT, "--campaign", f"{IN}/exp_latin1"], "not UTF-8"),
-    ("demo-out-is-file", "slipcast.demo", ["--out", f"{IN}/a_file"], "not a directory"),
-    ("demo-preset-unknown", "slipcast.demo", ["--out", OUT, "--preset", "paperish"], "--preset"),
+    ("demo-campaign-missing", "cutting.demo", ["--out", OUT, "--campaign", f"{IN}/nowhere"], "not found"),
+    ("demo-campaign-latin1", "cutting.demo", ["--out", OUT, "--campaign", f"{IN}/exp_latin1"], "not UTF-8"),
+    ("demo-out-is-file", "cutting.demo", ["--out", f"{IN}/a_file"], "not a directory"),
+    ("demo-preset-unknown", "cutting.demo", ["--out", OUT, "--preset", "paperish"], "--preset"),
     ("loopcheck-case-unknown", "cutting.loopcheck", ["--out", OUT, "--cases", "magic=1"], "--cases"),
     ("loopcheck-case-twice", "cutting.loopcheck", ["--out", OUT, "--cases", "clean", "clean"], "twice"),
     ("loopcheck-duration-1e9", "cutting.loopcheck", ["--out", OUT, "--duration-ms", "1e9"], "--duration-ms"),
@@ -251,7 +251,8 @@ def _listing(root):
 @pytest.fixture
 def sandbox(tmp_path, monkeypatch):
     """Inputs under tmp/in, a fresh runs root, no simulation allowed, signal handlers restored."""
-    from slipcast import launcher, sweep
+    from calibration import sweep
+    from slipcast import launcher
     inputs = tmp_path / "in"
     make_inputs(inputs)
     runs = tmp_path / "runs"
@@ -295,8 +296,8 @@ def test_bad_input_is_refused_up_front(sandbox, capsys, monkeypatch, case, cli, 
 
 def test_there_are_at_least_fifty_cases_over_every_cli():
     assert len(CASES) >= 50 and len({c[0] for c in CASES}) == len(CASES)
-    assert {c[1] for c in CASES} == {"slipcast", "calibration", "cutting", "slipcast.demo", "cutting.loopcheck",
-                                     "slipcast.bench"}
+    assert {c[1] for c in CASES} == {"slipcast", "calibration", "cutting", "cutting.demo", "cutting.loopcheck",
+                                     "cutting.bench"}
 
 
 @pytest.mark.parametrize("case", ["run-speed-1e12", "camp-id-last-short-row", "fit-max-evals-negative",
@@ -327,9 +328,9 @@ GOOD = [
     ("calibration-run", "calibration", ["run", "--out", OUT]), ("fit", "calibration", FIT),
     ("signature", "calibration", ["signature", "--out", OUT, "--variants", "shipped"]),
     ("ratecheck", "calibration", ["ratecheck", "--out", OUT]), ("pack", "slipcast", ["pack", "--out", OUT]),
-    ("sweep", "slipcast", SWEEP + [f"{IN}/table_ok.table"]), ("demo", "slipcast.demo", ["--out", OUT]),
+    ("sweep", "calibration", SWEEP + [f"{IN}/table_ok.table"]), ("demo", "cutting.demo", ["--out", OUT]),
     ("loopcheck", "cutting.loopcheck", ["--out", OUT, "--duration-ms", "0.1"]),
-    ("bench", "slipcast.bench", ["--out", OUT]),
+    ("bench", "cutting.bench", ["--out", OUT]),
 ]
 
 
@@ -337,7 +338,8 @@ GOOD = [
 def test_good_input_reaches_the_simulation(sandbox, monkeypatch, capsys, case, cli, argv):
     """The checks refuse nothing a shipped default or example asks for: each command gets as
     far as its first simulation (stopped there)."""
-    from slipcast import launcher, sweep
+    from calibration import sweep
+    from slipcast import launcher
     tmp, inputs, runs = sandbox
 
     def reached(*a, **k):

@@ -3,9 +3,9 @@ import json
 
 import pytest
 
-from cutting.run import CutSpec
+from cutting.cut import CutSpec
 from slipcast import launcher
-from slipcast.bench_task import BenchSpec
+from cutting.bench import BenchSpec
 from slipcast.errors import SpecError
 
 

@@ -4,7 +4,7 @@ import pytest
 
 from slipcast import launcher
 from slipcast.bond import BondSpec
-from slipcast.pair_task import PairSpec
+from slipcast.pair import PairSpec
 
 pytestmark = pytest.mark.smoke
 

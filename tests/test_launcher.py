@@ -4,7 +4,7 @@ import pytest
 
 from slipcast import launcher
 from slipcast.errors import SimulationError
-from slipcast.selftest_task import SelfTestSpec
+from slipcast.selftest import SelfTestSpec
 
 pytestmark = pytest.mark.smoke
 
@@ -61,7 +61,7 @@ def test_two_processes_asking_for_one_run_build_it_once(tmp_path):
     from tests.conftest import REPO
     spec = SelfTestSpec(mode="sleep", steps=7)
     code = ("import sys; sys.path.insert(0, %r); from slipcast import launcher; "
-            "from slipcast.selftest_task import SelfTestSpec; "
+            "from slipcast.selftest import SelfTestSpec; "
             "print(launcher.run(SelfTestSpec(mode='sleep', steps=7), quiet=True))" % str(REPO))
     procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True) for _ in range(2)]
     outs = [p.communicate(timeout=600)[0].strip() for p in procs]

@@ -73,7 +73,7 @@ def test_demo_refuses_a_bad_campaign_before_running_anything(tmp_path):
     import sys
     from tests.conftest import REPO
     out = tmp_path / "demo"
-    r = subprocess.run([sys.executable, "-m", "slipcast.demo", "--campaign", str(tmp_path / "missing"), "--out", str(out)],
+    r = subprocess.run([sys.executable, "-m", "cutting.demo", "--campaign", str(tmp_path / "missing"), "--out", str(out)],
                        cwd=REPO, capture_output=True, text=True)
     assert r.returncode != 0 and "campaign.json" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and not out.exists()

@@ -6,7 +6,8 @@ import stat
 
 import pytest
 
-from slipcast import io, sweep
+from calibration import sweep
+from slipcast import io
 from slipcast.errors import SpecError
 
 

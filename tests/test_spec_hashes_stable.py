@@ -38,10 +38,10 @@ def _specs():
     from slipcast.bond import BondSpec, load_params
     from slipcast.packing import preset
     from calibration.suite import DEFAULT_PARAMS
-    from slipcast.pair_task import PairSpec
-    from slipcast.selftest_task import SelfTestSpec
-    from slipcast.bench_task import BenchSpec
-    from validation.rest_task import RestSpec
+    from slipcast.pair import PairSpec
+    from slipcast.selftest import SelfTestSpec
+    from cutting.bench import BenchSpec
+    from validation.rest import RestSpec
     shipped = load_params(DEFAULT_PARAMS)
     out = {
         "packing_tiny_compression": preset("tiny", "compression", 1),

@@ -4,7 +4,7 @@ import subprocess
 
 import pytest
 
-from slipcast import sweep
+from calibration import sweep
 from slipcast.errors import SpecError
 from tests.conftest import REPO
 

@@ -27,10 +27,10 @@ def test_stale_kinds_names_an_old_or_unknown_kind():
 
 
 def test_code_kind_versions_cover_every_task():
-    from slipcast.tasks import TASKS
     v = report.code_kind_versions()
-    assert set(v) == set(TASKS) and all(isinstance(x, int) and x >= 1 for x in v.values())
-    from cutting.run import CutSpec
+    assert set(v) == {"packing", "ucs", "biaxial", "tension", "bending", "cut", "pair", "bench", "selftest", "rest"}
+    assert all(isinstance(x, int) and x >= 1 for x in v.values())
+    from cutting.cut import CutSpec
     assert v["cut"] == CutSpec.KIND_VERSION
 
 

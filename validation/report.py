@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import datetime
-import json
 import subprocess
 from pathlib import Path
 
@@ -19,12 +18,12 @@ def now_utc():
 
 def yade_version(run_dirs):
     """YADE's version as the runs' provenance recorded it (else the Debian package's)."""
-    from slipcast import launcher
+    from slipcast import results
     seen = set()
     for rel in run_dirs:
-        prov = launcher.runs_root() / rel / "provenance.json"
-        if prov.is_file():
-            v = json.loads(prov.read_text()).get("yade_version")
+        prov = results.provenance(results.runs_root() / rel)
+        if prov:
+            v = prov.get("yade_version")
             if v:
                 seen.add(v)
     if seen:
@@ -37,13 +36,16 @@ def yade_version(run_dirs):
 
 
 def code_kind_versions():
-    """KIND_VERSION of every run kind in slipcast.tasks.TASKS, as the code has it now."""
-    from slipcast.tasks import TASKS
-    import importlib
-    out = {}
-    for kind, (mod, cls, _) in TASKS.items():
-        out[kind] = getattr(importlib.import_module(mod), cls).KIND_VERSION
-    return out
+    """KIND_VERSION of every run kind, as the code has it now.  Importing the packages' spec
+    modules registers their kinds (slipcast.tasks)."""
+    import calibration.suite  # noqa: F401 - registers the laboratory tests
+    import cutting.bench  # noqa: F401 - registers bench
+    import cutting.cut  # noqa: F401 - registers cut
+    import slipcast.pair  # noqa: F401 - registers pair
+    import slipcast.selftest  # noqa: F401 - registers selftest
+    import validation.rest  # noqa: F401 - registers rest
+    from slipcast import tasks
+    return {kind: cls.KIND_VERSION for kind, cls in tasks.kinds().items()}
 
 
 def _fmt(v):

@@ -8,7 +8,7 @@ coordination 6, smallest mass).  Two ensembles, paired on packing seeds (every
 step size sees the same packings):
 
 * rest: the bonded tiny specimen at rest, undamped, thermal velocities
-  (validation.rest_task): energy drift and spontaneous bond breaks;
+  (validation.rest): energy drift and spontaneous bond breaks;
 * cut: a tiny cut (h 25 um, 120 m/min, 0.05 ms: the tool enters and cuts ~80 um):
   Fc and Ft averaged over the whole history (the run's steady window is too short at
   this length to be the measure), tensile cracks, bonded fraction at the end.
@@ -47,7 +47,7 @@ REST_KEYS = ("energy_drift_max_abs", "bonds_broken")
 
 
 def rest_spec(safety, seed):
-    from validation.rest_task import RestSpec
+    from validation.rest import RestSpec
     return RestSpec(packing=preset("tiny", "cutting", seed=seed), timestep_safety=float(safety), velocity_seed=seed)
 
 

@@ -1,9 +1,11 @@
 """One sweep row: read by yade.utils.readParamsFromTable, run, result.json written.
 
-Executed by slipcast's sweep runner (module mode, YADE_BATCH=table:LINE) or by
+Executed by calibration's sweep runner (module mode, YADE_BATCH=table:LINE) or by
 plain ``yade-batch TABLE yade_scripts/sweep_row.py``.  Columns: ``kind``
 (biaxial | ucs | tension | bending), ``preset``, ``seed``, ``velocity_m_s``
-and any BondSpec field; unknown columns are rejected by YADE.
+and any BondSpec field; unknown columns are rejected by YADE.  The sweep runner
+builds the rows' packings before it starts them; under yade-batch this script asks the
+launcher for the row's packing first (a packing run of its own when it is not cached).
 """
 import os
 import sys
@@ -18,28 +20,24 @@ for _cand in [globals().get("__file__", "")] + list(sys.argv):
 
 def main():
     from yade import O, utils
+    from calibration.sweep import ROW_COLUMNS, row_spec
+    from slipcast import launcher, tasks
     from slipcast.bond import BondSpec
-    from slipcast.harness import Harness
     from slipcast.io import atomic_write_json
-    from slipcast.tasks import resolve
-    from calibration.suite import suite_specs
-    # velocity_m_s 0 = the suite's own per-test velocity (calibration/suite.py)
-    defaults = {"kind": "tension", "preset": "tiny", "seed": 1, "velocity_m_s": 0.0,
-                **BondSpec().to_dict()}
+    from slipcast.yade.harness import Harness
+    defaults = {**ROW_COLUMNS, **BondSpec().to_dict()}
     utils.readParamsFromTable(noTableOk=False, **defaults)
     from yade.params import table
     description = O.tags["description"]   # read before the task resets the scene
     params = {k: getattr(table, k) for k in defaults}
-    bond = BondSpec.from_dict({k: params[k] for k in BondSpec().to_dict()}, source=os.environ["YADE_BATCH"])
-    v = float(params["velocity_m_s"])
-    spec = suite_specs(params["preset"], bond, int(params["seed"]),
-                       loading={"velocity_m_s": v} if v else None)[params["kind"]]
+    spec = row_spec(params, os.environ["YADE_BATCH"])
+    for dep in spec.requires():
+        launcher.run(dep, quiet=True)
     tfile, line = os.environ["YADE_BATCH"].rsplit(":", 1)
     out = Path(tfile + ".results") / f"l{line}"
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "spec.json", {"kind": spec.KIND, "hash": spec.hash, "spec": spec.to_dict()})
-    _, task = resolve(spec.KIND)
-    summary = task(spec, Harness(out, O))
+    summary = tasks.load(tasks.task_of(spec))(spec, Harness(out, O))
     atomic_write_json(out / "result.json", {"line": int(line), "params": params, "summary": summary,
                                             "description": description})
 

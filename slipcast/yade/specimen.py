@@ -2,20 +2,34 @@
 
 The pieces stay separate (packing, bond law, boundaries, monitor); this class
 only wires them into one scene ``O`` handed in by the task (no YADE globals).
+Its packing is read from the run the launcher built before starting this process
+(:func:`built_packing`).
 """
 from __future__ import annotations
 
 import math
 
-from . import bond as bondlaw
+from slipcast import packing as packings
+from slipcast import results
+from slipcast.bond import DEFAULT_TIMESTEP_SAFETY
+from slipcast.errors import SimulationError
+from . import contact_law as bondlaw
 from .cracks import CrackMonitor, DEFAULT_PERIOD
-from .engine import advance, run_with_hook
+from .stepping import advance, run_with_hook
 
 #: steps per O.run call of run_periods (a run stops earlier when told to)
 RUN_STEPS_MAX = 10 ** 9
 
-#: explicit step as a fraction of bond.critical_timestep (measured stable here)
-DEFAULT_TIMESTEP_SAFETY = 0.5
+
+
+def built_packing(spec: packings.PackingSpec) -> packings.Packing:
+    """The packing of *spec* from its complete run (slipcast.launcher.run builds a run's
+    packing before it starts the run: spec.requires())."""
+    run_dir = results.run_dir_for(spec)
+    if not results.is_complete(run_dir, spec):
+        raise SimulationError(f"packing {spec.hash} is not built ({run_dir}): the launcher builds a run's "
+                              "packing before starting it")
+    return packings.load(run_dir)
 
 
 def boundary_material(O, friction: float, young: float):

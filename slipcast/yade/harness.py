@@ -1,19 +1,19 @@
 """The YADE-process side of a run: progress, metadata, state checks, results.
 
-Used by ``yade_scripts/run.py`` (the thin entry point) and by the tasks it
-calls.  Lines tagged ``@progress``/``@meta``/``@error`` on stdout are read by
+Used by :mod:`slipcast.yade.entry` and by the tasks it calls.  The tagged stdout lines
+(slipcast.results: ``@progress``, ``@meta``, ``@resumed``, ``@checkpoint``) are read by
 :mod:`slipcast.launcher`.
 """
 from __future__ import annotations
 
-import json
 import math
 import threading
 from pathlib import Path
 
-from .checkpoint import Checkpoint, Stopped
-from .errors import SimulationError
-from .io import atomic_write_json, atomic_write_csv
+from slipcast import results
+from slipcast.checkpoint import Checkpoint, Stopped
+from slipcast.errors import SimulationError
+from slipcast.io import atomic_write_json, atomic_write_csv
 
 
 class Harness:
@@ -36,13 +36,14 @@ class Harness:
         state = self.checkpoint.load(self.O)
         src = state["_resumed_from"]
         self.meta(resumed_from_step=src["step"])
-        print("@resumed " + json.dumps({"step": src["step"], "time": src["time_s"], "saved_utc": src["saved_utc"]}),
-              flush=True)
+        print(results.tagged(results.RESUMED_TAG, {"step": src["step"], "time": src["time_s"],
+                                                    "saved_utc": src["saved_utc"]}), flush=True)
         return state
 
     def _save(self, state_fn):
         self.checkpoint.save(self.O, state_fn())
-        print("@checkpoint " + json.dumps({"step": int(self.O.iter), "time": float(self.O.time)}), flush=True)
+        print(results.tagged(results.CHECKPOINT_TAG, {"step": int(self.O.iter), "time": float(self.O.time)}),
+              flush=True)
 
     def checkpoint_and_reload(self, state_fn, restore_fn):
         """A checkpoint on the step grid: save, then carry on from what was saved -- the scene
@@ -77,10 +78,10 @@ class Harness:
              "fraction": float(fraction)}
         if particles:
             p["particles"] = int(particles)
-        print("@progress " + json.dumps(p), flush=True)
+        print(results.tagged(results.PROGRESS_TAG, p), flush=True)
 
     def meta(self, **kw):
-        print("@meta " + json.dumps(kw, default=float), flush=True)
+        print(results.tagged(results.META_TAG, kw), flush=True)
 
     # -- sanity ----------------------------------------------------------
     def check_state(self, ids, v_max):
@@ -100,8 +101,8 @@ class Harness:
                                       f"> P-wave speed {v_max:.3g} m/s at step {O.iter}")
 
     # -- results ---------------------------------------------------------
-    def write_history(self, columns, rows, name="history.csv"):
+    def write_history(self, columns, rows, name=results.HISTORY_FILE):
         atomic_write_csv(self.run_dir / name, columns, rows)
 
     def write_summary(self, summary: dict):
-        atomic_write_json(self.run_dir / "summary.json", summary)
+        atomic_write_json(self.run_dir / results.SUMMARY_FILE, summary)

@@ -24,17 +24,16 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from .errors import SpecError
+from slipcast import results
+from slipcast.cluster import connect, local_cluster, require_dask
+from slipcast.errors import SpecError
+
+__all__ = ["parse_table", "check_table", "row_spec", "run_table", "collect", "results_dir", "connect",
+           "require_dask", "local_cluster"]
 
 SCRIPT = Path(__file__).resolve().parent.parent / "yade_scripts" / "sweep_row.py"
 #: relative tolerance when checking a result's parameters against its row
 PARAM_RTOL = 1e-9
-#: how long a given --scheduler may take to answer (distributed's default is 30 s)
-SCHEDULER_TIMEOUT_S = 5.0
-#: every socket of the LocalCluster (scheduler, its HTTP server, nannies, workers and their
-#: HTTP servers) listens here only: distributed 2022.12 opens the HTTP servers on all
-#: interfaces even with dashboard_address=None
-LOOPBACK = "127.0.0.1"
 #: the columns sweep_row.py reads besides BondSpec's (yade_scripts/sweep_row.py), with their
 #: defaults there
 ROW_COLUMNS = {"kind": "tension", "preset": "tiny", "seed": 1, "velocity_m_s": 0.0}
@@ -44,7 +43,7 @@ _EXC_LINE = re.compile(r"^([A-Za-z_][\w.]*(?:Error|Exception|Exit|Interrupt)): (
 
 
 def parse_table(path):
-    from .io import read_input_text
+    from slipcast.io import read_input_text
     path = Path(path)
     heads, rows, prev = None, [], {}
     for n, raw in enumerate(read_input_text(path, "sweep table").splitlines(), start=1):
@@ -92,9 +91,8 @@ def check_table(path):
     """parse_table's rows, each checked as sweep_row.py will read it (columns, kind, preset,
     seed, velocity and the bond fields, and the test spec it builds), before any row runs.
     The first bad row is a one-line SpecError naming the table, the line and the column."""
-    from .bond import BondSpec
-    from .packing import PRESET_SCALE
-    from calibration.suite import suite_specs
+    from slipcast.bond import BondSpec
+    from slipcast.packing import PRESET_SCALE
     rows = parse_table(path)
     bond_fields = list(BondSpec().to_dict())
     allowed = list(ROW_COLUMNS) + bond_fields
@@ -113,12 +111,22 @@ def check_table(path):
         v = p["velocity_m_s"]
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0:
             raise SpecError(f"{where}: column 'velocity_m_s' must be a number >= 0 (0: the suite's own; got {v!r})")
-        bond = BondSpec.from_dict({**BondSpec().to_dict(), **{k: p[k] for k in bond_fields if k in p}}, source=where)
         try:
-            suite_specs(p["preset"], bond, p["seed"], {"velocity_m_s": float(v)} if v else None)
+            row_spec(p, where)
         except SpecError as exc:
             raise SpecError(f"{where}: {exc}") from None
     return rows
+
+
+def row_spec(params, source):
+    """The test spec of a row's parameters (ROW_COLUMNS and BondSpec fields; missing ones at
+    their defaults).  velocity_m_s 0 is the suite's own per-test velocity (calibration/suite.py)."""
+    from slipcast.bond import BondSpec
+    from .suite import suite_specs
+    p = {**ROW_COLUMNS, **BondSpec().to_dict(), **params}
+    bond = BondSpec.from_dict({k: p[k] for k in BondSpec().to_dict()}, source=source)
+    v = float(p["velocity_m_s"])
+    return suite_specs(p["preset"], bond, int(p["seed"]), {"velocity_m_s": v} if v else None)[p["kind"]]
 
 
 def failure_reason(log_path):
@@ -129,39 +137,12 @@ def failure_reason(log_path):
     except OSError:
         return "no log"
     for ln in reversed(lines):
-        if ln.startswith("@error "):
-            return ln[len("@error "):]
+        if ln.startswith(results.ERROR_TAG):
+            return ln[len(results.ERROR_TAG):]
         m = _EXC_LINE.match(ln)
         if m:
             return f"{m.group(1).rsplit('.', 1)[-1]}: {m.group(2)}"
     return lines[-1][:300] if lines else "empty log"
-
-
-def local_cluster(workers):
-    """A dask LocalCluster whose every socket listens on the loopback interface only."""
-    from dask.distributed import LocalCluster
-    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host=LOOPBACK,
-                        dashboard_address=None, worker_dashboard_address=f"{LOOPBACK}:0",
-                        scheduler_kwargs={"dashboard_address": f"{LOOPBACK}:0"})
-
-
-def require_dask():
-    """--backend dask needs python3-distributed (make setup installs it)."""
-    try:
-        import dask.distributed  # noqa: F401
-    except ImportError as exc:
-        raise SpecError(f"--backend dask: dask.distributed cannot be imported ({exc}); run 'make setup'") from None
-
-
-def connect(scheduler, timeout_s=SCHEDULER_TIMEOUT_S):
-    """A dask Client of the given scheduler address, or a one-line SpecError within *timeout_s*."""
-    require_dask()
-    from dask.distributed import Client
-    try:
-        return Client(scheduler, timeout=timeout_s)
-    except (OSError, TimeoutError, ValueError, TypeError) as exc:
-        why = " ".join(str(exc).split())[:200] or type(exc).__name__
-        raise SpecError(f"--scheduler {scheduler}: no dask scheduler answered within {timeout_s:g} s ({why})") from None
 
 
 def _stderr(msg):
@@ -170,7 +151,7 @@ def _stderr(msg):
 
 def run_row(table, row, profile=None):
     """Run one row in a module-mode YADE process; returns (line, ok, log path)."""
-    from .launcher import YadeProfile
+    from slipcast.launcher import YadeProfile
     profile = profile or YadeProfile()
     table = Path(table).resolve()
     out = result_path(table, row["line"]).parent
@@ -178,7 +159,7 @@ def run_row(table, row, profile=None):
     env = profile.env()
     env.update(row["env"])
     env["YADE_BATCH"] = f"{table}:{row['line']}"
-    log = out / "log.txt"
+    log = out / results.LOG_FILE
     with open(log, "w") as fh:
         rc = subprocess.run([profile.python, str(SCRIPT)], stdout=fh, stderr=subprocess.STDOUT, env=env,
                             cwd=str(out), stdin=subprocess.DEVNULL).returncode
@@ -191,8 +172,12 @@ def _dask_row(table, row):
 
 def run_table(table, workers=2, backend="local", scheduler=None, log=_stderr):
     """Run the rows that have no result yet; returns {'ran': [...], 'failed': [(line, desc, log)]}."""
+    from slipcast import launcher
     rows = parse_table(table)
     todo = [r for r in rows if not result_path(table, r["line"]).is_file()]
+    # the rows' packings first (a row's YADE process only reads its packing)
+    deps = {d.hash: d for r in todo for d in row_spec(r["params"], f"{table}: line {r['line']}").requires()}
+    launcher.run_many(list(deps.values()), workers=workers)
     if backend == "local":
         with ThreadPoolExecutor(max_workers=workers) as ex:
             outcomes = list(ex.map(lambda r: run_row(table, r), todo))

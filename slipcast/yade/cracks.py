@@ -144,5 +144,5 @@ class CrackMonitor:
     CSV_COLUMNS = ["step", "time_s", "x_m", "y_m", "id1", "id2", "type"]
 
     def write(self, path):
-        from .io import atomic_write_csv
+        from slipcast.io import atomic_write_csv
         atomic_write_csv(path, self.CSV_COLUMNS, self.records)

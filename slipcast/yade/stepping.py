@@ -50,7 +50,7 @@ def run_with_hook(O, n: int, every: int, hook, between=None, grid=None):
 
     ``grid = (origin, G)``: no O.run call crosses a step origin + k G, and
     ``between(on_grid)`` is told whether the run stands on one (where a run
-    that checkpoints deterministically saves; see cutting.run).  Without a
+    that checkpoints deterministically saves; see slipcast.yade.cut).  Without a
     grid ``between()`` takes no argument.
     """
     import sys

@@ -1,6 +1,14 @@
-"""make bench: toolkit vs bare YADE, crack-monitor overhead, genesis times, paper-scale estimate.
+"""make bench: the cut's own loop vs bare YADE, crack-monitor overhead, genesis times,
+paper-scale estimate.
 
-    python3 -m slipcast.bench --out bench [--paper] [--steps N]
+    python3 -m cutting.bench --out bench [--paper] [--steps N]
+
+A bench run (BenchSpec) cuts, on a fresh cut scene of the given preset, in one of three modes:
+  bare      O.run(steps) with the cut's engines, no Python in the loop
+  toolkit   the cut's own loop (slipcast.yade.cut.CutRecorder under run_with_hook): crack
+            monitor, tool forces and position, snapshots, state checks, progress
+  nomonitor the same recorder with the crack check switched off (the monitor's overhead)
+and reports particle-steps per second.
 
 Writes bench/bench.json.  Runs are interleaved (bare, toolkit, nomonitor,
 repeated) so machine noise hits all modes alike; the best of the repeats is
@@ -8,14 +16,53 @@ kept for each mode.  The paper-scale 1 ms wall time is extrapolated from the
 measured particle-steps/s and the step count 1 ms needs at the cut's dt,
 unless a full paper cut has been run (then its provenance wall time is used).
 """
+from __future__ import annotations
+
+import dataclasses
 import json
 from pathlib import Path
 
-from cutting.spec_build import cutting_packing
 from slipcast import launcher
-from slipcast.bench_task import BenchSpec
 from slipcast.cli_util import OneLineParser, check_outputs, count_at_least_one, main_guard
 from slipcast.io import atomic_write_json
+from slipcast.results import read_summary
+from slipcast.spec import Spec, require
+from slipcast.tasks import register
+from .spec_build import cutting_packing
+
+MODES = ("bare", "toolkit", "nomonitor")
+
+
+@dataclasses.dataclass(frozen=True)
+class BenchSpec(Spec):
+    KIND = "bench"
+    preset: str = "quick"
+    mode: str = "bare"
+    steps: int = 5000
+    warmup_steps: int = 500
+    timestep_safety: float = 0.5
+    repeat: int = 0   # part of the hash only: lets a benchmark be re-measured
+    #: OpenMP threads of the YADE process (the launcher's profile sets them; recorded in the hash)
+    threads: int = 1
+
+    def check(self):
+        require(self.preset in ("tiny", "quick", "paper"), "preset", "must be tiny, quick or paper")
+        require(self.mode in MODES, "mode", f"must be one of {MODES}")
+        require(self.steps > 0 and self.warmup_steps >= 0, "steps", "must be > 0")
+        require(self.threads >= 1, "threads", f"must be >= 1 (got {self.threads})")
+
+    def cut(self):
+        """The cut the bench runs: 60 m/min, h 0.1 mm (0.02 mm at tiny scale)."""
+        from .spec_build import cut_spec
+        feed_mm = 0.1 * (0.2 if self.preset == "tiny" else 1.0)
+        return cut_spec(self.preset, feed_mm=feed_mm, speed_m_min=60.0).replace(timestep_safety=self.timestep_safety)
+
+    def requires(self):
+        return (self.cut().packing,)
+
+
+register(BenchSpec, "slipcast.yade.bench:task")
+
 
 REPEATS = 2
 
@@ -27,14 +74,14 @@ def measure(preset, steps, warmup, modes=("bare", "toolkit", "nomonitor"), threa
         for mode in modes:
             d = launcher.run(BenchSpec(preset=preset, mode=mode, steps=steps, warmup_steps=warmup, repeat=rep,
                                        threads=threads), quiet=True, force=True, profile=profile)
-            r = json.loads((d / "summary.json").read_text())
+            r = read_summary(d).summary
             if mode not in best or r["particle_steps_per_s"] > best[mode]["particle_steps_per_s"]:
                 best[mode] = r
     return best
 
 
 def _main(argv=None):
-    ap = OneLineParser(prog="slipcast.bench")
+    ap = OneLineParser(prog="cutting.bench")
     ap.add_argument("--out", default="bench")
     ap.add_argument("--steps", type=count_at_least_one, default=4000)
     ap.add_argument("--paper", action="store_true", help="also measure paper scale (slower)")
@@ -49,7 +96,7 @@ def _main(argv=None):
     gen = {}
     for preset in ("tiny", "quick", "paper"):
         d = launcher.run(cutting_packing(preset), quiet=True)
-        prov = json.loads((d / "provenance.json").read_text())
+        prov = read_summary(d).provenance
         gen[preset] = {"wall_s": prov["wall_s"], "particles": prov.get("particles")}
     q = res["quick"]
     summary = {
@@ -77,7 +124,7 @@ def _main(argv=None):
     print(json.dumps({k: v for k, v in summary.items() if not isinstance(v, dict)}, indent=1))
 
 
-main = main_guard(_main, "slipcast.bench")
+main = main_guard(_main, "cutting.bench")
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -1,6 +1,6 @@
 """The demo: the whole pipeline on the shipped synthetic example campaign, one Markdown report.
 
-    python3 -m slipcast.demo --out DIR [--preset tiny] [--campaign examples/synthetic_tiny]
+    python3 -m cutting.demo --out DIR [--preset tiny] [--campaign examples/synthetic_tiny]
 
 1. packings (compression and cutting specimens);
 2. parameters: the fitted set when ``calibration/params/fitted.json`` exists,
@@ -43,7 +43,7 @@ def _fig(src, figs, name):
 
 
 def _main(argv=None):
-    ap = OneLineParser(prog="slipcast.demo")
+    ap = OneLineParser(prog="cutting.demo")
     ap.add_argument("--out", required=True)
     ap.add_argument("--preset", default="tiny", choices=["tiny", "quick"])
     ap.add_argument("--campaign", default=str(EXAMPLE))
@@ -144,7 +144,7 @@ def _main(argv=None):
     say(f"report: {out / 'report.md'}")
 
 
-main = main_guard(_main, "slipcast.demo")
+main = main_guard(_main, "cutting.demo")
 
 if __name__ == "__main__":
     raise SystemExit(main())
