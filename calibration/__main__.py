@@ -9,7 +9,6 @@
 ``--seeds N`` (run, fit) repeats over packing seeds 1..N: mean +- std of every
 macro-property (the fit then works on the seed means).
 """
-from pathlib import Path
 
 from slipcast.bond import load_params
 from slipcast.cli_util import (OneLineParser, count_at_least_one, count_at_least_zero, finite_float, main_guard,

@@ -1,12 +1,12 @@
 """The four laboratory tests as one suite -> macro-properties beside a material card."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from slipcast import launcher, packing
 from slipcast.bond import BondSpec
 from slipcast.errors import SpecError
+from slipcast.results import read_summary
 from .biaxial import BiaxialSpec
 from .bending import BendingSpec
 from .tension import TensionSpec
@@ -53,7 +53,7 @@ def run_specs(specs, quiet=True, force=False, workers=SUITE_WORKERS):
 
 def load_macro(dirs):
     """Macro-properties from {test name: run dir}."""
-    return macro_from({n: json.loads((d / "summary.json").read_text()) for n, d in dirs.items()})
+    return macro_from({n: read_summary(d).summary for n, d in dirs.items()})
 
 
 def run_suite(preset, bond, seed=1, loading=None, quiet=True, force=False, only=None, workers=SUITE_WORKERS):

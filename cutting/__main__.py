@@ -17,6 +17,7 @@ from slipcast.cli_util import (OneLineParser, count_at_least_one, count_at_least
                                publish)
 from slipcast.cli_util import check_outputs
 from slipcast.io import check_output_file
+from slipcast.results import read_summary
 from . import campaign as camp
 from . import loop as loop_defaults
 from .bounds import DEFAULT_MAX_STEPS
@@ -162,7 +163,7 @@ def _main(argv=None):
             return _run_ensemble(spec_for, args.seeds, out, args.force)
         d = launcher.run(spec, force=args.force, profile=launcher.YadeProfile(threads=args.threads))
         publish(d, out, RESULT_FILES + [p.name for p in d.glob("*.png")])
-        print(json.dumps({k: v for k, v in json.loads((d / "summary.json").read_text()).items()
+        print(json.dumps({k: v for k, v in read_summary(d).summary.items()
                           if not isinstance(v, list)}, indent=1))
     else:
         rows = camp.select(camp.load_campaign(args.campaign), args.tests, args.campaign)
@@ -181,7 +182,7 @@ def _run_ensemble(spec_for, n, out, force):
     from slipcast.io import atomic_write_json, atomic_write_text
     specs = [spec_for(s) for s in seeds(n)]                # all validated before any run
     dirs = launcher.run_many(specs, quiet=True, force=force)
-    per_seed = [json.loads((d / "summary.json").read_text()) for d in dirs]
+    per_seed = [read_summary(d).summary for d in dirs]
     mean, std = mean_std(per_seed)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "ensemble.json", {"seeds": seeds(n), "mean": mean, "std": std,

@@ -5,12 +5,12 @@ optional edge_radius_um, wear_land_um.  Values are parsed as numbers (no eval).
 """
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
 from slipcast.errors import SpecError
 from slipcast.io import parse_number
+from slipcast.results import read_summary
 
 #: tool-specimen friction of a campaign row unless an effect changes it (the reference study's 0.2)
 TOOL_FRICTION = 0.2
@@ -109,7 +109,7 @@ def run_campaign(rows, preset, params=None, seed=1, duration_ms=None, mass_scali
     table = []
     # the cuts run side by side (launcher.run_many: two YADE processes at a time, cached)
     for r, d in zip(rows, launcher.run_many(specs, quiet=quiet)):
-        summ = json.loads((d / "summary.json").read_text())
+        summ = read_summary(d)
         table.append({"test_id": r["test_id"], "feed_mm": r["feed_mm"], **{k: summ[k] for k in TABLE_KEYS},
                       "run_dir": str(d)})
     if out:

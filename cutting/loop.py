@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from slipcast.results import HISTORY_FILE, read_summary
 
 from .effects import all_effects
 
@@ -386,7 +387,6 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
     the processes never race for it.  ``simulate.check(tests)`` builds (validates)
     the reference cuts' specs without running anything; errors name *source*.
     """
-    import pandas as pd
     from slipcast import launcher
     from slipcast.bond import load_params
     from .campaign import spec_for_row
@@ -410,13 +410,13 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
         count["runs"] += len(fresh)
         out = {}
         for t, d in zip(tests, dirs):
-            hist = pd.read_csv(d / "history.csv")
+            hist = read_summary(d).history()
             b = t["width_mm"]
             try:
                 avg = steady_average({"time_s": hist["time_s"].to_numpy(), "Fc_N": hist["Fc_N_per_mm"].to_numpy() * b,
                                       "Ft_N": hist["Ft_N_per_mm"].to_numpy() * b})
             except SpecError as exc:        # name the simulated cut, as the measured side names its file
-                raise SpecError(f"{d / 'history.csv'}: simulated test '{t['test_id']}': {exc}") from None
+                raise SpecError(f"{d / HISTORY_FILE}: simulated test '{t['test_id']}': {exc}") from None
             out[t["test_id"]] = {"Fc_N": avg["Fc_N"], "Ft_N": avg["Ft_N"], "run_dir": str(d)}
         if log:
             log(f"[loop] {len(tests)} cuts ({len(fresh)} new) at strength scale {s:.4g}, effects {effects or 'none'}")

@@ -20,7 +20,6 @@ errors before and after).
 """
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 

@@ -27,7 +27,7 @@ from pathlib import Path
 
 from slipcast import checkpoint, launcher
 from slipcast.cli_util import OneLineParser, count_at_least_one, main_guard, publish
-from slipcast.io import read_json
+from slipcast.results import read_summary
 from .spec_build import RESULT_FILES, cut_spec
 
 EXAMPLE = launcher.REPO / "examples" / "paper_cut"
@@ -117,7 +117,7 @@ def _main(argv=None):
     d = launcher.run(spec, profile=launcher.YadeProfile(threads=args.threads))
     publish(d, EXAMPLE, RESULT_FILES + [p.name for p in d.glob("*.png")])
     shutil.rmtree(PACKED, ignore_errors=True)
-    s = read_json(d / "summary.json")
+    s = read_summary(d).summary
     print(json.dumps({k: v for k, v in s.items() if not isinstance(v, list)}, indent=1))
     return 0
 

@@ -9,6 +9,7 @@ from slipcast import packing
 from slipcast.bond import load_params
 from slipcast.errors import SpecError
 from slipcast.units import MM, UM, M_PER_MIN
+from slipcast import results
 from .cut import CutSpec, DEFAULT_FACING_DEPTH_RMAX
 from .tool import ToolSpec
 from .bounds import DEFAULT_MAX_STEPS, step_budget_reason
@@ -18,7 +19,8 @@ SHIPPED_PARAMS = Path(__file__).resolve().parent.parent / "calibration" / "param
 FITTED_PARAMS = Path(__file__).resolve().parent.parent / "calibration" / "params" / "fitted.json"
 #: simulated time at paper scale; shorter presets scale it with their length
 PAPER_DURATION_S = 1.0e-3
-RESULT_FILES = ["spec.json", "provenance.json", "history.csv", "summary.json", "cracks.csv"]
+RESULT_FILES = [results.SPEC_FILE, results.PROVENANCE_FILE, results.HISTORY_FILE, results.SUMMARY_FILE,
+                results.CRACKS_FILE]
 
 
 def default_params():

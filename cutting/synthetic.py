@@ -30,12 +30,12 @@ over seconds.  campaign.json says so.
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from slipcast.errors import SpecError
+from slipcast.results import read_summary
 
 #: default sample rate: 100 samples per 0.05 ms of DEM time
 DEFAULT_SAMPLE_RATE_HZ = 2.0e6
@@ -167,7 +167,6 @@ def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, dura
              rng_seed=0, params=None, timestep_safety=None, quiet=True, log=print, source="synthetic",
              max_steps=None):
     """Run the hidden-effect cuts and write the *answer* file and the campaign folder *out*."""
-    import pandas as pd
     from slipcast import launcher
     from slipcast.io import atomic_write_json, atomic_write_text
     out, answer = Path(out), Path(answer)
@@ -180,7 +179,7 @@ def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, dura
     for k, (r, spec) in enumerate(zip(rows, specs)):
         log(f"[synth] {k + 1}/{len(rows)} {r['test_id']} (h {r['feed_mm']} mm, cut {r['cut_order']})")
         d = launcher.run(spec, quiet=quiet)
-        hist = pd.read_csv(d / "history.csv")
+        hist = read_summary(d).history()
         b = r["width_mm"]
         histories[r["test_id"]] = dynamometer_history(
             hist["time_s"].to_numpy(), hist["Fc_N_per_mm"].to_numpy() * b, hist["Ft_N_per_mm"].to_numpy() * b,

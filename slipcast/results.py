@@ -89,6 +89,11 @@ class Result:
     def path(self, name: str) -> Path:
         return self.run_dir / name
 
+    def history(self):
+        """history.csv as a pandas DataFrame (columns with their units in their names)."""
+        import pandas as pd
+        return pd.read_csv(self.run_dir / HISTORY_FILE)
+
 
 def read_summary(run_dir) -> Result:
     """The :class:`Result` of *run_dir* (its summary.json)."""

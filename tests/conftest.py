@@ -6,7 +6,6 @@ unit layer as before).  The physics checks are not here: ``make validate``.
 The smoke runs are shared through session fixtures (``smoke_cut``, ``smoke_suite``)
 and one temp run cache (``SLIPCAST_RUNS``) for the whole session.
 """
-import json
 import os
 import sys
 from pathlib import Path
@@ -15,6 +14,8 @@ import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
+
+from slipcast.results import read_summary  # noqa: E402 - after the repository is on the path
 
 #: the smoke cut: tiny preset, 120 m/min, 0.03 ms (60 um of travel: 20 um to reach the
 #: specimen, then 40 um into the entry taper of a 25 um cut), time step at 1.0 x the bond law's bound.
@@ -92,12 +93,12 @@ def smoke_runs(runs_root):
 def smoke_cut(smoke_runs):
     """(summary, run dir) of the smoke cut (seed 1, h 25 um)."""
     d = smoke_runs[smoke_cut_spec().hash]
-    return json.loads((d / "summary.json").read_text()), d
+    return read_summary(d).summary, d
 
 
 @pytest.fixture(scope="session")
 def smoke_suite(smoke_runs):
     """{test name: (summary, run dir, spec)} of the four laboratory tests of smoke_runs."""
     specs = smoke_suite_specs()
-    return {n: (json.loads((smoke_runs[sp.hash] / "summary.json").read_text()), smoke_runs[sp.hash], sp)
+    return {n: (read_summary(smoke_runs[sp.hash]).summary, smoke_runs[sp.hash], sp)
             for n, sp in specs.items()}

@@ -1,10 +1,10 @@
 """make bench's YADE task on the tiny preset: it measures what it says it measured."""
-import json
 
 import pytest
 
 from cutting.cut import CutSpec
 from slipcast import launcher
+from slipcast.results import read_summary
 from cutting.bench import BenchSpec
 from slipcast.errors import SpecError
 
@@ -14,7 +14,7 @@ from slipcast.errors import SpecError
 def test_bench_reports_the_settings_it_ran(threads):
     spec = BenchSpec(preset="tiny", mode="toolkit", steps=400, warmup_steps=10, threads=threads)
     d = launcher.run(spec, quiet=True, profile=launcher.YadeProfile(threads=threads))
-    s = json.loads((d / "summary.json").read_text())
+    s = read_summary(d).summary
     assert s["threads"] == threads                      # YADE's own O.numThreads
     assert s["monitor_period"] == CutSpec.monitor_period
     assert s["steps"] == 400 and s["particle_steps_per_s"] > 0

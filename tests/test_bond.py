@@ -1,8 +1,8 @@
 """The flat-joint-like bond on a real YADE pair: strengths, stiffness, rolling after breakage."""
-import json
 import pytest
 
 from slipcast import launcher
+from slipcast.results import read_summary
 from slipcast.bond import BondSpec
 from slipcast.pair import PairSpec
 
@@ -12,7 +12,7 @@ pytestmark = pytest.mark.smoke
 def run_pair(**kw):
     bond = BondSpec(**kw.pop("bond", {}))
     d = launcher.run(PairSpec(bond=bond, **kw), quiet=True)
-    return json.loads((d / "summary.json").read_text())
+    return read_summary(d).summary
 
 
 def test_tensile_break_at_predicted_force():

@@ -14,6 +14,7 @@ import pytest
 
 from cutting.campaign import load_campaign
 from slipcast import launcher
+from slipcast.results import read_summary
 from slipcast.errors import SpecError
 from tests.conftest import REPO, ROUNDED_CUT, SMOKE_CUT, SMOKE_FEED_MM, SMOKE_TIMESTEP_SAFETY, smoke_cut_spec
 
@@ -83,7 +84,7 @@ def test_seed_ensemble_of_a_cut(tmp_path, smoke_cut):
     ens = json.loads((out / "ensemble.json").read_text())
     assert ens["seeds"] == [1, 2]
     assert ens["runs"]["1"] == str(smoke_cut[1])              # seed 1 is the smoke cut, reused from the cache
-    fc = [json.loads((launcher.run(smoke_cut_spec(seed=s), quiet=True) / "summary.json").read_text())
+    fc = [read_summary(launcher.run(smoke_cut_spec(seed=s), quiet=True)).summary
           ["Fc_mean_N_per_mm"] for s in (1, 2)]
     assert ens["mean"]["Fc_mean_N_per_mm"] == pytest.approx(sum(fc) / 2)
     assert ens["std"]["Fc_mean_N_per_mm"] == pytest.approx(abs(fc[0] - fc[1]) / 2 ** 0.5)

@@ -3,6 +3,7 @@ import json
 import pytest
 
 from slipcast import launcher
+from slipcast.results import read_summary
 from slipcast.errors import SimulationError
 from slipcast.selftest import SelfTestSpec
 
@@ -18,7 +19,7 @@ def test_ok_run_writes_run_dir_and_opens_no_socket():
     prov = json.loads((d / "provenance.json").read_text())
     assert prov["status"] == "complete" and prov["yade_version"].startswith("2023")
     assert prov["steps"] == 50 and prov["particles"] == 3
-    summary = json.loads((d / "summary.json").read_text())
+    summary = read_summary(d).summary
     assert summary["listening_sockets"] == []
     # reused, not recomputed
     mtime = (d / "provenance.json").stat().st_mtime_ns

@@ -1,4 +1,3 @@
-import json
 import subprocess
 import sys
 
@@ -7,6 +6,7 @@ import pandas as pd
 import pytest
 
 from slipcast import launcher, packing
+from slipcast.results import read_summary
 from tests.conftest import REPO
 
 pytestmark = pytest.mark.smoke
@@ -17,7 +17,7 @@ def test_tiny_packing_properties(tmp_path):
     r = subprocess.run([sys.executable, "-m", "slipcast", "pack", "--preset", "tiny", "--out", str(out)],
                        cwd=REPO, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    s = json.loads((out / "summary.json").read_text())
+    s = read_summary(out).summary
     for k in ("n_particles", "porosity", "width_m", "height_m", "r_min_m", "r_max_m", "mean_coordination"):
         assert k in s
     assert abs(s["porosity"] - 0.13) <= 0.005

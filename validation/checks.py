@@ -10,10 +10,10 @@ one-sided Student-t tests at 2.5 % on paired per-seed values
 """
 from __future__ import annotations
 
-import json
 import time
 
 from slipcast import launcher
+from slipcast.results import read_summary
 from . import stats
 
 #: the cuts of the trend checks: tiny preset (0.4 x 0.3 mm), 120 m/min, 0.15 ms
@@ -71,7 +71,7 @@ class Context:
         return dirs
 
     def summaries(self, specs):
-        return [json.loads((d / "summary.json").read_text()) for d in self.run_many(specs)]
+        return [read_summary(d).summary for d in self.run_many(specs)]
 
 
 def _bond():

@@ -21,15 +21,14 @@ breaks and the energy drift stays below REST_DRIFT_MAX.
 """
 from __future__ import annotations
 
-import argparse
-import json
 import math
 from pathlib import Path
 
 from slipcast import launcher
 from slipcast.cli_util import OneLineParser, main_guard
-from slipcast.io import atomic_write_json, atomic_write_text, read_json
+from slipcast.io import atomic_write_json, atomic_write_text
 from slipcast.packing import preset
+from slipcast.results import read_summary
 
 #: paired-difference z beyond which two step sizes disagree (two-sided ~5 %)
 AGREE_Z = 2.0
@@ -70,8 +69,7 @@ def mean_se(xs):
 
 def with_history_means(summary, run_dir):
     """The summary plus Fc and Ft averaged over the whole force history (N/mm)."""
-    import pandas as pd
-    h = pd.read_csv(Path(run_dir) / "history.csv")
+    h = read_summary(run_dir).history()
     return {**summary, "Fc_history_mean_N_per_mm": float(h.Fc_N_per_mm.mean()),
             "Ft_history_mean_N_per_mm": float(h.Ft_N_per_mm.mean())}
 
@@ -162,7 +160,7 @@ def _main(argv=None):
              [cut_spec_at(s, k) for s in cut_safeties for k in seeds])
     out = Path(args.out)
     dirs = launcher.run_many(specs, workers=args.workers)
-    summ = [read_json(d / "summary.json") for d in dirs]
+    summ = [read_summary(d).summary for d in dirs]
     n, m = len(safeties) * len(seeds), len(seeds)
     rest = {s: summ[i * m:(i + 1) * m] for i, s in enumerate(safeties)}
     cut = {s: [with_history_means(summ[n + i * m + j], dirs[n + i * m + j]) for j in range(m)]

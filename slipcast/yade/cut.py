@@ -14,6 +14,7 @@ from cutting.cut import (CutSpec, ENTRY_END_FREE_BAND_RMAX, HOLD_DEPTH, MIN_ENGA
 from cutting.tool import ToolSpec, face_triangle, profile
 from slipcast.errors import SpecError
 from slipcast.units import MM
+from slipcast import results
 from .specimen import BondedSpecimen, built_packing
 from .stepping import run_with_hook
 
@@ -249,7 +250,7 @@ def task(spec: CutSpec, h):
     rows, snaps = rec.rows, rec.snaps
     cols = ["time_s", "Fc_N_per_mm", "Ft_N_per_mm", "cracks_tensile", "cracks_shear", "tool_x_m"]
     h.write_history(cols, rows)
-    sc.monitor.write(h.run_dir / "cracks.csv")
+    sc.monitor.write(h.run_dir / results.CRACKS_FILE)
     arr = np.array(rows, dtype=float)
     mask = post.steady_mask(arr[:, 5], xmax, hfeed, spec.entry_ramp_length_m)
     fc_m, fc_s = post.force_stats(arr[:, 1], mask)

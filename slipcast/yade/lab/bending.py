@@ -1,7 +1,6 @@
 """The bending test in YADE (what it measures and how: calibration.bending)."""
 from __future__ import annotations
 
-import dataclasses
 
 from ..specimen import boundary_material
 from calibration.bending import COLUMNS, BendingSpec

@@ -1,7 +1,6 @@
 """The biaxial test in YADE (what it measures and how: calibration.biaxial)."""
 from __future__ import annotations
 
-import dataclasses
 
 import numpy as np
 

@@ -1,7 +1,6 @@
 """The tension test in YADE (what it measures and how: calibration.tension)."""
 from __future__ import annotations
 
-import dataclasses
 
 from calibration.tension import COLUMNS, TensionSpec
 from .common import finish, make_specimen, load_until_failure, peak_info, secant_modulus, write_outputs

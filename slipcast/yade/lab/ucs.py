@@ -1,7 +1,6 @@
 """The ucs test in YADE (what it measures and how: calibration.ucs)."""
 from __future__ import annotations
 
-import dataclasses
 
 from ..specimen import boundary_material
 from calibration.ucs import COLUMNS, UCSSpec
