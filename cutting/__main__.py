@@ -110,33 +110,12 @@ def _main(argv=None):
         print(f"synthetic campaign: {out} (answer: {args.answer})")
         return 0
     if args.cmd == "loop":
-        from . import loop, measured
-        camp_data = measured.load(args.experiments)          # validated before any DEM run
-        means = measured.measured_means(camp_data)
-        tests_csv = str(Path(args.experiments) / "tests.csv")
-        train = camp.select(camp_data["tests"], args.train, tests_csv, option="--train") if args.train else None
-        train = {t["test_id"] for t in train} if train else None
-        sim = loop.dem_simulator(args.preset, params=args.params, seed=args.seed, duration_ms=args.duration_ms,
-                                 timestep_safety=args.timestep_safety, quiet=True, log=print, source=tests_csv,
-                                 max_steps=args.max_steps)
-        sim.check(camp_data["tests"])                        # every reference cut's spec, before any run
+        from . import pipeline
+        plan = pipeline.plan(args.experiments, args.preset, params=args.params, seed=args.seed,
+                             duration_ms=args.duration_ms, timestep_safety=args.timestep_safety,
+                             max_steps=args.max_steps, scatter_seeds=args.scatter_seeds, train=args.train)
         check_outputs(out)
-        import time
-        t0 = time.time()
-        scatter, scatter_cuts = None, 0
-        if args.scatter_seeds >= 2:
-            scatter, scatter_cuts = loop.dem_scatter(camp_data["tests"], args.preset, args.scatter_seeds,
-                                                     seed=args.seed, log=print, params=args.params,
-                                                     duration_ms=args.duration_ms,
-                                                     timestep_safety=args.timestep_safety, source=tests_csv,
-                                                     max_steps=args.max_steps)
-        rep = loop.run_loop(camp_data["tests"], means, sim, train_ids=train, scatter=scatter)
-        rep["dem_cuts"] = sim.count["runs"] + scatter_cuts
-        rep["wall_s"] = time.time() - t0
-        rep["settings"] = {"preset": args.preset, "seed": args.seed, "duration_ms": args.duration_ms,
-                           "timestep_safety": args.timestep_safety, "experiments": str(args.experiments)}
-        rep["history_checks"] = loop.history_checks(camp_data["histories"]) if camp_data["histories"] else {}
-        loop.write_report(rep, out, camp_data["tests"], means)
+        rep = pipeline.run(plan, out)["report"]
         print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "
               f"Ft MAPE {rep['baseline']['Ft_mape']:.1f} -> {rep['after']['Ft_mape']:.1f} %")
         return 0

@@ -6,12 +6,11 @@
 2. parameters: the fitted set when ``calibration/params/fitted.json`` exists,
    the shipped flat-joint-like set otherwise; the four laboratory tests give
    their macro-properties beside the SCFS card;
-3. reference cuts of the campaign's declared conditions;
-4. the measured campaign (synthetic: made by ``python3 -m cutting synth``
+3. the measured campaign (synthetic: made by ``python3 -m cutting synth``
    from this project's DEM cuts with an effect it does not declare; the
-   answer file beside it is NOT read here) compared with the reference cuts;
-5. model updating and the residual loop (``cutting.loop``);
-6. ``report.md`` with every figure copied next to it.
+   answer file beside it is NOT read here) through cutting.pipeline: reference cuts,
+   measured vs simulated, model updating and the residual loop;
+4. ``report.md`` with every figure copied next to it.
 
 Every number in the report comes from the YADE runs it launches (cached by
 spec hash, so a second run is instant).  The demo runs at tiny scale: at
@@ -49,50 +48,43 @@ def _main(argv=None):
     ap.add_argument("--campaign", default=str(EXAMPLE))
     args = ap.parse_args(argv)
     from calibration import suite
-    from cutting import loop, measured
-    from cutting.spec_build import cutting_packing, default_params
     from slipcast import launcher, packing
     from slipcast.bond import load_params
+    from . import pipeline
+    from .spec_build import cutting_packing, default_params
     out = Path(args.out)
-    figs = out / "figures"
     t0 = time.time()
 
     def say(msg):
         print(f"[demo {time.time() - t0:6.0f} s] {msg}", flush=True)
 
     # the campaign, its histories, every reference cut and the output place: checked before any run
-    camp = measured.load(args.campaign)
-    means = measured.measured_means(camp)
     params = default_params()
-    loop.dem_simulator(args.preset, params=params, source=str(Path(args.campaign) / "tests.csv"),
-                       **EXAMPLE_CUT).check(camp["tests"])
+    plan = pipeline.plan(args.campaign, args.preset, params=params, log=say, **EXAMPLE_CUT)
     check_outputs(out)
     out.mkdir(parents=True, exist_ok=True)
-    say(f"1/6 packings ({args.preset})")
+    say(f"1/4 packings ({args.preset})")
     pk_dir = launcher.run(packing.preset(args.preset, "compression"))
     launcher.run(cutting_packing(args.preset))
     pk = json.loads((pk_dir / packing.PACKING_JSON).read_text())
-    params = default_params()
-    say(f"2/6 laboratory tests with {params.relative_to(REPO)} (two at a time)")
-    bond = load_params(params)
-    macro, dirs = suite.run_suite(args.preset, bond, quiet=False)
-    rows = suite.macro_table(macro, suite.load_card(suite.DEFAULT_CARD))
-    say("3/6 reference cuts of the campaign's declared conditions")
-    sim = loop.dem_simulator(args.preset, params=params, log=say, **EXAMPLE_CUT)
-    ref = sim(camp["tests"], {}, 1.0)
-    say(f"   the model's own packing scatter: the same cuts on {loop.SCATTER_SEEDS} packing seeds")
-    scatter, scatter_cuts = loop.dem_scatter(camp["tests"], args.preset, loop.SCATTER_SEEDS, params=params,
-                                             log=say, **EXAMPLE_CUT)
-    say("4/6 measured vs reference cuts (before updating)")
-    cmp_rows, cmp_metrics = measured.compare(means, ref)
-    say("5/6 model updating and the residual loop")
-    rep = loop.run_loop(camp["tests"], means, sim, log=say, scatter=scatter, **DEMO_LOOP)
-    rep["history_checks"] = loop.history_checks(camp["histories"]) if camp["histories"] else {}
-    rep["dem_cuts"] = sim.count["runs"] + scatter_cuts
-    loop.write_report(rep, out / "loop", camp["tests"], means)
-    say("6/6 report")
+    say(f"2/4 laboratory tests with {params.relative_to(REPO)} (two at a time)")
+    macro, dirs = suite.run_suite(args.preset, load_params(params), quiet=False)
+    lab = suite.macro_table(macro, suite.load_card(suite.DEFAULT_CARD))
+    say("3/4 the campaign: reference cuts, measured vs simulated, updating and the residual loop")
+    res = pipeline.run(plan, out / "loop", **DEMO_LOOP)
+    say("4/4 report")
+    lines = report_lines(args, time.time() - t0, pk, params, lab, dirs, plan, res, out / "figures", out)
+    atomic_write_text(out / "report.md", "\n".join(lines) + "\n")
+    say(f"report: {out / 'report.md'}")
+
+
+def report_lines(args, wall_s, pk, params, lab, dirs, plan, res, figs, out):
+    """report.md's lines, figures copied into *figs*.  Long because it is one template of the
+    report, section after section; each section is a few lines of it."""
+    rep, ref, scatter = res["report"], res["reference"], res["scatter"]
+    cmp_rows, cmp_metrics = res["comparison"]
     lines = ["# slipcast demo report", "",
-             f"Preset `{args.preset}`; wall time {time.time() - t0:.0f} s (cached runs are reused); "
+             f"Preset `{args.preset}`; wall time {wall_s:.0f} s (cached runs are reused); "
              f"{rep['dem_cuts']} new DEM cuts.", "",
              "## Packing", "",
              f"{pk['n_particles']} particles, porosity {pk['porosity']:.4f}, mean coordination "
@@ -101,7 +93,7 @@ def _main(argv=None):
              "SCFS tensile strength; removed from the contact geometry at bonding).", "",
              f"## Macro-properties ({params.name}) vs the SCFS card", "",
              "| property | achieved | target | error |", "|---|---|---|---|"]
-    for r in rows:
+    for r in lab:
         err = "" if r["relative_error"] is None else f"{100 * r['relative_error']:+.0f} %"
         lines.append(f"| {r['property']} | {r['achieved']:.4g} | {'' if r['target'] is None else r['target']} | {err} |")
     lines += [""]
@@ -109,23 +101,23 @@ def _main(argv=None):
         lines += [f"### {name}", "", f"![{name} curve]({_fig(d / 'curve.png', figs, f'{name}_curve.png')})",
                   f"![{name} specimen]({_fig(d / 'specimen.png', figs, f'{name}_specimen.png')})", ""]
     lines += ["## Measured campaign", "",
-              f"`{args.campaign}` — {camp['meta'].get('notes', '')}", "",
+              f"`{args.campaign}` — {plan.campaign['meta'].get('notes', '')}", "",
               "Before updating (reference cuts, shipped/fitted parameters):", "",
               "| test | h mm | Fc meas N | Fc sim N | Fc err % | Ft meas N | Ft sim N | Ft err % |",
               "|---|---|---|---|---|---|---|---|"]
-    feeds = {t["test_id"]: t["feed_mm"] for t in camp["tests"]}
+    feeds = {t["test_id"]: t["feed_mm"] for t in plan.tests}
     for r in cmp_rows:
         lines.append(f"| {r['test_id']} | {feeds[r['test_id']]} | {r['Fc_N_measured']:.2f} | {r['Fc_N_simulated']:.2f} | "
                      f"{r['Fc_N_error_pct']:+.0f} | {r['Ft_N_measured']:.2f} | {r['Ft_N_simulated']:.2f} | "
                      f"{r['Ft_N_error_pct']:+.0f} |")
     lines += ["", f"Fc MAPE {cmp_metrics['Fc_mape']:.1f} % (max {cmp_metrics['Fc_max_pct']:.0f} %), "
               f"Ft MAPE {cmp_metrics['Ft_mape']:.1f} % (max {cmp_metrics['Ft_max_pct']:.0f} %).", ""]
-    first = camp["tests"][0]["test_id"]
+    first = plan.tests[0]["test_id"]
     lines += [f"![forces of {first}]({_fig(Path(ref[first]['run_dir']) / 'forces.png', figs, 'reference_cut_forces.png')})",
               f"![snapshot]({_fig(Path(ref[first]['run_dir']) / 'snapshot_100.png', figs, 'reference_cut_snapshot.png')})",
               "", "## Updating and the loop", "", f"**Verdict:** {rep['verdict']}", "",
               f"Strength scale after updating: {rep['strength_scale']:.3f} (sigma_c and c x s).", "",
-              f"The model's own packing scatter (the reference cuts on {loop.SCATTER_SEEDS} packing seeds, relative "
+              f"The model's own packing scatter (the reference cuts on {plan.scatter_seeds} packing seeds, relative "
               f"std of a mean force): Fc {100 * scatter['Fc']:.0f} %, Ft {100 * scatter['Ft']:.0f} %; it is added to "
               "the residual's standard error, so that a model noisier than the data is not read as a missing effect.",
               "",
@@ -140,8 +132,7 @@ def _main(argv=None):
     lines += ["", f"![residuals]({_fig(out / 'loop' / 'residual_vs_feed.png', figs, 'residual_vs_feed.png')})", "",
               "The campaign is synthetic; what was hidden in it is written in the answer file beside it "
               "(`examples/synthetic_tiny.answer.json`), which neither the loop nor this demo reads.", ""]
-    atomic_write_text(out / "report.md", "\n".join(lines) + "\n")
-    say(f"report: {out / 'report.md'}")
+    return lines
 
 
 main = main_guard(_main, "cutting.demo")

@@ -50,7 +50,7 @@ def score(hidden: dict, rep: dict) -> dict:
 
 def _main(argv=None):
     from slipcast.io import atomic_write_json, atomic_write_text
-    from . import loop, measured, synthetic
+    from . import pipeline, synthetic
     from .campaign import load_campaign
     ap = OneLineParser(prog="cutting.loopcheck")
     ap.add_argument("--preset", default="tiny", choices=["tiny", "quick", "paper"])
@@ -81,19 +81,14 @@ def _main(argv=None):
         camp_dir, answer = out / "campaigns" / tag, out / "answers" / f"{tag}.json"
         synthetic.generate(rows, args.preset, hidden, camp_dir, answer, strength_scale=CASE_STRENGTH,
                            duration_ms=args.duration_ms, timestep_safety=args.timestep_safety)
-        camp = measured.load(camp_dir)
-        means = measured.measured_means(camp)
-        sim = loop.dem_simulator(args.preset, duration_ms=args.duration_ms, timestep_safety=args.timestep_safety,
-                                 log=print)
-        scatter, scatter_cuts = loop.dem_scatter(camp["tests"], args.preset, loop.SCATTER_SEEDS, log=print,
-                                                 duration_ms=args.duration_ms,
-                                                 timestep_safety=args.timestep_safety)
-        rep = loop.run_loop(camp["tests"], means, sim, scatter=scatter)
-        loop.write_report(rep, out / "loops" / tag, camp["tests"], means)
+        plan = pipeline.plan(camp_dir, args.preset, duration_ms=args.duration_ms,
+                             timestep_safety=args.timestep_safety)
+        rep = pipeline.run(plan, out / "loops" / tag)["report"]
+        scatter = rep["model_scatter"]
         res = {"case": label, "hidden": hidden, **score(hidden, rep), "verdict": rep["verdict"],
                "before": {k: rep["baseline"][k] for k in ("Fc_mape", "Ft_mape")},
                "after": {k: rep["after"][k] for k in ("Fc_mape", "Ft_mape")},
-               "dem_cuts": sim.count["runs"] + scatter_cuts, "model_scatter": scatter, "wall_s": time.time() - t0}
+               "dem_cuts": rep["dem_cuts"], "model_scatter": scatter, "wall_s": time.time() - t0}
         results.append(res)
         print(f"[loopcheck] {label}: {res['outcome']} ({rep['verdict']})", flush=True)
         atomic_write_json(out / "loopcheck.json", results)

@@ -1,0 +1,79 @@
+"""The measured-campaign pipeline: load -> compare -> update -> loop -> report.
+
+What ``python3 -m cutting loop``, the demo (cutting.demo) and the detection check
+(cutting.loopcheck) do with a measured campaign, written once.  :func:`plan` loads the
+campaign and builds (validates) every reference cut's spec before any DEM run, so a bad
+input is refused with nothing written; :func:`run` then
+
+1. cuts the campaign's declared conditions on ``scatter_seeds`` packings (the model's own
+   seed-to-seed scatter, :func:`cutting.loop.dem_scatter`; skipped below 2 seeds),
+2. compares the measurements with the reference cuts (strength scale 1, no effect),
+3. updates the strength and runs the residual loop (:func:`cutting.loop.run_loop`),
+4. writes the loop report (:func:`cutting.loop.write_report`).
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+
+from . import loop, measured
+from .campaign import select
+
+
+@dataclasses.dataclass
+class Pipeline:
+    """A checked campaign and the DEM simulator of its cuts (from :func:`plan`)."""
+    experiments: str
+    campaign: dict
+    means: dict
+    simulate: object
+    preset: str
+    seed: int
+    dem: dict
+    scatter_seeds: int
+    train_ids: set | None
+    log: object
+
+    @property
+    def tests(self):
+        return self.campaign["tests"]
+
+
+def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep_safety=None, max_steps=None,
+         scatter_seeds=loop.SCATTER_SEEDS, train=None, log=print) -> Pipeline:
+    """Load and check the campaign folder *experiments* and every reference cut; run nothing.
+    *train*: comma-separated test ids used for updating (default all)."""
+    camp = measured.load(experiments)
+    means = measured.measured_means(camp)
+    source = str(Path(experiments) / "tests.csv")
+    train_ids = {t["test_id"] for t in select(camp["tests"], train, source, option="--train")} if train else None
+    dem = dict(params=params, duration_ms=duration_ms, timestep_safety=timestep_safety, source=source,
+               max_steps=max_steps)
+    sim = loop.dem_simulator(preset, seed=seed, quiet=True, log=log, **dem)
+    sim.check(camp["tests"])
+    return Pipeline(str(experiments), camp, means, sim, preset, seed, dem, scatter_seeds, train_ids, log)
+
+
+def run(p: Pipeline, out, **loop_options) -> dict:
+    """Run the pipeline, write the loop report into *out*; returns {"report": the loop's report
+    (dem_cuts, wall_s, settings, history_checks added), "reference": the reference cuts,
+    "comparison": (rows, metrics) of measured vs reference, "scatter": the model's scatter}.
+    *loop_options* go to :func:`cutting.loop.run_loop` (max_effects, refine_passes, ...)."""
+    t0 = time.time()
+    scatter, scatter_cuts = None, 0
+    if p.scatter_seeds >= 2:
+        p.log(f"the model's own packing scatter: the reference cuts on {p.scatter_seeds} packing seeds")
+        scatter, scatter_cuts = loop.dem_scatter(p.tests, p.preset, p.scatter_seeds, seed=p.seed, log=p.log,
+                                                 **p.dem)
+    reference = p.simulate(p.tests, {}, 1.0)
+    comparison = measured.compare(p.means, reference)
+    rep = loop.run_loop(p.tests, p.means, p.simulate, train_ids=p.train_ids, log=p.log, scatter=scatter,
+                        **loop_options)
+    rep["dem_cuts"] = p.simulate.count["runs"] + scatter_cuts
+    rep["wall_s"] = time.time() - t0
+    rep["settings"] = {"preset": p.preset, "seed": p.seed, "duration_ms": p.dem["duration_ms"],
+                       "timestep_safety": p.dem["timestep_safety"], "experiments": p.experiments}
+    rep["history_checks"] = loop.history_checks(p.campaign["histories"]) if p.campaign["histories"] else {}
+    loop.write_report(rep, out, p.tests, p.means)
+    return {"report": rep, "reference": reference, "comparison": comparison, "scatter": scatter}
