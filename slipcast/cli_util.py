@@ -59,7 +59,7 @@ def check_outputs(out, option="--out"):
     """Before any run: the output folder *out* and the runs root (SLIPCAST_RUNS, where every
     run directory goes) can be written (slipcast.io.check_output_dir); returns out as a Path."""
     from .io import check_output_dir
-    from .launcher import runs_root
+    from .results import runs_root
     check_output_dir(runs_root(), "SLIPCAST_RUNS (the runs root)")
     return check_output_dir(out, option) if out is not None else None
 
