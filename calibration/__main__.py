@@ -52,7 +52,7 @@ def _sweep(args):
     return 1 if res["failed"] else 0
 
 
-def _main(argv=None):
+def _parser():
     ap = OneLineParser(prog="calibration")
     sub = ap.add_subparsers(dest="cmd", required=True)
     for name in ("run", "ratecheck", "signature", "fit"):
@@ -76,10 +76,12 @@ def _main(argv=None):
     sw.add_argument("--backend", choices=["local", "dask"], default="local")
     sw.add_argument("--workers", type=count_at_least_one, default=2)
     sw.add_argument("--scheduler", default=None, help="dask scheduler address (default: a LocalCluster)")
-    args = ap.parse_args(argv)
-    if args.cmd == "sweep":
-        return _sweep(args)
-    # every option, input file and output place is checked before any simulation starts
+    return ap
+
+
+def _checked(args):
+    """(bond, targets, loading, out): every option, input file and output place checked
+    before any simulation starts."""
     bond = load_params(args.params)
     targets = suite.load_card(args.card)
     loading = {}
@@ -104,70 +106,88 @@ def _main(argv=None):
         variants(bond, [k.strip() for k in args.variants.split(",")] if args.variants else None)
     if args.save_params:
         check_output_file(args.save_params, "--save-params")
-    out = check_outputs(args.out)
-    if args.cmd == "run":
+    return bond, targets, loading, check_outputs(args.out)
+
+
+def _main(argv=None):
+    args = _parser().parse_args(argv)
+    if args.cmd == "sweep":
+        return _sweep(args)
+    bond, targets, loading, out = _checked(args)
+    return {"run": _run, "fit": _fit, "ratecheck": _ratecheck, "signature": _signature}[args.cmd](
+        args, bond, targets, loading, out)
+
+
+def _run(args, bond, targets, loading, out):
+    if args.seeds > 1:
+        macro, spread, dirs = suite.run_ensemble(args.preset, bond, args.seeds, loading)
+    else:
+        macro, dirs = suite.run_suite(args.preset, bond, args.seed, loading, quiet=False, force=args.force)
+        spread = None
+    rows = suite.macro_table(macro, targets)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(out / "macro.json", {**macro, "preset": args.preset, "seed": args.seed,
+                                           "seeds": args.seeds, "std": spread,
+                                           "params": bond.to_dict(),
+                                           "runs": {k: str(v) for k, v in dirs.items()}})
+    csv = "property,achieved,target,relative_error\n" + "".join(
+        f"{r['property']},{r['achieved']!r},{'' if r['target'] is None else r['target']},"
+        f"{'' if r['relative_error'] is None else repr(r['relative_error'])}\n" for r in rows)
+    atomic_write_text(out / "macro.csv", csv)
+    print(_fmt_table(rows))
+
+
+def _fit(args, bond, targets, loading, out):
+    from . import fit as fitmod
+
+    def evaluate(b):
+        only = {fitmod.TEST_FOR[t] for t in targets}
         if args.seeds > 1:
-            macro, spread, dirs = suite.run_ensemble(args.preset, bond, args.seeds, loading)
+            m, _, _ = suite.run_ensemble(args.preset, b, args.seeds, loading, only=only)
         else:
-            macro, dirs = suite.run_suite(args.preset, bond, args.seed, loading, quiet=False, force=args.force)
-            spread = None
-        rows = suite.macro_table(macro, targets)
+            m, _ = suite.run_suite(args.preset, b, args.seed, loading, only=only)
+        return m
+
+    def checkpoint(history):       # a long fit leaves its evaluations so far, atomically
         out.mkdir(parents=True, exist_ok=True)
-        atomic_write_json(out / "macro.json", {**macro, "preset": args.preset, "seed": args.seed,
-                                               "seeds": args.seeds, "std": spread,
-                                               "params": bond.to_dict(),
-                                               "runs": {k: str(v) for k, v in dirs.items()}})
-        csv = "property,achieved,target,relative_error\n" + "".join(
-            f"{r['property']},{r['achieved']!r},{'' if r['target'] is None else r['target']},"
-            f"{'' if r['relative_error'] is None else repr(r['relative_error'])}\n" for r in rows)
-        atomic_write_text(out / "macro.csv", csv)
-        print(_fmt_table(rows))
-    elif args.cmd == "fit":
-        from .fit import fit
-        def evaluate(b):
-            only = {fitmod.TEST_FOR[t] for t in targets}
-            if args.seeds > 1:
-                m, _, _ = suite.run_ensemble(args.preset, b, args.seeds, loading, only=only)
-            else:
-                m, _ = suite.run_suite(args.preset, b, args.seed, loading, only=only)
-            return m
-        from . import fit as fitmod
-        def checkpoint(history):       # a long fit leaves its evaluations so far, atomically
-            out.mkdir(parents=True, exist_ok=True)
-            atomic_write_json(out / "fit_progress.json", {"card": str(args.card), "preset": args.preset,
-                                                          "targets": targets, "history": history})
-        res = fit(targets, evaluate, bond, tol=args.tol, max_evals=args.max_evals, on_evaluation=checkpoint)
-        out.mkdir(parents=True, exist_ok=True)
-        res["card"] = str(args.card)
-        res["preset"] = args.preset
-        res["relative_errors_by_name"] = {k.split("_")[0]: v for k, v in res["relative_errors"].items()}
-        atomic_write_json(out / "fit.json", res)
-        params = {"_comment": f"fitted by 'calibration fit' to {args.card} at preset {args.preset}: {res['message']}",
-                  **res["params"]}
-        atomic_write_json(out / "fitted_params.json", params)
-        if args.save_params:
-            atomic_write_json(args.save_params, params)
-        _convergence_plot(res, out / "convergence.png")
-        print(f"{res['message']} after {res['n_evaluations']} evaluations ({res['wall_s']:.0f} s)")
-        for t, e in res["relative_errors"].items():
-            print(f"  {t:<10} {res['achieved'][t]:>10.4g}  target {targets[t]:>8.4g}  {100 * e:+.1f}%")
-    elif args.cmd == "ratecheck":
-        from .ratecheck import rate_check
-        res = rate_check(args.preset, bond, args.seed, loading)
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_json(out / "ratecheck.json", res)
-        for k, v in res.items():
-            print(f"{k:<10} peak {v['peak_v']:.4g} -> {v['peak_half_v']:.4g} at v/2: {100 * v['relative_change']:+.2f}%")
-    elif args.cmd == "signature":
-        from .signature import signature_table, variants
-        keys = [k.strip() for k in args.variants.split(",")] if args.variants else None
-        variants(bond, keys)                  # unknown keys refused before anything runs
-        rows = signature_table(args.preset, bond, args.seed, keys)
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_json(out / "signature.json", rows)
-        print(f"{'variant':<44}{'UCS_MPa':>10}{'T_MPa':>9}{'UCS/T':>8}")
-        for r in rows:
-            print(f"{r['variant']:<44}{r['UCS_MPa']:>10.1f}{r['T_MPa']:>9.2f}{r['UCS_over_T']:>8.2f}")
+        atomic_write_json(out / "fit_progress.json", {"card": str(args.card), "preset": args.preset,
+                                                      "targets": targets, "history": history})
+    res = fitmod.fit(targets, evaluate, bond, tol=args.tol, max_evals=args.max_evals, on_evaluation=checkpoint)
+    out.mkdir(parents=True, exist_ok=True)
+    res["card"] = str(args.card)
+    res["preset"] = args.preset
+    res["relative_errors_by_name"] = {k.split("_")[0]: v for k, v in res["relative_errors"].items()}
+    atomic_write_json(out / "fit.json", res)
+    params = {"_comment": f"fitted by 'calibration fit' to {args.card} at preset {args.preset}: {res['message']}",
+              **res["params"]}
+    atomic_write_json(out / "fitted_params.json", params)
+    if args.save_params:
+        atomic_write_json(args.save_params, params)
+    _convergence_plot(res, out / "convergence.png")
+    print(f"{res['message']} after {res['n_evaluations']} evaluations ({res['wall_s']:.0f} s)")
+    for t, e in res["relative_errors"].items():
+        print(f"  {t:<10} {res['achieved'][t]:>10.4g}  target {targets[t]:>8.4g}  {100 * e:+.1f}%")
+
+
+def _ratecheck(args, bond, targets, loading, out):
+    from .ratecheck import rate_check
+    res = rate_check(args.preset, bond, args.seed, loading)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(out / "ratecheck.json", res)
+    for k, v in res.items():
+        print(f"{k:<10} peak {v['peak_v']:.4g} -> {v['peak_half_v']:.4g} at v/2: {100 * v['relative_change']:+.2f}%")
+
+
+def _signature(args, bond, targets, loading, out):
+    from .signature import signature_table, variants
+    keys = [k.strip() for k in args.variants.split(",")] if args.variants else None
+    variants(bond, keys)                  # unknown keys refused before anything runs
+    rows = signature_table(args.preset, bond, args.seed, keys)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(out / "signature.json", rows)
+    print(f"{'variant':<44}{'UCS_MPa':>10}{'T_MPa':>9}{'UCS/T':>8}")
+    for r in rows:
+        print(f"{r['variant']:<44}{r['UCS_MPa']:>10.1f}{r['T_MPa']:>9.2f}{r['UCS_over_T']:>8.2f}")
 
 
 def _convergence_plot(res, path):

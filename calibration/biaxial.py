@@ -34,7 +34,7 @@ import dataclasses
 
 from slipcast.spec import require
 from slipcast.tasks import register
-from .common import QuasiStaticSpec
+from .common import QuasiStaticSpec, peak_info, secant_modulus
 
 #: history.csv's columns
 COLUMNS = ["step", "time_s", "axial_strain", "lateral_strain", "volumetric_strain", "axial_stress_Pa",
@@ -50,6 +50,34 @@ class BiaxialSpec(QuasiStaticSpec):
         super().check()
         require(self.confining_stress_Pa > 0, "confining_stress_Pa",
                 f"must be > 0 (got {self.confining_stress_Pa})")
+
+
+def analyse(rows, s0, report_window):
+    """E, nu, the peak and the servo's confinement errors from the loading rows (module doc);
+    the wall stress averaged over *report_window* rows for the linear-range error."""
+    import numpy as np
+    info = peak_info(rows, "deviatoric_stress_Pa", "axial_strain")
+    E = secant_modulus(rows, "deviatoric_stress_Pa", "axial_strain")
+    pre = rows[: info["peak_index"] + 1]
+    q = np.array([r["deviatoric_stress_Pa"] for r in pre])
+    ea = np.array([r["axial_strain"] for r in pre])
+    el = np.array([r["lateral_strain"] for r in pre])
+    lin = (q >= 0.1 * info["peak"]) & (q <= 0.5 * info["peak"])
+    nu = float(np.polyfit(ea[lin], el[lin], 1)[0]) if lin.sum() >= 3 else float("nan")
+    sl_pre = np.array([r["lateral_stress_Pa"] for r in pre])
+    err_pre = np.abs(sl_pre - s0) / s0
+    w = min(report_window, len(sl_pre))
+    sl_avg = np.array([sl_pre[max(0, k - w // 2): k + w // 2 + 1].mean() for k in range(len(sl_pre))])
+    err_avg = np.abs(sl_avg - s0) / s0
+    linear_range = q <= 0.5 * info["peak"]
+    return {"E_GPa": E / 1e9, "nu": nu, "peak_deviatoric_MPa": info["peak"] / 1e6,
+            "confining_stress_MPa": s0 / 1e6,
+            "confinement_max_rel_error_pre_peak": float(err_pre.max()),
+            "confinement_mean_rel_error_pre_peak": float(err_pre.mean()),
+            "confinement_max_rel_error_linear_range": float(err_avg[linear_range].max()),
+            "confinement_max_rel_error_linear_range_instantaneous": float(err_pre[linear_range].max()),
+            "initial_slope_Pa": float(np.polyfit(ea[:5], q[:5], 1)[0]) if len(q) >= 5 else float("nan"),
+            "strain_at_peak": info["strain_at_peak"], "post_peak_min_fraction": info["post_peak_min_fraction"]}
 
 
 register(BiaxialSpec, "slipcast.yade.lab.biaxial:task")

@@ -51,13 +51,52 @@ def _bounds(name, bond):
     return lo, hi
 
 
+def _secant_steps(targets, bond, macro, prev, slopes, out_of_reach):
+    """{parameter: new value}: a secant step in log space for each target still in reach
+    (*slopes* carries each parameter's last secant; *prev* = (bond, macro) of the last step)."""
+    new = {}
+    for t, name in PARAM_FOR.items():
+        if t not in targets or t in out_of_reach:      # out of reach: its parameter stays at its bound
+            continue
+        p = getattr(bond, name)
+        s = slopes.get(name, INITIAL_SLOPES[name])
+        if prev is not None:
+            dp = math.log(p) - math.log(getattr(prev[0], name))
+            if abs(dp) > 1e-6 and prev[1][t] > 0 and macro[t] > 0:
+                sec = (math.log(macro[t]) - math.log(prev[1][t])) / dp
+                if sec > 0.05:      # keep the physically signed, non-degenerate secant
+                    s = sec
+        slopes[name] = s
+        y = max(macro[t], 1e-12)
+        step = (math.log(targets[t]) - math.log(y)) / s
+        step = max(-math.log(MAX_STEP_FACTOR), min(math.log(MAX_STEP_FACTOR), step))
+        new[name] = p * math.exp(step)
+    return new
+
+
+def _clamp(new, bond):
+    """{parameter: bounded value} of the *new* values outside their bounds, checked before the
+    spec is built (a BondSpec refuses values outside them); the cohesion bound depends on the
+    new sigma_c, so sigma_c is clamped first."""
+    clamped = {}
+    for name in sorted(new, key=lambda n: n == "cohesion_Pa"):
+        sig = {**new, **clamped}.get("sigma_c_Pa", bond.sigma_c_Pa)
+        lo, hi = _bounds(name, bond.replace(sigma_c_Pa=sig))
+        c = min(max(new[name], lo), hi)
+        if c != new[name]:
+            clamped[name] = c
+    return clamped
+
+
 def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=print, on_evaluation=None):
     """Fit *start* to *targets* ({E_GPa, nu, UCS_MPa, T_MPa, MOR_MPa} subset).
 
     *evaluate(bond) -> macro dict* runs the DEM tests; *on_evaluation(history)*,
     when given, is called after each evaluation (the CLI checkpoints a long fit
     with it).  Returns a dict with params, achieved, relative_errors,
-    n_evaluations, history, out_of_reach.
+    n_evaluations, history, out_of_reach.  One iteration (evaluate, stop rules, step,
+    bounds, out-of-reach bookkeeping) reads top to bottom here; the arithmetic is in
+    :func:`_secant_steps` and :func:`_clamp`.
     """
     t0 = time.time()
     bond = start
@@ -90,32 +129,8 @@ def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=pr
                 if abs(e) > tol:
                     out_of_reach.setdefault(t, "no improvement in %d evaluations" % STALL_EVALS)
             break
-        new = {}
-        for t, name in PARAM_FOR.items():
-            if t not in targets or t in out_of_reach:      # out of reach: its parameter stays at its bound
-                continue
-            p = getattr(bond, name)
-            s = slopes.get(name, INITIAL_SLOPES[name])
-            if prev is not None:
-                dp = math.log(p) - math.log(getattr(prev[0], name))
-                if abs(dp) > 1e-6 and prev[1][t] > 0 and macro[t] > 0:
-                    sec = (math.log(macro[t]) - math.log(prev[1][t])) / dp
-                    if sec > 0.05:      # keep the physically signed, non-degenerate secant
-                        s = sec
-            slopes[name] = s
-            y = max(macro[t], 1e-12)
-            step = (math.log(targets[t]) - math.log(y)) / s
-            step = max(-math.log(MAX_STEP_FACTOR), min(math.log(MAX_STEP_FACTOR), step))
-            new[name] = p * math.exp(step)
-        # bounds before the spec is built (a BondSpec refuses values outside them); the
-        # cohesion bound depends on the new sigma_c, so sigma_c is clamped first
-        clamped = {}
-        for name in sorted(new, key=lambda n: n == "cohesion_Pa"):
-            sig = {**new, **clamped}.get("sigma_c_Pa", bond.sigma_c_Pa)
-            lo, hi = _bounds(name, bond.replace(sigma_c_Pa=sig))
-            c = min(max(new[name], lo), hi)
-            if c != new[name]:
-                clamped[name] = c
+        new = _secant_steps(targets, bond, macro, prev, slopes, out_of_reach)
+        clamped = _clamp(new, bond)
         new.update(clamped)
         cand = bond.replace(**new) if new else bond
         if clamped:

@@ -42,7 +42,7 @@ def _add_common(p):
     p.add_argument("--out", required=True)
 
 
-def _main(argv=None):
+def _parser():
     ap = OneLineParser(prog="cutting")
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="one orthogonal cut")
@@ -87,71 +87,86 @@ def _main(argv=None):
     sy.add_argument("--ringing-hz", type=finite_float, default=None)
     sy.add_argument("--drift-fraction", type=finite_float, default=0.0)
     sy.add_argument("--rng-seed", type=count_at_least_zero, default=0)
-    args = ap.parse_args(argv)
+    return ap
+
+
+def _main(argv=None):
+    """Every option, input file and output place is checked before any simulation starts."""
+    args = _parser().parse_args(argv)
     out = Path(args.out)
-    from slipcast import launcher as _launcher
-    _launcher.use_backend(args.backend, args.scheduler)
-    # every option, input file and output place is checked before any simulation starts
-    if args.cmd == "synth":
-        from . import synthetic
-        hidden = synthetic.parse_hidden(args.hidden)
-        rows = camp.load_campaign(args.campaign)
-        kw = dict(strength_scale=args.strength_scale, seed=args.seed, duration_ms=args.duration_ms,
-                  noise=synthetic.DEFAULT_NOISE if args.noise is None else args.noise,
-                  sample_rate_hz=synthetic.DEFAULT_SAMPLE_RATE_HZ if args.sample_rate_hz is None
-                  else args.sample_rate_hz,
-                  ringing_hz=args.ringing_hz, drift_fraction=args.drift_fraction, rng_seed=args.rng_seed,
-                  params=args.params, timestep_safety=args.timestep_safety, source=args.campaign,
-                  max_steps=args.max_steps)
-        synthetic.plan(rows, args.preset, hidden, **kw)           # options and every cut checked
-        check_outputs(out)
-        check_output_file(args.answer, "--answer")
-        synthetic.generate(rows, args.preset, hidden, out, args.answer, quiet=False, **kw)
-        print(f"synthetic campaign: {out} (answer: {args.answer})")
-        return 0
-    if args.cmd == "loop":
-        from . import pipeline
-        plan = pipeline.plan(args.experiments, args.preset, params=args.params, seed=args.seed,
-                             duration_ms=args.duration_ms, timestep_safety=args.timestep_safety,
-                             max_steps=args.max_steps, scatter_seeds=args.scatter_seeds, train=args.train)
-        check_outputs(out)
-        rep = pipeline.run(plan, out)["report"]
-        print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "
-              f"Ft MAPE {rep['baseline']['Ft_mape']:.1f} -> {rep['after']['Ft_mape']:.1f} %")
-        return 0
-    if args.cmd == "run":
-        def spec_for(seed):
-            return cut_spec(args.preset, feed_mm=args.feed_mm, speed_m_min=args.speed_m_min,
-                            rake_deg=args.rake_deg, clearance_deg=args.clearance_deg,
-                            edge_radius_um=args.edge_radius_um, wear_land_um=args.wear_land_um,
-                            friction=args.friction, width_mm=args.width_mm, params=args.params, seed=seed,
-                            duration_ms=args.duration_ms, mass_scaling=args.mass_scaling, vtk=args.vtk,
-                            source="command line", timestep_safety=args.timestep_safety,
-                            facing_depth_rmax=args.facing_rmax, max_steps=args.max_steps)
-        from slipcast import launcher
-        spec = spec_for(args.seed)
-        if args.checkpoint_every_steps:
-            spec = spec.replace(checkpoint_every_steps=args.checkpoint_every_steps)
-        if args.seeds > 1:
-            [spec_for(s) for s in range(1, args.seeds + 1)]     # every seed's spec checked before any run
-        check_outputs(out)
-        warn = spec.window_warning()
-        if warn:
-            print(f"cutting run: warning: {warn}", file=sys.stderr)
-        if args.seeds > 1:
-            return _run_ensemble(spec_for, args.seeds, out, args.force)
-        d = launcher.run(spec, force=args.force, profile=launcher.YadeProfile(threads=args.threads))
-        publish(d, out, RESULT_FILES + [p.name for p in d.glob("*.png")])
-        print(json.dumps({k: v for k, v in read_summary(d).summary.items()
-                          if not isinstance(v, list)}, indent=1))
-    else:
-        rows = camp.select(camp.load_campaign(args.campaign), args.tests, args.campaign)
-        kw = dict(params=args.params, seed=args.seed, duration_ms=args.duration_ms, mass_scaling=args.mass_scaling,
-                  timestep_safety=args.timestep_safety, source=args.campaign, max_steps=args.max_steps)
-        camp.campaign_specs(rows, args.preset, **kw)          # every row checked before any run
-        check_outputs(out)
-        table = camp.run_campaign(rows, args.preset, out=out, **kw)
-        print(camp.format_table(table))
+    from slipcast import launcher
+    launcher.use_backend(args.backend, args.scheduler)
+    return {"synth": _synth, "loop": _loop, "run": _cut, "campaign": _campaign}[args.cmd](args, out)
+
+
+def _synth(args, out):
+    from . import synthetic
+    hidden = synthetic.parse_hidden(args.hidden)
+    rows = camp.load_campaign(args.campaign)
+    kw = dict(strength_scale=args.strength_scale, seed=args.seed, duration_ms=args.duration_ms,
+              noise=synthetic.DEFAULT_NOISE if args.noise is None else args.noise,
+              sample_rate_hz=synthetic.DEFAULT_SAMPLE_RATE_HZ if args.sample_rate_hz is None
+              else args.sample_rate_hz,
+              ringing_hz=args.ringing_hz, drift_fraction=args.drift_fraction, rng_seed=args.rng_seed,
+              params=args.params, timestep_safety=args.timestep_safety, source=args.campaign,
+              max_steps=args.max_steps)
+    synthetic.plan(rows, args.preset, hidden, **kw)           # options and every cut checked
+    check_outputs(out)
+    check_output_file(args.answer, "--answer")
+    synthetic.generate(rows, args.preset, hidden, out, args.answer, quiet=False, **kw)
+    print(f"synthetic campaign: {out} (answer: {args.answer})")
+    return 0
+
+
+def _loop(args, out):
+    from . import pipeline
+    plan = pipeline.plan(args.experiments, args.preset, params=args.params, seed=args.seed,
+                         duration_ms=args.duration_ms, timestep_safety=args.timestep_safety,
+                         max_steps=args.max_steps, scatter_seeds=args.scatter_seeds, train=args.train)
+    check_outputs(out)
+    rep = pipeline.run(plan, out)["report"]
+    print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "
+          f"Ft MAPE {rep['baseline']['Ft_mape']:.1f} -> {rep['after']['Ft_mape']:.1f} %")
+    return 0
+
+
+def _cut(args, out):
+    def spec_for(seed):
+        return cut_spec(args.preset, feed_mm=args.feed_mm, speed_m_min=args.speed_m_min,
+                        rake_deg=args.rake_deg, clearance_deg=args.clearance_deg,
+                        edge_radius_um=args.edge_radius_um, wear_land_um=args.wear_land_um,
+                        friction=args.friction, width_mm=args.width_mm, params=args.params, seed=seed,
+                        duration_ms=args.duration_ms, mass_scaling=args.mass_scaling, vtk=args.vtk,
+                        source="command line", timestep_safety=args.timestep_safety,
+                        facing_depth_rmax=args.facing_rmax, max_steps=args.max_steps)
+    from slipcast import launcher
+    spec = spec_for(args.seed)
+    if args.checkpoint_every_steps:
+        spec = spec.replace(checkpoint_every_steps=args.checkpoint_every_steps)
+    if args.seeds > 1:
+        [spec_for(s) for s in range(1, args.seeds + 1)]     # every seed's spec checked before any run
+    check_outputs(out)
+    warn = spec.window_warning()
+    if warn:
+        print(f"cutting run: warning: {warn}", file=sys.stderr)
+    if args.seeds > 1:
+        return _run_ensemble(spec_for, args.seeds, out, args.force)
+    d = launcher.run(spec, force=args.force, profile=launcher.YadeProfile(threads=args.threads))
+    publish(d, out, RESULT_FILES + [p.name for p in d.glob("*.png")])
+    print(json.dumps({k: v for k, v in read_summary(d).summary.items()
+                      if not isinstance(v, list)}, indent=1))
+    return 0
+
+
+def _campaign(args, out):
+    rows = camp.select(camp.load_campaign(args.campaign), args.tests, args.campaign)
+    kw = dict(params=args.params, seed=args.seed, duration_ms=args.duration_ms, mass_scaling=args.mass_scaling,
+              timestep_safety=args.timestep_safety, source=args.campaign, max_steps=args.max_steps)
+    camp.campaign_specs(rows, args.preset, **kw)          # every row checked before any run
+    check_outputs(out)
+    table = camp.run_campaign(rows, args.preset, out=out, **kw)
+    print(camp.format_table(table))
+    return 0
 
 
 def _run_ensemble(spec_for, n, out, force):

@@ -274,7 +274,8 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
     residual's standard error, so that a model noisier than the data cannot
     be read as a missing effect.  *strength_nuisance* (default on): candidates are
     ranked beside a strength change (:func:`rank`); off, on the residual alone
-    (the behaviour before, kept to show what the nuisance buys)."""
+    (kept to show what the nuisance buys).  Its length is the
+    loop of the module docstring, step for step (update, rank, fit, refine, re-update)."""
     tests = with_context(tests, measured)
     train = [t for t in tests if (train_ids is None or t["test_id"] in train_ids)]
     effects, found = {}, []
@@ -320,18 +321,7 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
     final_rank, chi2 = rank(tests, measured, sim, scatter=scatter, betas=betas, strength_nuisance=strength_nuisance)
     chi2_meas = rank(tests, measured, sim)[1]          # measurement noise alone
     not_resolvable = not found and chi2 < CHI2_STRUCTURE and bool(scatter) and chi2_meas >= CHI2_STRUCTURE
-    if found:
-        verdict = "missing effect(s) found: " + ", ".join(f["name"] for f in found)
-    elif not_resolvable:
-        verdict = (f"not resolvable at this scale: the residual is within the model's own packing scatter "
-                   f"(Fc {100 * scatter['Fc']:.0f} %, Ft {100 * scatter['Ft']:.0f} % seed to seed; chi2/dof "
-                   f"{chi2_meas:.1f} against the measurement noise alone) - run a larger preset")
-    elif chi2 < CHI2_STRUCTURE:
-        verdict = "no significant missing effect"
-    else:
-        lead = next((r for r in final_rank if r["evidence"] > 0 and r["name"] not in effects), None)
-        verdict = f"residual has structure no candidate explains (chi2/dof {chi2:.1f})" + (
-            f"; leading candidate {lead['name']} (evidence {lead['evidence']:.1f} < {EVIDENCE_MIN:g})" if lead else "")
+    verdict = _verdict(found, not_resolvable, scatter, chi2, chi2_meas, final_rank, effects)
     return {"baseline": {**base_mape, "per_test": base_rows, "held_out": base_loo, "held_out_per_test": base_loo_rows},
             "after": {**after_mape, "per_test": after_rows, "held_out": after_loo, "held_out_per_test": after_loo_rows},
             "effects_found": found, "strength_scale": s, "unrepresentable": unrepresentable, "verdict": verdict, "chi2_per_dof_after": chi2,
@@ -339,6 +329,21 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
             "not_resolvable": not_resolvable,
             "ranking_after": [{"name": r["name"], "evidence": r["evidence"], "amplitude": r["amplitude"]}
                               for r in final_rank]}
+
+
+def _verdict(found, not_resolvable, scatter, chi2, chi2_meas, final_rank, effects):
+    """The loop's one-line verdict."""
+    if found:
+        return "missing effect(s) found: " + ", ".join(f["name"] for f in found)
+    if not_resolvable:
+        return (f"not resolvable at this scale: the residual is within the model's own packing scatter "
+                f"(Fc {100 * scatter['Fc']:.0f} %, Ft {100 * scatter['Ft']:.0f} % seed to seed; chi2/dof "
+                f"{chi2_meas:.1f} against the measurement noise alone) - run a larger preset")
+    if chi2 < CHI2_STRUCTURE:
+        return "no significant missing effect"
+    lead = next((r for r in final_rank if r["evidence"] > 0 and r["name"] not in effects), None)
+    return f"residual has structure no candidate explains (chi2/dof {chi2:.1f})" + (
+        f"; leading candidate {lead['name']} (evidence {lead['evidence']:.1f} < {EVIDENCE_MIN:g})" if lead else "")
 
 
 def history_checks(histories):

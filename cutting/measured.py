@@ -67,13 +67,30 @@ def _read_numeric_csv(path, required, optional=(), id_col=None):
 
 
 def load(folder):
+    """The measured campaign in *folder*: {"meta", "tests", "histories", "averages", "folder"},
+    every file checked (a bad one is a one-line SpecError naming it)."""
     folder = Path(folder)
-    from slipcast.io import load_json_file
     if not folder.exists():
         raise SpecError(f"{folder}: campaign folder not found (a folder with campaign.json, tests.csv, forces/)")
     if not folder.is_dir():
         raise SpecError(f"{folder}: is a file, not a campaign folder (campaign.json, tests.csv, forces/)")
-    meta_path = folder / "campaign.json"
+    meta = _load_meta(folder / "campaign.json")
+    tests = load_campaign(folder / "tests.csv")
+    for r in tests:
+        for c in ("feed_mm", "speed_m_min", "width_mm"):
+            if not r[c] > 0:
+                raise SpecError(f"{folder / 'tests.csv'}: test '{r['test_id']}': column '{c}' must be > 0 (got {r[c]})")
+    ids = {r["test_id"] for r in tests}
+    histories = _load_histories(folder / "forces", ids, meta["sample_rate_Hz"])
+    averages = _load_averages(folder / "averages.csv", ids)
+    missing = sorted(ids - set(histories) - set(averages))
+    if missing:
+        raise SpecError(f"{folder}: test '{missing[0]}' has neither forces/{missing[0]}.csv nor a row in averages.csv")
+    return {"meta": meta, "tests": tests, "histories": histories, "averages": averages, "folder": str(folder)}
+
+
+def _load_meta(meta_path):
+    from slipcast.io import load_json_file
     meta = load_json_file(meta_path, "campaign.json")
     if not isinstance(meta, dict):
         raise SpecError(f"{meta_path}: must be a JSON object")
@@ -86,52 +103,53 @@ def load(folder):
     rate = meta["sample_rate_Hz"]
     if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not rate > 0:
         raise SpecError(f"{meta_path}: field 'sample_rate_Hz' must be > 0 (got {rate!r})")
-    tests = load_campaign(folder / "tests.csv")
-    for r in tests:
-        for c in ("feed_mm", "speed_m_min", "width_mm"):
-            if not r[c] > 0:
-                raise SpecError(f"{folder / 'tests.csv'}: test '{r['test_id']}': column '{c}' must be > 0 (got {r[c]})")
-    ids = {r["test_id"] for r in tests}
+    return meta
+
+
+def _load_histories(fdir, ids, rate):
+    """{test id: {"time_s", "Fc_N", "Ft_N"}} from forces/<test id>.csv (none without the folder)."""
     histories = {}
-    fdir = folder / "forces"
-    if fdir.is_dir():
-        for p in sorted(fdir.glob("*.csv")):
-            tid = p.stem
-            if tid not in ids:
-                raise SpecError(f"{p}: unknown test id '{tid}' (not in tests.csv)")
-            d = _read_numeric_csv(p, HISTORY_COLUMNS)
-            t = np.array(d["time_s"])
-            if len(t) < MIN_SAMPLES:
-                raise SpecError(f"{p}: history too short to average ({len(t)} samples < {MIN_SAMPLES})")
-            if np.any(np.diff(t) <= 0):
-                k = d["_line"][int(np.argmax(np.diff(t) <= 0)) + 1]
-                raise SpecError(f"{p}: line {k}: time_s is not increasing")
-            dt = float(np.median(np.diff(t)))
-            ratio = dt * rate
-            if ratio > RATE_MISMATCH_FACTOR or ratio < 1 / RATE_MISMATCH_FACTOR:
-                raise SpecError(f"{p}: column 'time_s': sample interval {dt:.3g} s disagrees with sample_rate_Hz "
-                                f"{rate:g} of campaign.json by x{ratio:.3g} (time in ms?)")
-            histories[tid] = {"time_s": t, "Fc_N": np.array(d["Fc_N"]), "Ft_N": np.array(d["Ft_N"])}
+    if not fdir.is_dir():
+        return histories
+    for p in sorted(fdir.glob("*.csv")):
+        tid = p.stem
+        if tid not in ids:
+            raise SpecError(f"{p}: unknown test id '{tid}' (not in tests.csv)")
+        d = _read_numeric_csv(p, HISTORY_COLUMNS)
+        t = np.array(d["time_s"])
+        if len(t) < MIN_SAMPLES:
+            raise SpecError(f"{p}: history too short to average ({len(t)} samples < {MIN_SAMPLES})")
+        if np.any(np.diff(t) <= 0):
+            k = d["_line"][int(np.argmax(np.diff(t) <= 0)) + 1]
+            raise SpecError(f"{p}: line {k}: time_s is not increasing")
+        dt = float(np.median(np.diff(t)))
+        ratio = dt * rate
+        if ratio > RATE_MISMATCH_FACTOR or ratio < 1 / RATE_MISMATCH_FACTOR:
+            raise SpecError(f"{p}: column 'time_s': sample interval {dt:.3g} s disagrees with sample_rate_Hz "
+                            f"{rate:g} of campaign.json by x{ratio:.3g} (time in ms?)")
+        histories[tid] = {"time_s": t, "Fc_N": np.array(d["Fc_N"]), "Ft_N": np.array(d["Ft_N"])}
+    return histories
+
+
+def _load_averages(ap, ids):
+    """{test id: {column: value}} from averages.csv (none without the file)."""
     averages = {}
-    ap = folder / "averages.csv"
-    if ap.is_file():
-        d = _read_numeric_csv(ap, AVERAGE_COLUMNS, AVERAGE_OPTIONAL, id_col="test_id")
-        seen = set()
-        for k, tid in enumerate(d["test_id"]):
-            line = d["_line"][k]
-            if tid not in ids:
-                raise SpecError(f"{ap}: line {line}: unknown test id '{tid}'")
-            if tid in seen:
-                raise SpecError(f"{ap}: line {line}: duplicate test id '{tid}'")
-            seen.add(tid)
-            averages[tid] = {c: d[c][k] for c in d if c not in ("test_id", "_line")}
-            for c in ("Fc_N", "Ft_N"):
-                if not averages[tid][c] > 0:
-                    raise SpecError(f"{ap}: line {line}: column '{c}' must be > 0 (got {averages[tid][c]})")
-    missing = sorted(ids - set(histories) - set(averages))
-    if missing:
-        raise SpecError(f"{folder}: test '{missing[0]}' has neither forces/{missing[0]}.csv nor a row in averages.csv")
-    return {"meta": meta, "tests": tests, "histories": histories, "averages": averages, "folder": str(folder)}
+    if not ap.is_file():
+        return averages
+    d = _read_numeric_csv(ap, AVERAGE_COLUMNS, AVERAGE_OPTIONAL, id_col="test_id")
+    seen = set()
+    for k, tid in enumerate(d["test_id"]):
+        line = d["_line"][k]
+        if tid not in ids:
+            raise SpecError(f"{ap}: line {line}: unknown test id '{tid}'")
+        if tid in seen:
+            raise SpecError(f"{ap}: line {line}: duplicate test id '{tid}'")
+        seen.add(tid)
+        averages[tid] = {c: d[c][k] for c in d if c not in ("test_id", "_line")}
+        for c in ("Fc_N", "Ft_N"):
+            if not averages[tid][c] > 0:
+                raise SpecError(f"{ap}: line {line}: column '{c}' must be > 0 (got {averages[tid][c]})")
+    return averages
 
 
 def steady_average(h):

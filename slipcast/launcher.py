@@ -140,6 +140,34 @@ def run(spec, out_dir=None, force=False, timeout_s=None, quiet=False, profile=No
         return _run_locked(spec, run_dir, force, timeout_s, quiet, profile)
 
 
+def _follow(proc, log, spec, quiet):
+    """Copy the child's output into *log* while reading its tagged lines (slipcast.results);
+    returns (the @meta fields, the @error reason or None)."""
+    meta, error, last_print = {}, None, 0.0
+    rate = {"step": None, "t": None}
+    for line in proc.stdout:
+        log.write(line)
+        if line.startswith(PROGRESS_TAG):
+            log.flush()
+            p = json.loads(line[len(PROGRESS_TAG):])
+            now = time.time()
+            if rate["step"] is None:
+                rate.update(step=p.get("step", 0), t=now, frac=p.get("fraction", 0.0))
+            if not quiet and (now - last_print > PROGRESS_INTERVAL_S or p.get("fraction", 0) >= 1):
+                last_print = now
+                _print_progress(spec, p, rate, now)
+        elif line.startswith(RESUMED_TAG):
+            r = json.loads(line[len(RESUMED_TAG):])
+            if not quiet:
+                print(f"[{spec.KIND} {spec.hash}] resumed from the checkpoint of {r['saved_utc']}: "
+                      f"step {r['step']}, t={r['time']:.4e} s", file=sys.stderr, flush=True)
+        elif line.startswith(META_TAG):
+            meta.update(json.loads(line[len(META_TAG):]))
+        elif line.startswith(ERROR_TAG):
+            error = line[len(ERROR_TAG):].strip()
+    return meta, error
+
+
 def _run_locked(spec, run_dir, force, timeout_s, quiet, profile):
     resume = None if force else checkpoint.valid_meta(run_dir, spec.hash)
     if resume is None:
@@ -154,8 +182,6 @@ def _run_locked(spec, run_dir, force, timeout_s, quiet, profile):
     start = time.time()
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     commit = git_commit()            # the code the run started with (the checkout may move on while it runs)
-    meta, error, last_print = {}, None, 0.0
-    rate = {"step": None, "t": None}
     timed_out = threading.Event()
     with open(run_dir / LOG_FILE, "a" if resume else "w") as log, \
             subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -172,26 +198,7 @@ def _run_locked(spec, run_dir, force, timeout_s, quiet, profile):
             timer.daemon = True
             timer.start()
         try:
-            for line in proc.stdout:
-                log.write(line)
-                if line.startswith(PROGRESS_TAG):
-                    log.flush()
-                    p = json.loads(line[len(PROGRESS_TAG):])
-                    now = time.time()
-                    if rate["step"] is None:
-                        rate.update(step=p.get("step", 0), t=now, frac=p.get("fraction", 0.0))
-                    if not quiet and (now - last_print > PROGRESS_INTERVAL_S or p.get("fraction", 0) >= 1):
-                        last_print = now
-                        _print_progress(spec, p, rate, now)
-                elif line.startswith(RESUMED_TAG):
-                    r = json.loads(line[len(RESUMED_TAG):])
-                    if not quiet:
-                        print(f"[{spec.KIND} {spec.hash}] resumed from the checkpoint of {r['saved_utc']}: "
-                              f"step {r['step']}, t={r['time']:.4e} s", file=sys.stderr, flush=True)
-                elif line.startswith(META_TAG):
-                    meta.update(json.loads(line[len(META_TAG):]))
-                elif line.startswith(ERROR_TAG):
-                    error = line[len(ERROR_TAG):].strip()
+            meta, error = _follow(proc, log, spec, quiet)
             rc = proc.wait()
         except KeyboardInterrupt:      # Ctrl-C, or SIGTERM/SIGHUP through cli_util.Terminated
             _stop_child(proc)

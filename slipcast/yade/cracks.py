@@ -66,7 +66,9 @@ class CrackMonitor:
 
         One pass over all interactions (C++ iteration, cheaper than one lookup
         per bond) collects the pairs still bonded; only the few pairs missing
-        from it are looked up individually to tell shear from tensile.
+        from it are looked up individually to tell shear from tensile.  One
+        function on purpose: it is the hot loop of every run (once per monitor period over
+        all interactions), where a call per pair would cost.
         """
         O = self.O
         still = set()

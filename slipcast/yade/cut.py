@@ -209,6 +209,12 @@ class CutRecorder:
 
 def task(spec: CutSpec, h):
     """The cut, resumed from the run's checkpoint when there is one (slipcast.checkpoint)."""
+    rec = _run(spec, h)
+    return _finish(spec, h, rec)
+
+
+def _run(spec: CutSpec, h):
+    """Set up (or resume) the cut and run it to its end; returns the recorder."""
     O = h.O
     saved = h.resume_state()
     if saved:
@@ -239,6 +245,13 @@ def task(spec: CutSpec, h):
     # one O.run per ~2 s of wall (checkpoints between them); the monitor and recorder run every period
     grid = (rec.iter_start, spec.checkpoint_every_steps) if spec.checkpoint_every_steps else None
     run_with_hook(O, rec.n_chunks * P - (O.iter - rec.iter_start), P, rec, between=between, grid=grid)
+    return rec
+
+
+def _finish(spec: CutSpec, h, rec):
+    """history.csv, cracks.csv, the figures and the summary of a cut that has run.  Long
+    because it is the cut's summary: every number it reports is computed here, in order."""
+    O = h.O
     cs = rec.cs               # a grid checkpoint replaced the scene objects
     sc, pk, held, tip, tool_pts = cs.sc, cs.pk, cs.held, cs.tip, cs.tool_pts
     xmin, xmax, ymin, ymax = cs.bounds

@@ -25,6 +25,49 @@ GENESIS_DAMPING = 0.7
 REFERENCE_EC_PA = 28.0e9
 REFERENCE_STRENGTH_PA = 25e6
 
+def _expand_and_relax(O, spec, bodies, r, report):
+    """Grow the radii to *r* in GROWTH_STAGES stages, then relax until the unbalanced force
+    falls below RELAX_UNBALANCED (or RELAX_MAX_STEPS)."""
+    from yade import utils
+    total_steps = GROWTH_STAGES * GROWTH_STEPS_PER_STAGE
+    for stage in range(1, GROWTH_STAGES + 1):
+        g = GROWTH_START + (1 - GROWTH_START) * stage / GROWTH_STAGES
+        for b, ri in zip(bodies, r):
+            rad = ri * g
+            b.shape.radius = rad
+            b.state.mass = spec.density_kg_m3 * 4.0 / 3.0 * math.pi * rad ** 3
+            b.state.inertia = (0.4 * b.state.mass * rad ** 2,) * 3
+        O.dt = 0.5 * utils.PWaveTimeStep()
+        O.run(GROWTH_STEPS_PER_STAGE, True)
+        if report:
+            report(O.iter, O.time, "growth", g, O.iter / (total_steps + RELAX_MAX_STEPS / 4))
+    relaxed = O.iter
+    while O.iter - relaxed < RELAX_MAX_STEPS:
+        O.run(1000, True)
+        ub = utils.unbalancedForce()
+        if report:
+            report(O.iter, O.time, "unbalanced", ub, min(1.0, O.iter / (total_steps + RELAX_MAX_STEPS / 4)))
+        if ub == ub and ub < RELAX_UNBALANCED:
+            break
+
+
+def _contact_stats(O, ids):
+    """(number of sphere-sphere contacts, their mean overlap strain d / (R1 + R2))."""
+    import numpy as np
+    first = ids[0]
+    strains, n_contacts = [], 0
+    for i in O.interactions:
+        if not i.isReal or i.id1 < first or i.id2 < first:
+            continue
+        d = i.geom.penetrationDepth
+        if d <= 0:
+            continue
+        n_contacts += 1
+        r1, r2 = O.bodies[i.id1].shape.radius, O.bodies[i.id2].shape.radius
+        strains.append(d / (r1 + r2))
+    return n_contacts, float(np.mean(strains)) if strains else 0.0
+
+
 def generate(spec: PackingSpec, O, report=None) -> dict:
     """Run the genesis in the (fresh) YADE scene *O*; return arrays and metadata."""
     import numpy as np
@@ -55,43 +98,9 @@ def generate(spec: PackingSpec, O, report=None) -> dict:
         NewtonIntegrator(damping=GENESIS_DAMPING),
     ]
     bodies = [O.bodies[i] for i in ids]
-    total_steps = GROWTH_STAGES * GROWTH_STEPS_PER_STAGE
-    for stage in range(1, GROWTH_STAGES + 1):
-        g = GROWTH_START + (1 - GROWTH_START) * stage / GROWTH_STAGES
-        for b, ri in zip(bodies, r):
-            rad = ri * g
-            b.shape.radius = rad
-            b.state.mass = spec.density_kg_m3 * 4.0 / 3.0 * math.pi * rad ** 3
-            b.state.inertia = (0.4 * b.state.mass * rad ** 2,) * 3
-        O.dt = 0.5 * utils.PWaveTimeStep()
-        O.run(GROWTH_STEPS_PER_STAGE, True)
-        if report:
-            report(O.iter, O.time, "growth", g, O.iter / (total_steps + RELAX_MAX_STEPS / 4))
-    relaxed = O.iter
-    while O.iter - relaxed < RELAX_MAX_STEPS:
-        O.run(1000, True)
-        ub = utils.unbalancedForce()
-        if report:
-            report(O.iter, O.time, "unbalanced", ub, min(1.0, O.iter / (total_steps + RELAX_MAX_STEPS / 4)))
-        if ub == ub and ub < RELAX_UNBALANCED:
-            break
+    _expand_and_relax(O, spec, bodies, r, report)
     pos = np.array([[b.state.pos[0], b.state.pos[1]] for b in bodies])
-    # contact statistics (sphere-sphere only)
-    first = ids[0]
-    strains, n_contacts = [], 0
-    per_body = np.zeros(len(ids))
-    for i in O.interactions:
-        if not i.isReal or i.id1 < first or i.id2 < first:
-            continue
-        d = i.geom.penetrationDepth
-        if d <= 0:
-            continue
-        n_contacts += 1
-        per_body[i.id1 - first] += 1
-        per_body[i.id2 - first] += 1
-        r1, r2 = O.bodies[i.id1].shape.radius, O.bodies[i.id2].shape.radius
-        strains.append(d / (r1 + r2))
-    mean_strain = float(np.mean(strains)) if strains else 0.0
+    n_contacts, mean_strain = _contact_stats(O, ids)
     area = spec.width_m * spec.height_m
     meta = {
         "n_particles": int(len(r)),

@@ -52,6 +52,9 @@ def run_with_hook(O, n: int, every: int, hook, between=None, grid=None):
     ``between(on_grid)`` is told whether the run stands on one (where a run
     that checkpoints deterministically saves; see slipcast.yade.cut).  Without a
     grid ``between()`` takes no argument.
+
+    One function on purpose: the PyRunner and the hook in ``__main__`` must be removed in
+    the ``finally`` of the frame that installed them, whatever the chunk loop raised.
     """
     import sys
     import time

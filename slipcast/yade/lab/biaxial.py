@@ -2,11 +2,9 @@
 from __future__ import annotations
 
 
-import numpy as np
-
 from ..specimen import boundary_material
-from calibration.biaxial import COLUMNS, BiaxialSpec
-from .common import finish, make_specimen, load_until_failure, peak_info, secant_modulus, write_outputs
+from calibration.biaxial import COLUMNS, BiaxialSpec, analyse
+from .common import finish, make_specimen, load_until_failure, write_outputs
 
 SERVO_ALPHA = 1.0
 #: steps between servo updates
@@ -31,6 +29,35 @@ def _wall_stiffness(O, wid):
     return k
 
 
+def _servo(O, walls, t, S, vmax_servo):
+    """servo(walls_axes, target): the walls' velocities for the target stress (module doc of
+    calibration.biaxial: proportional gain plus an integral term, clamped to *vmax_servo*)."""
+    left, right, bot, top = walls
+    integral = {}
+
+    def pos(b, ax):
+        return O.bodies[b].state.pos[ax]
+
+    def servo(walls_axes, target):
+        W, H = pos(right, 0) - pos(left, 0), pos(top, 1) - pos(bot, 1)
+        for wid, ax, sign, length in walls_axes:
+            f = O.forces.f(wid)[ax] * sign        # > 0: particles push the wall outward
+            sig = f / (length(W, H) * t)
+            k = _wall_stiffness(O, wid)
+            if k > 0:
+                g = SERVO_ALPHA * length(W, H) * t / (k * S * O.dt)
+                e = sig - target
+                integral[wid] = max(-vmax_servo, min(vmax_servo, integral.get(wid, 0.0) + SERVO_INTEGRAL * g * e))
+                v = g * e + integral[wid]
+            else:
+                v = -vmax_servo   # no contact: close in
+            v = max(-vmax_servo, min(vmax_servo, v))
+            vel = [0.0, 0.0, 0.0]
+            vel[ax] = sign * v
+            O.bodies[wid].state.vel = vel
+    return servo
+
+
 def task(spec: BiaxialSpec, h):
     from yade import utils
     O = h.O
@@ -52,27 +79,7 @@ def task(spec: BiaxialSpec, h):
         sa = 0.5 * (O.forces.f(top)[1] - O.forces.f(bot)[1]) / (W * t)
         return W, H, sa, sl
 
-    vmax_servo = SERVO_VMAX_FACTOR * spec.velocity_m_s
-
-    integral = {}
-
-    def servo(walls_axes, target):
-        W, H = pos(right, 0) - pos(left, 0), pos(top, 1) - pos(bot, 1)
-        for wid, ax, sign, length in walls_axes:
-            f = O.forces.f(wid)[ax] * sign        # > 0: particles push the wall outward
-            sig = f / (length(W, H) * t)
-            k = _wall_stiffness(O, wid)
-            if k > 0:
-                g = SERVO_ALPHA * length(W, H) * t / (k * S * O.dt)
-                e = sig - target
-                integral[wid] = max(-vmax_servo, min(vmax_servo, integral.get(wid, 0.0) + SERVO_INTEGRAL * g * e))
-                v = g * e + integral[wid]
-            else:
-                v = -vmax_servo   # no contact: close in
-            v = max(-vmax_servo, min(vmax_servo, v))
-            vel = [0.0, 0.0, 0.0]
-            vel[ax] = sign * v
-            O.bodies[wid].state.vel = vel
+    servo = _servo(O, (left, right, bot, top), t, S, SERVO_VMAX_FACTOR * spec.velocity_m_s)
 
     lateral = [(right, 0, 1.0, lambda W, H: H), (left, 0, -1.0, lambda W, H: H)]
     axial = [(top, 1, 1.0, lambda W, H: W), (bot, 1, -1.0, lambda W, H: W)]
@@ -101,27 +108,7 @@ def task(spec: BiaxialSpec, h):
 
     rows = load_until_failure(sc, h, spec, measure, lambda r: r["axial_strain"], "deviatoric_stress_Pa",
                               every=S, hook=lambda: servo(lateral, s0))
-    info = peak_info(rows, "deviatoric_stress_Pa", "axial_strain")
-    E = secant_modulus(rows, "deviatoric_stress_Pa", "axial_strain")
-    q = np.array([r["deviatoric_stress_Pa"] for r in rows[: info["peak_index"] + 1]])
-    ea = np.array([r["axial_strain"] for r in rows[: info["peak_index"] + 1]])
-    el = np.array([r["lateral_strain"] for r in rows[: info["peak_index"] + 1]])
-    lin = (q >= 0.1 * info["peak"]) & (q <= 0.5 * info["peak"])
-    nu = float(np.polyfit(ea[lin], el[lin], 1)[0]) if lin.sum() >= 3 else float("nan")
-    sl_pre = np.array([r["lateral_stress_Pa"] for r in rows[: info["peak_index"] + 1]])
-    err_pre = np.abs(sl_pre - s0) / s0
-    w = min(SERVO_REPORT_WINDOW, len(sl_pre))
-    sl_avg = np.array([sl_pre[max(0, k - w // 2): k + w // 2 + 1].mean() for k in range(len(sl_pre))])
-    err_avg = np.abs(sl_avg - s0) / s0
-    linear_range = q <= 0.5 * info["peak"]
     write_outputs(h, rows, COLUMNS, sc, f"biaxial compression (sigma_0 = {s0 / 1e6:g} MPa)", "axial_strain",
                   "deviatoric_stress_Pa", "axial strain", "deviatoric stress (MPa)")
-    return {**finish(h, spec, sc), "E_GPa": E / 1e9, "nu": nu, "peak_deviatoric_MPa": info["peak"] / 1e6,
-            "confining_stress_MPa": s0 / 1e6, "consolidated": consolidated,
-            "confinement_max_rel_error_pre_peak": float(err_pre.max()),
-            "confinement_mean_rel_error_pre_peak": float(err_pre.mean()),
-            "confinement_max_rel_error_linear_range": float(err_avg[linear_range].max()),
-            "confinement_max_rel_error_linear_range_instantaneous": float(err_pre[linear_range].max()),
-            "E_voigt_GPa": E_voigt / 1e9, "initial_slope_Pa": float(np.polyfit(ea[:5], q[:5], 1)[0]) if len(q) >= 5 else float("nan"),
-            "strain_at_peak": info["strain_at_peak"], "post_peak_min_fraction": info["post_peak_min_fraction"],
-            "cracks_during_consolidation": cracks_before}
+    return {**finish(h, spec, sc), **analyse(rows, s0, SERVO_REPORT_WINDOW), "consolidated": consolidated,
+            "E_voigt_GPa": E_voigt / 1e9, "cracks_during_consolidation": cracks_before}
