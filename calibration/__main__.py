@@ -16,6 +16,7 @@ from slipcast.cli_util import (OneLineParser, count_at_least_one, count_at_least
 from slipcast.cli_util import check_outputs
 from slipcast.io import atomic_write_json, atomic_write_text, check_output_file
 from slipcast.errors import SpecError
+from slipcast.packing import PRESETS
 from . import suite
 from .common import DEFAULT_MAX_STEPS, estimated_max_steps
 
@@ -57,7 +58,7 @@ def _parser():
     sub = ap.add_subparsers(dest="cmd", required=True)
     for name in ("run", "ratecheck", "signature", "fit"):
         p = sub.add_parser(name)
-        p.add_argument("--preset", choices=["tiny", "quick", "paper"], default="tiny")
+        p.add_argument("--preset", choices=PRESETS, default="tiny")
         p.add_argument("--params", default=str(suite.DEFAULT_PARAMS))
         p.add_argument("--card", default=str(suite.DEFAULT_CARD))
         p.add_argument("--seed", type=count_at_least_zero, default=1)
@@ -197,8 +198,8 @@ def _convergence_plot(res, path):
     from slipcast.io import atomic_save_figure
     fig, ax = plt.subplots(figsize=(6, 4))
     for t in res["relative_errors"]:
-        ax.semilogy([h["evaluation"] for h in res["history"]],
-                    [max(abs(h["relative_errors"][t]), 1e-4) for h in res["history"]], "o-", label=t)
+        ax.semilogy([ev["evaluation"] for ev in res["history"]],
+                    [max(abs(ev["relative_errors"][t]), 1e-4) for ev in res["history"]], "o-", label=t)
     ax.axhline(res["tolerance"], color="k", ls="--", lw=0.8, label="tolerance")
     ax.set_xlabel("DEM evaluation")
     ax.set_ylabel("|relative error|")

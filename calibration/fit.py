@@ -105,13 +105,13 @@ def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=pr
     prev = None
     out_of_reach = {}
 
-    def reach_score(h):
+    def reach_score(ev):
         """Worst |error| over the targets a parameter still moves (0 when none is left)."""
-        return max([abs(e) for t, e in h["relative_errors"].items()
+        return max([abs(e) for t, e in ev["relative_errors"].items()
                     if t in PARAM_FOR and t not in out_of_reach] or [0.0])
 
     def best_so_far():
-        return min(history, key=lambda h: (reach_score(h), h["max_abs_error"]))
+        return min(history, key=lambda ev: (reach_score(ev), ev["max_abs_error"]))
     for k in range(max_evals):
         macro = evaluate(bond)
         errs = {t: (macro[t] - v) / v for t, v in targets.items()}

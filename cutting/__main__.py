@@ -17,15 +17,17 @@ from slipcast.cli_util import (OneLineParser, count_at_least_one, count_at_least
                                publish)
 from slipcast.cli_util import check_outputs
 from slipcast.io import check_output_file
+from slipcast.packing import PRESETS
 from slipcast.results import read_summary
 from . import campaign as camp
 from . import loop as loop_defaults
 from .bounds import DEFAULT_MAX_STEPS
 from .spec_build import cut_spec, RESULT_FILES
+from .tool import DEFAULT_FRICTION
 
 
 def _add_common(p):
-    p.add_argument("--preset", choices=["tiny", "quick", "paper"], default="tiny")
+    p.add_argument("--preset", choices=PRESETS, default="tiny")
     p.add_argument("--params", default=None, help="bond parameter file (default: fitted, else shipped)")
     p.add_argument("--seed", type=count_at_least_zero, default=1)
     p.add_argument("--duration-ms", type=finite_float, default=None)
@@ -53,7 +55,7 @@ def _parser():
     r.add_argument("--clearance-deg", type=finite_float, default=7.0)
     r.add_argument("--edge-radius-um", type=finite_float, default=0.0)
     r.add_argument("--wear-land-um", type=finite_float, default=0.0)
-    r.add_argument("--friction", type=finite_float, default=0.2)
+    r.add_argument("--friction", type=finite_float, default=DEFAULT_FRICTION)
     r.add_argument("--width-mm", type=finite_float, default=2.5)
     r.add_argument("--vtk", action="store_true")
     r.add_argument("--facing-rmax", type=finite_float, default=None,

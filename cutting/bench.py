@@ -25,6 +25,7 @@ from pathlib import Path
 from slipcast import launcher
 from slipcast.cli_util import OneLineParser, check_outputs, count_at_least_one, main_guard
 from slipcast.io import atomic_write_json
+from slipcast.packing import PRESETS
 from slipcast.results import read_summary
 from slipcast.spec import Spec, require
 from slipcast.tasks import register
@@ -46,7 +47,7 @@ class BenchSpec(Spec):
     threads: int = 1
 
     def check(self):
-        require(self.preset in ("tiny", "quick", "paper"), "preset", "must be tiny, quick or paper")
+        require(self.preset in PRESETS, "preset", f"must be one of {', '.join(PRESETS)} (got {self.preset!r})")
         require(self.mode in MODES, "mode", f"must be one of {MODES}")
         require(self.steps > 0 and self.warmup_steps >= 0, "steps", "must be > 0")
         require(self.threads >= 1, "threads", f"must be >= 1 (got {self.threads})")
@@ -94,7 +95,7 @@ def _main(argv=None):
         print(f"{preset}: bare {b['bare']['particle_steps_per_s']:.3g}  toolkit {b['toolkit']['particle_steps_per_s']:.3g}"
               f"  no-monitor {b['nomonitor']['particle_steps_per_s']:.3g} particle-steps/s", flush=True)
     gen = {}
-    for preset in ("tiny", "quick", "paper"):
+    for preset in PRESETS:
         d = launcher.run(cutting_packing(preset), quiet=True)
         prov = read_summary(d).provenance
         gen[preset] = {"wall_s": prov["wall_s"], "particles": prov.get("particles")}

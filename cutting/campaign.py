@@ -11,9 +11,8 @@ from pathlib import Path
 from slipcast.errors import SpecError
 from slipcast.io import parse_number
 from slipcast.results import read_summary
+from .tool import DEFAULT_FRICTION
 
-#: tool-specimen friction of a campaign row unless an effect changes it (the reference study's 0.2)
-TOOL_FRICTION = 0.2
 REQUIRED = ["test_id", "feed_mm", "speed_m_min", "width_mm", "rake_deg", "clearance_deg"]
 OPTIONAL = ["edge_radius_um", "wear_land_um", "cut_order", "tool_id"]
 TABLE_KEYS = ["Fc_mean_N_per_mm", "Ft_mean_N_per_mm", "Fc_mean_N", "Ft_mean_N", "Ft_over_Fc", "tensile_fraction",
@@ -79,7 +78,7 @@ def spec_for_row(row, preset, params=None, seed=1, duration_ms=None, mass_scalin
     from .bounds import DEFAULT_MAX_STEPS
     return cut_spec(preset, feed_mm=row["feed_mm"], speed_m_min=row["speed_m_min"], rake_deg=row["rake_deg"],
                     clearance_deg=row["clearance_deg"], edge_radius_um=row.get("edge_radius_um", 0.0),
-                    wear_land_um=row.get("wear_land_um", 0.0), friction=row.get("friction", TOOL_FRICTION),
+                    wear_land_um=row.get("wear_land_um", 0.0), friction=row.get("friction", DEFAULT_FRICTION),
                     width_mm=row["width_mm"], params=params,
                     seed=seed, duration_ms=duration_ms, mass_scaling=mass_scaling,
                     source=f"{source}: test '{row['test_id']}'", bond=bond, timestep_safety=timestep_safety,

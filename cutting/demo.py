@@ -24,6 +24,7 @@ from pathlib import Path
 from slipcast.cli_util import OneLineParser, main_guard
 from slipcast.cli_util import check_outputs
 from slipcast.io import atomic_write_text
+from slipcast.packing import PRESETS
 
 REPO = Path(__file__).resolve().parent.parent
 EXAMPLE = REPO / "examples" / "synthetic_tiny"
@@ -44,7 +45,7 @@ def _fig(src, figs, name):
 def _main(argv=None):
     ap = OneLineParser(prog="cutting.demo")
     ap.add_argument("--out", required=True)
-    ap.add_argument("--preset", default="tiny", choices=["tiny", "quick"])
+    ap.add_argument("--preset", default="tiny", choices=PRESETS[:2])    # a paper-scale demo would take days
     ap.add_argument("--campaign", default=str(EXAMPLE))
     args = ap.parse_args(argv)
     from calibration import suite

@@ -165,14 +165,14 @@ def fit_strength(tests, measured, simulate, effects, s0=1.0, betas0=None):
         return float(np.mean([math.log(measured[t["test_id"]]["Fc_N"] / sim[t["test_id"]]["Fc_N"]) for t in tests]))
     tried = []
 
-    def trial(sc):
-        sim = simulate(tests, effects, sc)
-        tried.append((abs(misfit(sim)), sc, sim))
+    def trial(scale):
+        sim = simulate(tests, effects, scale)
+        tried.append((abs(misfit(sim)), scale, sim))
         return sim
 
     def best(betas):
-        _, sc, sim = min(tried, key=lambda x: x[0])
-        return sc, sim, betas
+        _, scale, sim = min(tried, key=lambda x: x[0])
+        return scale, sim, betas
     s1 = s0
     e1 = misfit(trial(s1))
     if abs(e1) < STRENGTH_TOL:                   # already fitted: no run needed
@@ -350,14 +350,14 @@ def history_checks(histories):
     """Measurement-side effects from the histories: drift (linear trend) and ringing (spectral peak)."""
     from .measured import steady_average
     out = {}
-    for tid, h in histories.items():
-        avg = steady_average(h)
-        a, b = np.searchsorted(h["time_s"], avg["window_s"])
-        x = h["Fc_N"][a:b] - np.polyval(np.polyfit(h["time_s"][a:b], h["Fc_N"][a:b], 1), h["time_s"][a:b])
+    for tid, hist in histories.items():
+        avg = steady_average(hist)
+        a, b = np.searchsorted(hist["time_s"], avg["window_s"])
+        x = hist["Fc_N"][a:b] - np.polyval(np.polyfit(hist["time_s"][a:b], hist["Fc_N"][a:b], 1), hist["time_s"][a:b])
         p = np.abs(np.fft.rfft(x)) ** 2
         p[0] = 0
         k = int(np.argmax(p))
-        dt = float(np.median(np.diff(h["time_s"])))
+        dt = float(np.median(np.diff(hist["time_s"])))
         frac = float(p[max(k - 1, 0):k + 2].sum() / p.sum()) if p.sum() > 0 else 0.0
         out[tid] = {"drift_fraction": avg["drift_fraction"], "drift": avg["drift_flag"],
                     "peak_frequency_Hz": k / (len(x) * dt), "peak_power_fraction": frac,
@@ -403,7 +403,7 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
     count = {"runs": 0}
 
     def spec_for(t, effects, s):
-        bond = bond0.replace(sigma_c_Pa=bond0.sigma_c_Pa * s, cohesion_Pa=bond0.cohesion_Pa * s)
+        bond = bond0.with_strength_scale(s)
         row, bond = apply_effects(t, bond, effects)
         return spec_for_row(row, preset, seed=seed, duration_ms=duration_ms, bond=bond,
                             timestep_safety=timestep_safety, source=source, max_steps=max_steps)
@@ -442,10 +442,10 @@ def write_report(rep, out, tests, measured):
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "loop_report.json", rep)
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
-    h = [t["feed_mm"] for t in tests]
+    feeds = [t["feed_mm"] for t in tests]
     for ax, k in zip(axes, ("Fc", "Ft")):
-        ax.plot(h, [r[f"{k}_error_pct"] for r in rep["baseline"]["per_test"]], "o-", label="before")
-        ax.plot(h, [r[f"{k}_error_pct"] for r in rep["after"]["per_test"]], "s-", label="after")
+        ax.plot(feeds, [r[f"{k}_error_pct"] for r in rep["baseline"]["per_test"]], "o-", label="before")
+        ax.plot(feeds, [r[f"{k}_error_pct"] for r in rep["after"]["per_test"]], "s-", label="after")
         ax.axhline(0, color="k", lw=0.6)
         ax.set_xlabel("feed h (mm)")
         ax.set_ylabel(f"{k} error (%)")
@@ -453,13 +453,13 @@ def write_report(rep, out, tests, measured):
     fig.tight_layout()
     atomic_save_figure(fig, out / "residual_vs_feed.png", dpi=110)
     plt.close(fig)
-    sc = rep.get("model_scatter")
+    scatter = rep.get("model_scatter")
     lines = ["# Loop report", "", f"**Verdict:** {rep['verdict']}", "",
              f"Updated strength scale s = {rep['strength_scale']:.3f} (sigma_c and c x s).", "",
-             (f"Model's packing scatter (seed to seed, relative std of a mean force): Fc {100 * sc['Fc']:.1f} %, "
-              f"Ft {100 * sc['Ft']:.1f} %; chi2/dof after {rep['chi2_per_dof_after']:.2f} with it, "
+             (f"Model's packing scatter (seed to seed, relative std of a mean force): Fc {100 * scatter['Fc']:.1f} %, "
+              f"Ft {100 * scatter['Ft']:.1f} %; chi2/dof after {rep['chi2_per_dof_after']:.2f} with it, "
               f"{rep['chi2_per_dof_after_measurement_noise_only']:.2f} against the measurement noise alone."
-              if sc else "Model's packing scatter not measured (measurement noise only)."), "",
+              if scatter else "Model's packing scatter not measured (measurement noise only)."), "",
              "| | Fc MAPE % | Ft MAPE % | Fc held-out % | Ft held-out % |", "|---|---|---|---|---|",
              f"| before | {rep['baseline']['Fc_mape']:.1f} | {rep['baseline']['Ft_mape']:.1f} | "
              f"{rep['baseline']['held_out']['Fc_mape']:.1f} | {rep['baseline']['held_out']['Ft_mape']:.1f} |",

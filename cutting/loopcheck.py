@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 from slipcast.cli_util import OneLineParser, finite_float, main_guard
+from slipcast.packing import PRESETS
 
 #: relative tolerance on a recovered parameter (the issue's 25 %)
 PARAM_TOL = 0.25
@@ -53,7 +54,7 @@ def _main(argv=None):
     from . import pipeline, synthetic
     from .campaign import load_campaign
     ap = OneLineParser(prog="cutting.loopcheck")
-    ap.add_argument("--preset", default="tiny", choices=["tiny", "quick", "paper"])
+    ap.add_argument("--preset", default="tiny", choices=PRESETS)
     ap.add_argument("--duration-ms", type=finite_float, default=None)
     ap.add_argument("--timestep-safety", type=finite_float, default=None)
     ap.add_argument("--cases", nargs="*", default=DEFAULT_CASES)

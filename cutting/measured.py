@@ -152,9 +152,9 @@ def _load_averages(ap, ids):
     return averages
 
 
-def steady_average(h):
+def steady_average(hist):
     """Mean/std of Fc, Ft over the steady window, with the window and the drift."""
-    t, fc, ft = h["time_s"], h["Fc_N"], h["Ft_N"]
+    t, fc, ft = hist["time_s"], hist["Fc_N"], hist["Ft_N"]
     thr = ENGAGE_FRACTION * np.percentile(fc, 90)
     eng = np.flatnonzero(fc > thr)
     if len(eng) < MIN_SAMPLES // 2:

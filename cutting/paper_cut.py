@@ -29,6 +29,7 @@ from slipcast import checkpoint, launcher
 from slipcast.cli_util import OneLineParser, count_at_least_one, main_guard, publish
 from slipcast.results import read_summary
 from .spec_build import RESULT_FILES, cut_spec
+from .tool import DEFAULT_FRICTION
 
 EXAMPLE = launcher.REPO / "examples" / "paper_cut"
 PACKED = EXAMPLE / "checkpoint"
@@ -36,7 +37,7 @@ PACKED = EXAMPLE / "checkpoint"
 PACKED_FILES = ((checkpoint.SCENE_FILE, "scene.yade.xz"), (checkpoint.STATE_FILE, checkpoint.STATE_FILE + ".xz"))
 XZ_PRESET = 9 | lzma.PRESET_EXTREME
 #: the study's cutting conditions (README: the paper-scale reference cut)
-STUDY_CUT = dict(feed_mm=0.1, speed_m_min=60.0, rake_deg=5.0, clearance_deg=7.0, friction=0.2,
+STUDY_CUT = dict(feed_mm=0.1, speed_m_min=60.0, rake_deg=5.0, clearance_deg=7.0, friction=DEFAULT_FRICTION,
                  duration_ms=1.0, seed=1)
 #: the time step of the reference cut, x the bond law's bound (the time-step study, README)
 PAPER_TIMESTEP_SAFETY = 1.0

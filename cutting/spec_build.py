@@ -11,7 +11,7 @@ from slipcast.errors import SpecError
 from slipcast.units import MM, UM, M_PER_MIN
 from slipcast import results
 from .cut import CutSpec, DEFAULT_FACING_DEPTH_RMAX
-from .tool import ToolSpec
+from .tool import DEFAULT_FRICTION, ToolSpec
 from .bounds import DEFAULT_MAX_STEPS, step_budget_reason
 
 SHIPPED_PARAMS = Path(__file__).resolve().parent.parent / "calibration" / "params" / "flatjoint.json"
@@ -60,7 +60,7 @@ def _finite(v):
 
 
 def cut_spec(preset, feed_mm, speed_m_min, rake_deg=5.0, clearance_deg=7.0, edge_radius_um=0.0,
-             wear_land_um=0.0, friction=0.2, width_mm=2.5, params=None, seed=1, duration_ms=None,
+             wear_land_um=0.0, friction=DEFAULT_FRICTION, width_mm=2.5, params=None, seed=1, duration_ms=None,
              mass_scaling=1.0, vtk=False, source="<cut>", bond=None, timestep_safety=None,
              facing_depth_rmax=None, labels=None, max_steps=DEFAULT_MAX_STEPS):
     """A validated CutSpec from user units.  Every error is one line: *source*, then the

@@ -140,7 +140,7 @@ def plan(rows, preset, hidden, strength_scale=1.0, seed=1, duration_ms=None, noi
     if isinstance(rng_seed, bool) or not isinstance(rng_seed, int) or rng_seed < 0:
         raise SpecError(f"--rng-seed must be an integer >= 0 (got {rng_seed})")
     bond0 = load_params(params or default_params())
-    bond0 = bond0.replace(sigma_c_Pa=bond0.sigma_c_Pa * strength_scale, cohesion_Pa=bond0.cohesion_Pa * strength_scale)
+    bond0 = bond0.with_strength_scale(strength_scale)
     rows = [dict(r, cut_order=r.get("cut_order", k + 1)) for k, r in enumerate(rows)]
     specs = []
     for r in rows:                     # every spec built (and validated) before any run

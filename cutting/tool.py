@@ -24,6 +24,9 @@ import math
 
 from slipcast.spec import Spec, require
 
+#: tool-workpiece friction of the reference study: every cut's default (and the campaign rows',
+#: the paper cut's, and the baseline the friction and wear-land effects are measured from)
+DEFAULT_FRICTION = 0.2
 #: facets approximating a rounded edge
 EDGE_ARC_SEGMENTS = 8
 #: half-height (z) of the facet triangles, in units of the face length
@@ -37,7 +40,7 @@ class ToolSpec(Spec):
     clearance_deg: float = 7.0
     edge_radius_m: float = 0.0
     wear_land_m: float = 0.0
-    friction: float = 0.2
+    friction: float = DEFAULT_FRICTION
 
     def check(self):
         require(-45.0 < self.rake_deg < 90.0, "rake_deg", f"must be within (-45, 90) (got {self.rake_deg})")

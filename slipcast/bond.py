@@ -115,6 +115,11 @@ class BondSpec(Spec):
     def young_Pa(self) -> float:
         return 2.0 * self.Ec_Pa
 
+    def with_strength_scale(self, s: float) -> "BondSpec":
+        """The same bond with both strengths (sigma_c and cohesion) x *s*: the strength scale
+        of model updating and of synthetic campaigns."""
+        return self.replace(sigma_c_Pa=self.sigma_c_Pa * s, cohesion_Pa=self.cohesion_Pa * s)
+
 
 def load_params(path) -> BondSpec:
     """A bond parameter file (JSON object of BondSpec fields; '_comment' keys allowed).

@@ -131,9 +131,9 @@ def read_csv_rows(path, what="CSV file", comments=False):
         cells = [c.strip() for c in next(csv.reader([raw]))]
         if heads is None:
             heads = cells
-            if any(not h for h in heads):
+            if any(not name for name in heads):
                 raise SpecError(f"{path}: line {n}: empty column heading")
-            dup = sorted({h for h in heads if heads.count(h) > 1})
+            dup = sorted({name for name in heads if heads.count(name) > 1})
             if dup:
                 raise SpecError(f"{path}: line {n}: duplicate column '{dup[0]}'")
             continue

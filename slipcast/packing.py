@@ -42,6 +42,8 @@ SHAPES = {
 }
 #: length scale of each preset relative to paper; particle radii are never scaled
 PRESET_SCALE = {"tiny": 0.2, "quick": 0.5, "paper": 1.0}
+#: the preset names, smallest first (every --preset choice)
+PRESETS = tuple(PRESET_SCALE)
 #: exceptions to the proportional rule: the tiny cutting specimen is 1.5 x taller
 #: (0.4 x 0.3 mm) so that a chip of 1-2 particle diameters forms before the
 #: block fails globally at its held corner (measured: at 0.4 x 0.2 mm one seed
@@ -90,10 +92,10 @@ def preset(name: str, shape: str = "compression", seed: int = 1) -> PackingSpec:
         raise SpecError(f"unknown preset '{name}' (choose from {', '.join(PRESET_SCALE)})")
     if shape not in SHAPES:
         raise SpecError(f"unknown specimen shape '{shape}' (choose from {', '.join(SHAPES)})")
-    w, h = SHAPES[shape]
+    width, height = SHAPES[shape]
     s = PRESET_SCALE[name]
-    w, h = PRESET_SIZE_OVERRIDE.get((name, shape), (w * s, h * s))
-    return PackingSpec(width_m=w, height_m=h, seed=seed)
+    width, height = PRESET_SIZE_OVERRIDE.get((name, shape), (width * s, height * s))
+    return PackingSpec(width_m=width, height_m=height, seed=seed)
 
 
 def draw_radii(spec: PackingSpec):

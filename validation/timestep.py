@@ -69,9 +69,9 @@ def mean_se(xs):
 
 def with_history_means(summary, run_dir):
     """The summary plus Fc and Ft averaged over the whole force history (N/mm)."""
-    h = read_summary(run_dir).history()
-    return {**summary, "Fc_history_mean_N_per_mm": float(h.Fc_N_per_mm.mean()),
-            "Ft_history_mean_N_per_mm": float(h.Ft_N_per_mm.mean())}
+    hist = read_summary(run_dir).history()
+    return {**summary, "Fc_history_mean_N_per_mm": float(hist.Fc_N_per_mm.mean()),
+            "Ft_history_mean_N_per_mm": float(hist.Ft_N_per_mm.mean())}
 
 
 def analyse(rest, cut, safeties):

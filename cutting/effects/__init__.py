@@ -56,5 +56,5 @@ def apply(row: dict, bond, values: dict):
         factor = kw.pop("_strength_factor", None)
         row.update(kw)
         if factor:
-            bond = bond.replace(sigma_c_Pa=bond.sigma_c_Pa * factor, cohesion_Pa=bond.cohesion_Pa * factor)
+            bond = bond.with_strength_scale(factor)
     return row, bond

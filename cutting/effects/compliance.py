@@ -10,13 +10,13 @@ from . import Effect
 
 
 def features(tests, base, ctx):
-    h = np.array([t["feed_mm"] for t in tests])
+    feeds = np.array([t["feed_mm"] for t in tests])
     fc = np.array([base[t["test_id"]]["Fc_N"] for t in tests])
     ft = np.array([base[t["test_id"]]["Ft_N"] for t in tests])
-    if len(set(h)) < 2:
+    if len(set(feeds)) < 2:
         return np.zeros((len(tests), 2))
-    dfc = np.polyfit(h, fc, 1)[0]
-    dft = np.polyfit(h, ft, 1)[0]
+    dfc = np.polyfit(feeds, fc, 1)[0]
+    dft = np.polyfit(feeds, ft, 1)[0]
     return np.column_stack([-ft * dfc, -ft * dft])
 
 

@@ -10,8 +10,9 @@ import math
 import numpy as np
 
 from . import Effect
+from ..tool import DEFAULT_FRICTION
 
-MU0 = 0.2
+MU0 = DEFAULT_FRICTION
 
 
 def features(tests, base, ctx):

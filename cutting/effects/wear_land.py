@@ -8,8 +8,9 @@ land VB = value * n (um per cut).
 import numpy as np
 
 from . import Effect
+from ..tool import DEFAULT_FRICTION
 
-MU_FLANK = 0.2
+MU_FLANK = DEFAULT_FRICTION
 
 
 def features(tests, base, ctx):

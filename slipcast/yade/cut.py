@@ -256,7 +256,7 @@ def _finish(spec: CutSpec, h, rec):
     sc, pk, held, tip, tool_pts = cs.sc, cs.pk, cs.held, cs.tip, cs.tool_pts
     xmin, xmax, ymin, ymax = cs.bounds
     rmax = pk.spec.r_max_m
-    hfeed = spec.feed_m
+    feed = spec.feed_m
     t_scale = sc.thickness_m
     if rec.snap_todo:
         rec(final=True)     # the last snapshot(s) at the final state
@@ -265,7 +265,7 @@ def _finish(spec: CutSpec, h, rec):
     h.write_history(cols, rows)
     sc.monitor.write(h.run_dir / results.CRACKS_FILE)
     arr = np.array(rows, dtype=float)
-    mask = post.steady_mask(arr[:, 5], xmax, hfeed, spec.entry_ramp_length_m)
+    mask = post.steady_mask(arr[:, 5], xmax, feed, spec.entry_ramp_length_m)
     fc_m, fc_s = post.force_stats(arr[:, 1], mask)
     ft_m, ft_s = post.force_stats(arr[:, 2], mask)
     # chips, damage, surface at the end
@@ -275,7 +275,7 @@ def _finish(spec: CutSpec, h, rec):
     lab, work, chip_sizes = post.chips(len(sc.ids), pairs, held)
     tool_x_end = arr[-1, 5]
     x_lo, x_hi = max(tool_x_end, xmin), xmax
-    y_surf = cs.y_top - hfeed
+    y_surf = cs.y_top - feed
     crack_xy = [(r[2], r[3]) for r in sc.monitor.records]
     depth = post.damage_depth(crack_xy, y_surf, x_lo, x_hi)
     xs, zs = post.surface_profile(pos, work, x_lo + 2 * rmax, x_hi - 2 * rmax, 2 * rmax)
@@ -300,11 +300,11 @@ def _finish(spec: CutSpec, h, rec):
         "n_chips": len(chip_sizes), "chip_sizes_particles": chip_sizes,
         "subsurface_damage_um": depth * 1e6, "Ra_um": ra * 1e6, "Rz_um": rz * 1e6,
         "steady_window_s": [float(arr[mask, 0].min()), float(arr[mask, 0].max())],
-        "steady_skip_um": post.steady_skip(xmax - arr[:, 5].min(), hfeed, spec.entry_ramp_length_m) * 1e6,
+        "steady_skip_um": post.steady_skip(xmax - arr[:, 5].min(), feed, spec.entry_ramp_length_m) * 1e6,
         "entry_taper_um": spec.entry_ramp_length_m * 1e6, "entry_taper_removed_particles": cs.n_removed,
         "facing_depth_um": spec.facing_depth_rmax * rmax * 1e6, "facing_removed_particles": cs.n_faced,
         "top_surface_below_highest_particle_um": (ymax - cs.y_top) * 1e6,
-        "feed_mm": hfeed / MM, "speed_m_s": spec.speed_m_s, "width_of_cut_mm": width_mm,
+        "feed_mm": feed / MM, "speed_m_s": spec.speed_m_s, "width_of_cut_mm": width_mm,
         "n_particles": len(sc.ids), "steps": int(O.iter), "dt_s": O.dt, "thickness_m": t_scale,
         "bonded_fraction_end": mon.bonded_fraction(),
     }
