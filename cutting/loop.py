@@ -206,7 +206,7 @@ def loo_errors(tests, measured, sim, s, betas):
     The others' log misfits m_o = beta_o ln(s'/s) give ln(s'/s) by least squares,
     sum(beta_o m_o) / sum(beta_o^2): a test that hardly responds to the strength (beta
     near MIN_BETA) then carries little weight, instead of its misfit / beta blowing up
-    the scale (an earlier mean of m_o / beta_o gave held-out errors of 1 000 %+ at tiny scale)."""
+    the scale (a plain mean of m_o / beta_o does, for tests that barely respond)."""
     rows = []
     for t in tests:
         others = [o for o in tests if o["test_id"] != t["test_id"]]

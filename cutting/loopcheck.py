@@ -26,7 +26,7 @@ from pathlib import Path
 from slipcast.cli_util import OneLineParser, finite_float, main_guard
 from slipcast.packing import PRESETS
 
-#: relative tolerance on a recovered parameter (the issue's 25 %)
+#: relative tolerance on a recovered parameter: 25 %, what a campaign's effect estimate needs to be useful
 PARAM_TOL = 0.25
 #: the generated material is this much stronger than the nominal one
 CASE_STRENGTH = 1.2

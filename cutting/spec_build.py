@@ -15,7 +15,7 @@ from .tool import DEFAULT_FRICTION, ToolSpec
 from .bounds import DEFAULT_MAX_STEPS, step_budget_reason
 
 SHIPPED_PARAMS = Path(__file__).resolve().parent.parent / "calibration" / "params" / "flatjoint.json"
-#: written by the calibrator (issue 4); used by cuts when present
+#: written by 'calibration fit --save-params' (make calibrate); used by cuts when present
 FITTED_PARAMS = Path(__file__).resolve().parent.parent / "calibration" / "params" / "fitted.json"
 #: simulated time at paper scale; shorter presets scale it with their length
 PAPER_DURATION_S = 1.0e-3

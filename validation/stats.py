@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 #: one-sided level of every "greater than" / "at least" rule (2.5 %, the upper tail of a
-#: two-sided 95 % interval; the issue's "2 SE" in the normal limit)
+#: two-sided 95 % interval; "2 SE" in the normal limit)
 ALPHA_ONE_SIDED = 0.025
 
 
