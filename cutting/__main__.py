@@ -17,14 +17,17 @@ from slipcast.cli_util import (OneLineParser, count_at_least_one, count_at_least
                                publish)
 from slipcast.cli_util import check_outputs
 from slipcast.io import check_output_file
+from slipcast.packing import PRESETS
+from slipcast.results import read_summary
 from . import campaign as camp
 from . import loop as loop_defaults
 from .bounds import DEFAULT_MAX_STEPS
 from .spec_build import cut_spec, RESULT_FILES
+from .tool import DEFAULT_FRICTION
 
 
 def _add_common(p):
-    p.add_argument("--preset", choices=["tiny", "quick", "paper"], default="tiny")
+    p.add_argument("--preset", choices=PRESETS, default="tiny")
     p.add_argument("--params", default=None, help="bond parameter file (default: fitted, else shipped)")
     p.add_argument("--seed", type=count_at_least_zero, default=1)
     p.add_argument("--duration-ms", type=finite_float, default=None)
@@ -41,7 +44,7 @@ def _add_common(p):
     p.add_argument("--out", required=True)
 
 
-def _main(argv=None):
+def _parser():
     ap = OneLineParser(prog="cutting")
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="one orthogonal cut")
@@ -52,7 +55,7 @@ def _main(argv=None):
     r.add_argument("--clearance-deg", type=finite_float, default=7.0)
     r.add_argument("--edge-radius-um", type=finite_float, default=0.0)
     r.add_argument("--wear-land-um", type=finite_float, default=0.0)
-    r.add_argument("--friction", type=finite_float, default=0.2)
+    r.add_argument("--friction", type=finite_float, default=DEFAULT_FRICTION)
     r.add_argument("--width-mm", type=finite_float, default=2.5)
     r.add_argument("--vtk", action="store_true")
     r.add_argument("--facing-rmax", type=finite_float, default=None,
@@ -86,92 +89,86 @@ def _main(argv=None):
     sy.add_argument("--ringing-hz", type=finite_float, default=None)
     sy.add_argument("--drift-fraction", type=finite_float, default=0.0)
     sy.add_argument("--rng-seed", type=count_at_least_zero, default=0)
-    args = ap.parse_args(argv)
+    return ap
+
+
+def _main(argv=None):
+    """Every option, input file and output place is checked before any simulation starts."""
+    args = _parser().parse_args(argv)
     out = Path(args.out)
-    from slipcast import launcher as _launcher
-    _launcher.use_backend(args.backend, args.scheduler)
-    # every option, input file and output place is checked before any simulation starts
-    if args.cmd == "synth":
-        from . import synthetic
-        hidden = synthetic.parse_hidden(args.hidden)
-        rows = camp.load_campaign(args.campaign)
-        kw = dict(strength_scale=args.strength_scale, seed=args.seed, duration_ms=args.duration_ms,
-                  noise=synthetic.DEFAULT_NOISE if args.noise is None else args.noise,
-                  sample_rate_hz=synthetic.DEFAULT_SAMPLE_RATE_HZ if args.sample_rate_hz is None
-                  else args.sample_rate_hz,
-                  ringing_hz=args.ringing_hz, drift_fraction=args.drift_fraction, rng_seed=args.rng_seed,
-                  params=args.params, timestep_safety=args.timestep_safety, source=args.campaign,
-                  max_steps=args.max_steps)
-        synthetic.plan(rows, args.preset, hidden, **kw)           # options and every cut checked
-        check_outputs(out)
-        check_output_file(args.answer, "--answer")
-        synthetic.generate(rows, args.preset, hidden, out, args.answer, quiet=False, **kw)
-        print(f"synthetic campaign: {out} (answer: {args.answer})")
-        return 0
-    if args.cmd == "loop":
-        from . import loop, measured
-        camp_data = measured.load(args.experiments)          # validated before any DEM run
-        means = measured.measured_means(camp_data)
-        tests_csv = str(Path(args.experiments) / "tests.csv")
-        train = camp.select(camp_data["tests"], args.train, tests_csv, option="--train") if args.train else None
-        train = {t["test_id"] for t in train} if train else None
-        sim = loop.dem_simulator(args.preset, params=args.params, seed=args.seed, duration_ms=args.duration_ms,
-                                 timestep_safety=args.timestep_safety, quiet=True, log=print, source=tests_csv,
-                                 max_steps=args.max_steps)
-        sim.check(camp_data["tests"])                        # every reference cut's spec, before any run
-        check_outputs(out)
-        import time
-        t0 = time.time()
-        scatter, scatter_cuts = None, 0
-        if args.scatter_seeds >= 2:
-            scatter, scatter_cuts = loop.dem_scatter(camp_data["tests"], args.preset, args.scatter_seeds,
-                                                     seed=args.seed, log=print, params=args.params,
-                                                     duration_ms=args.duration_ms,
-                                                     timestep_safety=args.timestep_safety, source=tests_csv,
-                                                     max_steps=args.max_steps)
-        rep = loop.run_loop(camp_data["tests"], means, sim, train_ids=train, scatter=scatter)
-        rep["dem_cuts"] = sim.count["runs"] + scatter_cuts
-        rep["wall_s"] = time.time() - t0
-        rep["settings"] = {"preset": args.preset, "seed": args.seed, "duration_ms": args.duration_ms,
-                           "timestep_safety": args.timestep_safety, "experiments": str(args.experiments)}
-        rep["history_checks"] = loop.history_checks(camp_data["histories"]) if camp_data["histories"] else {}
-        loop.write_report(rep, out, camp_data["tests"], means)
-        print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "
-              f"Ft MAPE {rep['baseline']['Ft_mape']:.1f} -> {rep['after']['Ft_mape']:.1f} %")
-        return 0
-    if args.cmd == "run":
-        def spec_for(seed):
-            return cut_spec(args.preset, feed_mm=args.feed_mm, speed_m_min=args.speed_m_min,
-                            rake_deg=args.rake_deg, clearance_deg=args.clearance_deg,
-                            edge_radius_um=args.edge_radius_um, wear_land_um=args.wear_land_um,
-                            friction=args.friction, width_mm=args.width_mm, params=args.params, seed=seed,
-                            duration_ms=args.duration_ms, mass_scaling=args.mass_scaling, vtk=args.vtk,
-                            source="command line", timestep_safety=args.timestep_safety,
-                            facing_depth_rmax=args.facing_rmax, max_steps=args.max_steps)
-        from slipcast import launcher
-        spec = spec_for(args.seed)
-        if args.checkpoint_every_steps:
-            spec = spec.replace(checkpoint_every_steps=args.checkpoint_every_steps)
-        if args.seeds > 1:
-            [spec_for(s) for s in range(1, args.seeds + 1)]     # every seed's spec checked before any run
-        check_outputs(out)
-        warn = spec.window_warning()
-        if warn:
-            print(f"cutting run: warning: {warn}", file=sys.stderr)
-        if args.seeds > 1:
-            return _run_ensemble(spec_for, args.seeds, out, args.force)
-        d = launcher.run(spec, force=args.force, profile=launcher.YadeProfile(threads=args.threads))
-        publish(d, out, RESULT_FILES + [p.name for p in d.glob("*.png")])
-        print(json.dumps({k: v for k, v in json.loads((d / "summary.json").read_text()).items()
-                          if not isinstance(v, list)}, indent=1))
-    else:
-        rows = camp.select(camp.load_campaign(args.campaign), args.tests, args.campaign)
-        kw = dict(params=args.params, seed=args.seed, duration_ms=args.duration_ms, mass_scaling=args.mass_scaling,
-                  timestep_safety=args.timestep_safety, source=args.campaign, max_steps=args.max_steps)
-        camp.campaign_specs(rows, args.preset, **kw)          # every row checked before any run
-        check_outputs(out)
-        table = camp.run_campaign(rows, args.preset, out=out, **kw)
-        print(camp.format_table(table))
+    from slipcast import launcher
+    launcher.use_backend(args.backend, args.scheduler)
+    return {"synth": _synth, "loop": _loop, "run": _cut, "campaign": _campaign}[args.cmd](args, out)
+
+
+def _synth(args, out):
+    from . import synthetic
+    hidden = synthetic.parse_hidden(args.hidden)
+    rows = camp.load_campaign(args.campaign)
+    kw = dict(strength_scale=args.strength_scale, seed=args.seed, duration_ms=args.duration_ms,
+              noise=synthetic.DEFAULT_NOISE if args.noise is None else args.noise,
+              sample_rate_hz=synthetic.DEFAULT_SAMPLE_RATE_HZ if args.sample_rate_hz is None
+              else args.sample_rate_hz,
+              ringing_hz=args.ringing_hz, drift_fraction=args.drift_fraction, rng_seed=args.rng_seed,
+              params=args.params, timestep_safety=args.timestep_safety, source=args.campaign,
+              max_steps=args.max_steps)
+    synthetic.plan(rows, args.preset, hidden, **kw)           # options and every cut checked
+    check_outputs(out)
+    check_output_file(args.answer, "--answer")
+    synthetic.generate(rows, args.preset, hidden, out, args.answer, quiet=False, **kw)
+    print(f"synthetic campaign: {out} (answer: {args.answer})")
+    return 0
+
+
+def _loop(args, out):
+    from . import pipeline
+    plan = pipeline.plan(args.experiments, args.preset, params=args.params, seed=args.seed,
+                         duration_ms=args.duration_ms, timestep_safety=args.timestep_safety,
+                         max_steps=args.max_steps, scatter_seeds=args.scatter_seeds, train=args.train)
+    check_outputs(out)
+    rep = pipeline.run(plan, out)["report"]
+    print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "
+          f"Ft MAPE {rep['baseline']['Ft_mape']:.1f} -> {rep['after']['Ft_mape']:.1f} %")
+    return 0
+
+
+def _cut(args, out):
+    def spec_for(seed):
+        return cut_spec(args.preset, feed_mm=args.feed_mm, speed_m_min=args.speed_m_min,
+                        rake_deg=args.rake_deg, clearance_deg=args.clearance_deg,
+                        edge_radius_um=args.edge_radius_um, wear_land_um=args.wear_land_um,
+                        friction=args.friction, width_mm=args.width_mm, params=args.params, seed=seed,
+                        duration_ms=args.duration_ms, mass_scaling=args.mass_scaling, vtk=args.vtk,
+                        source="command line", timestep_safety=args.timestep_safety,
+                        facing_depth_rmax=args.facing_rmax, max_steps=args.max_steps)
+    from slipcast import launcher
+    spec = spec_for(args.seed)
+    if args.checkpoint_every_steps:
+        spec = spec.replace(checkpoint_every_steps=args.checkpoint_every_steps)
+    if args.seeds > 1:
+        [spec_for(s) for s in range(1, args.seeds + 1)]     # every seed's spec checked before any run
+    check_outputs(out)
+    warn = spec.window_warning()
+    if warn:
+        print(f"cutting run: warning: {warn}", file=sys.stderr)
+    if args.seeds > 1:
+        return _run_ensemble(spec_for, args.seeds, out, args.force)
+    d = launcher.run(spec, force=args.force, profile=launcher.YadeProfile(threads=args.threads))
+    publish(d, out, RESULT_FILES + [p.name for p in d.glob("*.png")])
+    print(json.dumps({k: v for k, v in read_summary(d).summary.items()
+                      if not isinstance(v, list)}, indent=1))
+    return 0
+
+
+def _campaign(args, out):
+    rows = camp.select(camp.load_campaign(args.campaign), args.tests, args.campaign)
+    kw = dict(params=args.params, seed=args.seed, duration_ms=args.duration_ms, mass_scaling=args.mass_scaling,
+              timestep_safety=args.timestep_safety, source=args.campaign, max_steps=args.max_steps)
+    camp.campaign_specs(rows, args.preset, **kw)          # every row checked before any run
+    check_outputs(out)
+    table = camp.run_campaign(rows, args.preset, out=out, **kw)
+    print(camp.format_table(table))
+    return 0
 
 
 def _run_ensemble(spec_for, n, out, force):
@@ -181,7 +178,7 @@ def _run_ensemble(spec_for, n, out, force):
     from slipcast.io import atomic_write_json, atomic_write_text
     specs = [spec_for(s) for s in seeds(n)]                # all validated before any run
     dirs = launcher.run_many(specs, quiet=True, force=force)
-    per_seed = [json.loads((d / "summary.json").read_text()) for d in dirs]
+    per_seed = [read_summary(d).summary for d in dirs]
     mean, std = mean_std(per_seed)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "ensemble.json", {"seeds": seeds(n), "mean": mean, "std": std,

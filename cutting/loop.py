@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from slipcast.results import HISTORY_FILE, read_summary
 
 from .effects import all_effects
 
@@ -164,14 +165,14 @@ def fit_strength(tests, measured, simulate, effects, s0=1.0, betas0=None):
         return float(np.mean([math.log(measured[t["test_id"]]["Fc_N"] / sim[t["test_id"]]["Fc_N"]) for t in tests]))
     tried = []
 
-    def trial(sc):
-        sim = simulate(tests, effects, sc)
-        tried.append((abs(misfit(sim)), sc, sim))
+    def trial(scale):
+        sim = simulate(tests, effects, scale)
+        tried.append((abs(misfit(sim)), scale, sim))
         return sim
 
     def best(betas):
-        _, sc, sim = min(tried, key=lambda x: x[0])
-        return sc, sim, betas
+        _, scale, sim = min(tried, key=lambda x: x[0])
+        return scale, sim, betas
     s1 = s0
     e1 = misfit(trial(s1))
     if abs(e1) < STRENGTH_TOL:                   # already fitted: no run needed
@@ -205,7 +206,7 @@ def loo_errors(tests, measured, sim, s, betas):
     The others' log misfits m_o = beta_o ln(s'/s) give ln(s'/s) by least squares,
     sum(beta_o m_o) / sum(beta_o^2): a test that hardly responds to the strength (beta
     near MIN_BETA) then carries little weight, instead of its misfit / beta blowing up
-    the scale (an earlier mean of m_o / beta_o gave held-out errors of 1 000 %+ at tiny scale)."""
+    the scale (a plain mean of m_o / beta_o does, for tests that barely respond)."""
     rows = []
     for t in tests:
         others = [o for o in tests if o["test_id"] != t["test_id"]]
@@ -273,7 +274,8 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
     residual's standard error, so that a model noisier than the data cannot
     be read as a missing effect.  *strength_nuisance* (default on): candidates are
     ranked beside a strength change (:func:`rank`); off, on the residual alone
-    (the behaviour before, kept to show what the nuisance buys)."""
+    (kept to show what the nuisance buys).  Its length is the
+    loop of the module docstring, step for step (update, rank, fit, refine, re-update)."""
     tests = with_context(tests, measured)
     train = [t for t in tests if (train_ids is None or t["test_id"] in train_ids)]
     effects, found = {}, []
@@ -319,18 +321,7 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
     final_rank, chi2 = rank(tests, measured, sim, scatter=scatter, betas=betas, strength_nuisance=strength_nuisance)
     chi2_meas = rank(tests, measured, sim)[1]          # measurement noise alone
     not_resolvable = not found and chi2 < CHI2_STRUCTURE and bool(scatter) and chi2_meas >= CHI2_STRUCTURE
-    if found:
-        verdict = "missing effect(s) found: " + ", ".join(f["name"] for f in found)
-    elif not_resolvable:
-        verdict = (f"not resolvable at this scale: the residual is within the model's own packing scatter "
-                   f"(Fc {100 * scatter['Fc']:.0f} %, Ft {100 * scatter['Ft']:.0f} % seed to seed; chi2/dof "
-                   f"{chi2_meas:.1f} against the measurement noise alone) - run a larger preset")
-    elif chi2 < CHI2_STRUCTURE:
-        verdict = "no significant missing effect"
-    else:
-        lead = next((r for r in final_rank if r["evidence"] > 0 and r["name"] not in effects), None)
-        verdict = f"residual has structure no candidate explains (chi2/dof {chi2:.1f})" + (
-            f"; leading candidate {lead['name']} (evidence {lead['evidence']:.1f} < {EVIDENCE_MIN:g})" if lead else "")
+    verdict = _verdict(found, not_resolvable, scatter, chi2, chi2_meas, final_rank, effects)
     return {"baseline": {**base_mape, "per_test": base_rows, "held_out": base_loo, "held_out_per_test": base_loo_rows},
             "after": {**after_mape, "per_test": after_rows, "held_out": after_loo, "held_out_per_test": after_loo_rows},
             "effects_found": found, "strength_scale": s, "unrepresentable": unrepresentable, "verdict": verdict, "chi2_per_dof_after": chi2,
@@ -340,18 +331,33 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
                               for r in final_rank]}
 
 
+def _verdict(found, not_resolvable, scatter, chi2, chi2_meas, final_rank, effects):
+    """The loop's one-line verdict."""
+    if found:
+        return "missing effect(s) found: " + ", ".join(f["name"] for f in found)
+    if not_resolvable:
+        return (f"not resolvable at this scale: the residual is within the model's own packing scatter "
+                f"(Fc {100 * scatter['Fc']:.0f} %, Ft {100 * scatter['Ft']:.0f} % seed to seed; chi2/dof "
+                f"{chi2_meas:.1f} against the measurement noise alone) - run a larger preset")
+    if chi2 < CHI2_STRUCTURE:
+        return "no significant missing effect"
+    lead = next((r for r in final_rank if r["evidence"] > 0 and r["name"] not in effects), None)
+    return f"residual has structure no candidate explains (chi2/dof {chi2:.1f})" + (
+        f"; leading candidate {lead['name']} (evidence {lead['evidence']:.1f} < {EVIDENCE_MIN:g})" if lead else "")
+
+
 def history_checks(histories):
     """Measurement-side effects from the histories: drift (linear trend) and ringing (spectral peak)."""
     from .measured import steady_average
     out = {}
-    for tid, h in histories.items():
-        avg = steady_average(h)
-        a, b = np.searchsorted(h["time_s"], avg["window_s"])
-        x = h["Fc_N"][a:b] - np.polyval(np.polyfit(h["time_s"][a:b], h["Fc_N"][a:b], 1), h["time_s"][a:b])
+    for tid, hist in histories.items():
+        avg = steady_average(hist)
+        a, b = np.searchsorted(hist["time_s"], avg["window_s"])
+        x = hist["Fc_N"][a:b] - np.polyval(np.polyfit(hist["time_s"][a:b], hist["Fc_N"][a:b], 1), hist["time_s"][a:b])
         p = np.abs(np.fft.rfft(x)) ** 2
         p[0] = 0
         k = int(np.argmax(p))
-        dt = float(np.median(np.diff(h["time_s"])))
+        dt = float(np.median(np.diff(hist["time_s"])))
         frac = float(p[max(k - 1, 0):k + 2].sum() / p.sum()) if p.sum() > 0 else 0.0
         out[tid] = {"drift_fraction": avg["drift_fraction"], "drift": avg["drift_flag"],
                     "peak_frequency_Hz": k / (len(x) * dt), "peak_power_fraction": frac,
@@ -386,7 +392,6 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
     the processes never race for it.  ``simulate.check(tests)`` builds (validates)
     the reference cuts' specs without running anything; errors name *source*.
     """
-    import pandas as pd
     from slipcast import launcher
     from slipcast.bond import load_params
     from .campaign import spec_for_row
@@ -398,7 +403,7 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
     count = {"runs": 0}
 
     def spec_for(t, effects, s):
-        bond = bond0.replace(sigma_c_Pa=bond0.sigma_c_Pa * s, cohesion_Pa=bond0.cohesion_Pa * s)
+        bond = bond0.with_strength_scale(s)
         row, bond = apply_effects(t, bond, effects)
         return spec_for_row(row, preset, seed=seed, duration_ms=duration_ms, bond=bond,
                             timestep_safety=timestep_safety, source=source, max_steps=max_steps)
@@ -410,13 +415,13 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
         count["runs"] += len(fresh)
         out = {}
         for t, d in zip(tests, dirs):
-            hist = pd.read_csv(d / "history.csv")
+            hist = read_summary(d).history()
             b = t["width_mm"]
             try:
                 avg = steady_average({"time_s": hist["time_s"].to_numpy(), "Fc_N": hist["Fc_N_per_mm"].to_numpy() * b,
                                       "Ft_N": hist["Ft_N_per_mm"].to_numpy() * b})
             except SpecError as exc:        # name the simulated cut, as the measured side names its file
-                raise SpecError(f"{d / 'history.csv'}: simulated test '{t['test_id']}': {exc}") from None
+                raise SpecError(f"{d / HISTORY_FILE}: simulated test '{t['test_id']}': {exc}") from None
             out[t["test_id"]] = {"Fc_N": avg["Fc_N"], "Ft_N": avg["Ft_N"], "run_dir": str(d)}
         if log:
             log(f"[loop] {len(tests)} cuts ({len(fresh)} new) at strength scale {s:.4g}, effects {effects or 'none'}")
@@ -437,10 +442,10 @@ def write_report(rep, out, tests, measured):
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "loop_report.json", rep)
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
-    h = [t["feed_mm"] for t in tests]
+    feeds = [t["feed_mm"] for t in tests]
     for ax, k in zip(axes, ("Fc", "Ft")):
-        ax.plot(h, [r[f"{k}_error_pct"] for r in rep["baseline"]["per_test"]], "o-", label="before")
-        ax.plot(h, [r[f"{k}_error_pct"] for r in rep["after"]["per_test"]], "s-", label="after")
+        ax.plot(feeds, [r[f"{k}_error_pct"] for r in rep["baseline"]["per_test"]], "o-", label="before")
+        ax.plot(feeds, [r[f"{k}_error_pct"] for r in rep["after"]["per_test"]], "s-", label="after")
         ax.axhline(0, color="k", lw=0.6)
         ax.set_xlabel("feed h (mm)")
         ax.set_ylabel(f"{k} error (%)")
@@ -448,13 +453,13 @@ def write_report(rep, out, tests, measured):
     fig.tight_layout()
     atomic_save_figure(fig, out / "residual_vs_feed.png", dpi=110)
     plt.close(fig)
-    sc = rep.get("model_scatter")
+    scatter = rep.get("model_scatter")
     lines = ["# Loop report", "", f"**Verdict:** {rep['verdict']}", "",
              f"Updated strength scale s = {rep['strength_scale']:.3f} (sigma_c and c x s).", "",
-             (f"Model's packing scatter (seed to seed, relative std of a mean force): Fc {100 * sc['Fc']:.1f} %, "
-              f"Ft {100 * sc['Ft']:.1f} %; chi2/dof after {rep['chi2_per_dof_after']:.2f} with it, "
+             (f"Model's packing scatter (seed to seed, relative std of a mean force): Fc {100 * scatter['Fc']:.1f} %, "
+              f"Ft {100 * scatter['Ft']:.1f} %; chi2/dof after {rep['chi2_per_dof_after']:.2f} with it, "
               f"{rep['chi2_per_dof_after_measurement_noise_only']:.2f} against the measurement noise alone."
-              if sc else "Model's packing scatter not measured (measurement noise only)."), "",
+              if scatter else "Model's packing scatter not measured (measurement noise only)."), "",
              "| | Fc MAPE % | Ft MAPE % | Fc held-out % | Ft held-out % |", "|---|---|---|---|---|",
              f"| before | {rep['baseline']['Fc_mape']:.1f} | {rep['baseline']['Ft_mape']:.1f} | "
              f"{rep['baseline']['held_out']['Fc_mape']:.1f} | {rep['baseline']['held_out']['Ft_mape']:.1f} |",

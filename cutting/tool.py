@@ -14,7 +14,7 @@ orthogonal cutting:
 
 Each face is ONE facet whose cross-section with z = 0 is exactly the face
 segment (a triangle with its apex above and its base below the particle
-plane, see :func:`face_triangle`): coplanar facets sharing an edge would
+plane, see :func:`face_triangle`; slipcast.yade.cut builds them): coplanar facets sharing an edge would
 give a particle two contacts (docs/yade.md).
 """
 from __future__ import annotations
@@ -24,6 +24,9 @@ import math
 
 from slipcast.spec import Spec, require
 
+#: tool-workpiece friction of the reference study: every cut's default (and the campaign rows',
+#: the paper cut's, and the baseline the friction and wear-land effects are measured from)
+DEFAULT_FRICTION = 0.2
 #: facets approximating a rounded edge
 EDGE_ARC_SEGMENTS = 8
 #: half-height (z) of the facet triangles, in units of the face length
@@ -37,7 +40,7 @@ class ToolSpec(Spec):
     clearance_deg: float = 7.0
     edge_radius_m: float = 0.0
     wear_land_m: float = 0.0
-    friction: float = 0.2
+    friction: float = DEFAULT_FRICTION
 
     def check(self):
         require(-45.0 < self.rake_deg < 90.0, "rake_deg", f"must be within (-45, 90) (got {self.rake_deg})")
@@ -98,16 +101,3 @@ def face_triangle(p1, p2):
     b = (2 * p2[0] - mx, 2 * p2[1] - my, -z)
     c = (mx, my, z)
     return a, b, c
-
-
-def build(O, tool: ToolSpec, tip_xy, rake_len, clearance_len, material, velocity):
-    """Facets of the tool in scene O, edge at *tip_xy*, moving with *velocity*; returns ids."""
-    from yade import utils
-    pts = [(x + tip_xy[0], y + tip_xy[1]) for x, y in profile(tool, rake_len, clearance_len)]
-    faces = list(zip(pts[:-1], pts[1:])) + [(pts[-1], pts[0])]   # the top face closes it
-    ids = []
-    for p1, p2 in faces:
-        f = utils.facet(face_triangle(p1, p2), material=material, fixed=True)
-        f.state.vel = velocity
-        ids.append(O.bodies.append(f))
-    return ids, pts

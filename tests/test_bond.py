@@ -1,10 +1,10 @@
 """The flat-joint-like bond on a real YADE pair: strengths, stiffness, rolling after breakage."""
-import json
 import pytest
 
 from slipcast import launcher
+from slipcast.results import read_summary
 from slipcast.bond import BondSpec
-from slipcast.pair_task import PairSpec
+from slipcast.pair import PairSpec
 
 pytestmark = pytest.mark.smoke
 
@@ -12,7 +12,7 @@ pytestmark = pytest.mark.smoke
 def run_pair(**kw):
     bond = BondSpec(**kw.pop("bond", {}))
     d = launcher.run(PairSpec(bond=bond, **kw), quiet=True)
-    return json.loads((d / "summary.json").read_text())
+    return read_summary(d).summary
 
 
 def test_tensile_break_at_predicted_force():

@@ -3,8 +3,9 @@ import json
 import pytest
 
 from slipcast import launcher
+from slipcast.results import read_summary
 from slipcast.errors import SimulationError
-from slipcast.selftest_task import SelfTestSpec
+from slipcast.selftest import SelfTestSpec
 
 pytestmark = pytest.mark.smoke
 
@@ -18,7 +19,7 @@ def test_ok_run_writes_run_dir_and_opens_no_socket():
     prov = json.loads((d / "provenance.json").read_text())
     assert prov["status"] == "complete" and prov["yade_version"].startswith("2023")
     assert prov["steps"] == 50 and prov["particles"] == 3
-    summary = json.loads((d / "summary.json").read_text())
+    summary = read_summary(d).summary
     assert summary["listening_sockets"] == []
     # reused, not recomputed
     mtime = (d / "provenance.json").stat().st_mtime_ns
@@ -61,7 +62,7 @@ def test_two_processes_asking_for_one_run_build_it_once(tmp_path):
     from tests.conftest import REPO
     spec = SelfTestSpec(mode="sleep", steps=7)
     code = ("import sys; sys.path.insert(0, %r); from slipcast import launcher; "
-            "from slipcast.selftest_task import SelfTestSpec; "
+            "from slipcast.selftest import SelfTestSpec; "
             "print(launcher.run(SelfTestSpec(mode='sleep', steps=7), quiet=True))" % str(REPO))
     procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True) for _ in range(2)]
     outs = [p.communicate(timeout=600)[0].strip() for p in procs]

@@ -8,7 +8,7 @@ coordination 6, smallest mass).  Two ensembles, paired on packing seeds (every
 step size sees the same packings):
 
 * rest: the bonded tiny specimen at rest, undamped, thermal velocities
-  (validation.rest_task): energy drift and spontaneous bond breaks;
+  (validation.rest): energy drift and spontaneous bond breaks;
 * cut: a tiny cut (h 25 um, 120 m/min, 0.05 ms: the tool enters and cuts ~80 um):
   Fc and Ft averaged over the whole history (the run's steady window is too short at
   this length to be the measure), tensile cracks, bonded fraction at the end.
@@ -21,15 +21,14 @@ breaks and the energy drift stays below REST_DRIFT_MAX.
 """
 from __future__ import annotations
 
-import argparse
-import json
 import math
 from pathlib import Path
 
 from slipcast import launcher
 from slipcast.cli_util import OneLineParser, main_guard
-from slipcast.io import atomic_write_json, atomic_write_text, read_json
+from slipcast.io import atomic_write_json, atomic_write_text
 from slipcast.packing import preset
+from slipcast.results import read_summary
 
 #: paired-difference z beyond which two step sizes disagree (two-sided ~5 %)
 AGREE_Z = 2.0
@@ -47,7 +46,7 @@ REST_KEYS = ("energy_drift_max_abs", "bonds_broken")
 
 
 def rest_spec(safety, seed):
-    from validation.rest_task import RestSpec
+    from validation.rest import RestSpec
     return RestSpec(packing=preset("tiny", "cutting", seed=seed), timestep_safety=float(safety), velocity_seed=seed)
 
 
@@ -70,10 +69,9 @@ def mean_se(xs):
 
 def with_history_means(summary, run_dir):
     """The summary plus Fc and Ft averaged over the whole force history (N/mm)."""
-    import pandas as pd
-    h = pd.read_csv(Path(run_dir) / "history.csv")
-    return {**summary, "Fc_history_mean_N_per_mm": float(h.Fc_N_per_mm.mean()),
-            "Ft_history_mean_N_per_mm": float(h.Ft_N_per_mm.mean())}
+    hist = read_summary(run_dir).history()
+    return {**summary, "Fc_history_mean_N_per_mm": float(hist.Fc_N_per_mm.mean()),
+            "Ft_history_mean_N_per_mm": float(hist.Ft_N_per_mm.mean())}
 
 
 def analyse(rest, cut, safeties):
@@ -162,7 +160,7 @@ def _main(argv=None):
              [cut_spec_at(s, k) for s in cut_safeties for k in seeds])
     out = Path(args.out)
     dirs = launcher.run_many(specs, workers=args.workers)
-    summ = [read_json(d / "summary.json") for d in dirs]
+    summ = [read_summary(d).summary for d in dirs]
     n, m = len(safeties) * len(seeds), len(seeds)
     rest = {s: summ[i * m:(i + 1) * m] for i, s in enumerate(safeties)}
     cut = {s: [with_history_means(summ[n + i * m + j], dirs[n + i * m + j]) for j in range(m)]
