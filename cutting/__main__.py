@@ -89,6 +89,10 @@ def _parser():
     sy.add_argument("--ringing-hz", type=finite_float, default=None)
     sy.add_argument("--drift-fraction", type=finite_float, default=0.0)
     sy.add_argument("--rng-seed", type=count_at_least_zero, default=0)
+    sy.add_argument("--packings", type=int, default=1,
+                    help="K: each test's record joins K cuts on K packings (seeds from --first-seed)")
+    sy.add_argument("--first-seed", type=count_at_least_zero, default=None,
+                    help="first packing seed of the records (default --seed); the seeds go to the answer only")
     return ap
 
 
@@ -105,7 +109,8 @@ def _synth(args, out):
     from . import synthetic
     hidden = synthetic.parse_hidden(args.hidden)
     rows = camp.load_campaign(args.campaign)
-    kw = dict(strength_scale=args.strength_scale, seed=args.seed, duration_ms=args.duration_ms,
+    kw = dict(strength_scale=args.strength_scale, duration_ms=args.duration_ms, packings=args.packings,
+              seed=args.seed if args.first_seed is None else args.first_seed,
               noise=synthetic.DEFAULT_NOISE if args.noise is None else args.noise,
               sample_rate_hz=synthetic.DEFAULT_SAMPLE_RATE_HZ if args.sample_rate_hz is None
               else args.sample_rate_hz,

@@ -166,9 +166,13 @@ def steady_average(hist):
     slope = np.polyfit(t[sel], fc[sel], 1)[0]
     mean_fc = float(fc[sel].mean())
     drift = float(slope * (t[b] - t[a]) / mean_fc) if mean_fc else 0.0
+    from .uncertainty import mean_with_covariance
+    err = mean_with_covariance(fc[sel], ft[sel])       # the error of the mean from the record itself
     return {"Fc_N": mean_fc, "Ft_N": float(ft[sel].mean()), "Fc_std_N": float(fc[sel].std()),
             "Ft_std_N": float(ft[sel].std()), "window_s": [float(t[a]), float(t[b])],
-            "drift_fraction": drift, "drift_flag": abs(drift) > DRIFT_LIMIT}
+            "drift_fraction": drift, "drift_flag": abs(drift) > DRIFT_LIMIT,
+            "Fc_std_N_of_mean": err["Fc_se_N"], "Ft_std_N_of_mean": err["Ft_se_N"], "cov_N2": err["cov_N2"],
+            "error_batches": err["batches"], "record_short": err["short"]}
 
 
 def measured_means(campaign):
@@ -184,7 +188,11 @@ def measured_means(campaign):
                 where = Path(campaign.get("folder", ".")) / "forces" / f"{tid}.csv"
                 raise SpecError(f"{where}: test '{tid}': {exc}") from None
         else:
-            out[tid] = dict(campaign["averages"][tid])
+            a = dict(campaign["averages"][tid])
+            if a.get("Fc_std_N") and a.get("Ft_std_N"):     # declared: read as errors of the means
+                a["cov_N2"] = [[a["Fc_std_N"] ** 2, 0.0], [0.0, a["Ft_std_N"] ** 2]]
+                a["Fc_std_N_of_mean"], a["Ft_std_N_of_mean"] = a["Fc_std_N"], a["Ft_std_N"]
+            out[tid] = a
     return out
 
 

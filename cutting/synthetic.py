@@ -110,10 +110,10 @@ MIN_SAMPLES_PER_CUT_FACTOR = 2
 
 def plan(rows, preset, hidden, strength_scale=1.0, seed=1, duration_ms=None, noise=DEFAULT_NOISE,
          sample_rate_hz=DEFAULT_SAMPLE_RATE_HZ, ringing_hz=None, ringing_damping=0.05, drift_fraction=0.0,
-         rng_seed=0, params=None, timestep_safety=None, source="synthetic", max_steps=None):
-    """(rows with their cut order, the hidden-effect cut specs), every setting and every cut
-    checked before anything runs; each error is one line naming the option (or the file,
-    test and column)."""
+         rng_seed=0, params=None, timestep_safety=None, source="synthetic", max_steps=None, packings=1):
+    """(rows with their cut order, per row the hidden-effect cut specs on *packings* packing
+    seeds seed ... seed + packings - 1), every setting and every cut checked before anything
+    runs; each error is one line naming the option (or the file, test and column)."""
     import math
     from slipcast.bond import load_params, estimated_timestep
     from .campaign import spec_for_row
@@ -139,6 +139,8 @@ def plan(rows, preset, hidden, strength_scale=1.0, seed=1, duration_ms=None, noi
                         f"(got {drift_fraction})")
     if isinstance(rng_seed, bool) or not isinstance(rng_seed, int) or rng_seed < 0:
         raise SpecError(f"--rng-seed must be an integer >= 0 (got {rng_seed})")
+    if isinstance(packings, bool) or not isinstance(packings, int) or packings < 1:
+        raise SpecError(f"--packings must be an integer >= 1 (got {packings})")
     bond0 = load_params(params or default_params())
     bond0 = bond0.with_strength_scale(strength_scale)
     rows = [dict(r, cut_order=r.get("cut_order", k + 1)) for k, r in enumerate(rows)]
@@ -158,49 +160,81 @@ def plan(rows, preset, hidden, strength_scale=1.0, seed=1, duration_ms=None, noi
         if sample_rate_hz > record_hz:
             raise SpecError(f"--sample-rate-hz {sample_rate_hz:g} is above the rate the DEM records forces "
                             f"(~{record_hz:.3g} Hz): a faster dynamometer would only interpolate")
-        specs.append(spec)
+        specs.append([spec] + [spec_for_row(row, preset, seed=seed + k, duration_ms=duration_ms, bond=bond,
+                                            source=source, timestep_safety=timestep_safety, max_steps=max_steps)
+                               for k in range(1, packings)])
     return rows, specs
+
+
+#: how a test's record is made from its K cuts (stated in the answer file)
+RECORD_RULE = ("joined: the first cut from its start to the end of its steady window, then the steady "
+               "window of each further cut, end to end on one time base")
+
+
+def join_segments(parts):
+    """One record from K cut histories [(time_s, Fc_N, Ft_N, (t0, t1) steady window)]: the
+    first from its start to the end of its window, each further one its window only, placed
+    end to end at the first history's sample spacing (RECORD_RULE)."""
+    t, fc, ft, w = parts[0]
+    keep = t <= w[1]
+    T, C, H = [t[keep]], [fc[keep]], [ft[keep]]
+    dt = float(np.median(np.diff(t)))
+    for t_k, fc_k, ft_k, w_k in parts[1:]:
+        sel = (t_k >= w_k[0]) & (t_k <= w_k[1])
+        start = T[-1][-1] + dt
+        T.append(start + (t_k[sel] - t_k[sel][0]))
+        C.append(fc_k[sel])
+        H.append(ft_k[sel])
+    return np.concatenate(T), np.concatenate(C), np.concatenate(H)
 
 
 def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, duration_ms=None, noise=DEFAULT_NOISE,
              sample_rate_hz=DEFAULT_SAMPLE_RATE_HZ, ringing_hz=None, ringing_damping=0.05, drift_fraction=0.0,
              rng_seed=0, params=None, timestep_safety=None, quiet=True, log=print, source="synthetic",
-             max_steps=None):
-    """Run the hidden-effect cuts and write the *answer* file and the campaign folder *out*."""
+             max_steps=None, packings=1):
+    """Run the hidden-effect cuts and write the *answer* file and the campaign folder *out*.
+    With *packings* K each test's record joins its K cuts (RECORD_RULE)."""
     from slipcast import launcher
     from slipcast.io import atomic_write_json, atomic_write_text
     out, answer = Path(out), Path(answer)
     if answer.resolve().is_relative_to(out.resolve()):
         raise SpecError(f"--answer {answer}: the answer file must lie outside the campaign folder {out}")
     rows, specs = plan(rows, preset, hidden, strength_scale, seed, duration_ms, noise, sample_rate_hz, ringing_hz,
-                       ringing_damping, drift_fraction, rng_seed, params, timestep_safety, source, max_steps)
+                       ringing_damping, drift_fraction, rng_seed, params, timestep_safety, source, max_steps,
+                       packings)
     rng = np.random.default_rng(rng_seed)
     histories, run_dirs = {}, {}
-    for k, (r, spec) in enumerate(zip(rows, specs)):
-        log(f"[synth] {k + 1}/{len(rows)} {r['test_id']} (h {r['feed_mm']} mm, cut {r['cut_order']})")
-        d = launcher.run(spec, quiet=quiet)
-        hist = read_summary(d).history()
+    for k, (r, cuts) in enumerate(zip(rows, specs)):
+        log(f"[synth] {k + 1}/{len(rows)} {r['test_id']} (h {r['feed_mm']} mm, cut {r['cut_order']}, "
+            f"{len(cuts)} packing(s))")
         b = r["width_mm"]
-        histories[r["test_id"]] = dynamometer_history(
-            hist["time_s"].to_numpy(), hist["Fc_N_per_mm"].to_numpy() * b, hist["Ft_N_per_mm"].to_numpy() * b,
-            sample_rate_hz, noise, rng, ringing_hz, ringing_damping, drift_fraction)
-        run_dirs[r["test_id"]] = str(d)
+        parts = []
+        for d in launcher.run_many(cuts, quiet=quiet):
+            res = read_summary(d)
+            hist = res.history()
+            parts.append((hist["time_s"].to_numpy(), hist["Fc_N_per_mm"].to_numpy() * b,
+                          hist["Ft_N_per_mm"].to_numpy() * b, res.summary["steady_window_s"]))
+        histories[r["test_id"]] = dynamometer_history(*join_segments(parts), sample_rate_hz, noise, rng,
+                                                      ringing_hz, ringing_damping, drift_fraction)
+        run_dirs[r["test_id"]] = [Path(launcher.run_dir_for(sp)).name for sp in cuts]
     # everything computed: the answer first, then the folder (each file atomically), so that a
     # campaign folder never stands without its answer
     atomic_write_json(answer, {"_comment": ANSWER_COMMENT, "campaign": str(out), "hidden_effects": hidden,
                                "strength_scale": strength_scale,
-                               "packing_seed": seed, "preset": preset, "noise": noise, "rng_seed": rng_seed,
+                               "packing_seed": seed, "packing_seeds": list(range(seed, seed + packings)),
+                               "record": RECORD_RULE, "preset": preset, "noise": noise, "rng_seed": rng_seed,
                                "ringing_Hz": ringing_hz, "ringing_damping": ringing_damping,
                                "drift_fraction": drift_fraction, "sample_rate_Hz": sample_rate_hz,
                                "timestep_safety": timestep_safety, "duration_ms": duration_ms,
-                               "run_dirs": {k: Path(v).name for k, v in run_dirs.items()}})
+                               "run_dirs": run_dirs})
     (out / "forces").mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "campaign.json", {
         "material": "synthetic SCFS (slipcast DEM)", "units": {"force": "N", "time": "s"},
         "sample_rate_Hz": sample_rate_hz,
         "synthetic": True,
-        "notes": (f"SYNTHETIC campaign made by cutting.synthetic from slipcast DEM cuts (preset {preset}, "
-                  f"packing seed {seed}); the time base is the DEM's (sub-ms cuts sampled at MHz rates). "
+        "record_length_s": {tid: float(h[0][-1] - h[0][0]) for tid, h in histories.items()},
+        "notes": (f"SYNTHETIC campaign made by cutting.synthetic from slipcast DEM cuts (preset {preset}); "
+                  f"the time base is the DEM's (sub-ms cuts sampled at MHz rates). "
                   "Conditions in tests.csv are as declared to the user; anything else is not stated here.")})
     lines = [",".join(DECLARED_COLUMNS)]
     for r in rows:

@@ -77,3 +77,21 @@ def test_loopcheck_scoring():
                                                       "reason": "not resolvable at this scale"}
     assert score({}, none)["outcome"] == "correct"
     assert score({}, found("friction", 0.3))["outcome"] == "false alarm"
+
+
+def test_join_segments_keeps_the_first_entry_and_only_the_steady_windows_after():
+    import numpy as np
+    t = np.arange(0.0, 10.0, 1.0)
+    a = (t, t * 1.0, t * 2.0, (3.0, 7.0))
+    b = (t, 100 + t, 200 + t, (2.0, 5.0))
+    T, C, H = synthetic.join_segments([a, b])
+    assert list(C) == [0, 1, 2, 3, 4, 5, 6, 7, 102, 103, 104, 105]
+    assert list(H[-4:]) == [202, 203, 204, 205]
+    assert np.allclose(np.diff(T), 1.0)         # one time base, end to end
+
+
+def test_packings_below_one_are_refused_before_any_cut():
+    from slipcast.errors import SpecError
+    with pytest.raises(SpecError, match="--packings must be an integer >= 1"):
+        synthetic.plan([{"test_id": "S1", "feed_mm": 0.03, "speed_m_min": 120, "width_mm": 2.5, "rake_deg": 5,
+                         "clearance_deg": 7}], "tiny", {}, packings=0)
