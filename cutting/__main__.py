@@ -78,6 +78,16 @@ def _parser():
     lp.add_argument("--train", default=None, help="comma-separated test ids used for updating (default all)")
     lp.add_argument("--scatter-seeds", type=count_at_least_zero, default=loop_defaults.SCATTER_SEEDS,
                     help="packing seeds whose reference cuts measure the model's own scatter (< 2: not measured)")
+    lp.add_argument("--library", default=None,
+                    help="effect library folder (cutting library): the noise-aware test on paired library cuts")
+    lp.add_argument("--confirm-seeds", type=count_at_least_zero, default=0,
+                    help="with --library: re-cut the found effect in DEM on this many model seeds (0: no)")
+    lb = sub.add_parser("library", help="the effect library: arms x feeds x shared model seeds, cut once")
+    _add_common(lb)
+    lb.add_argument("--seeds", type=count_at_least_one, default=4, help="model packing seeds (from 1001)")
+    lb.add_argument("--arms", default=None, help="baseline,edge_radius=60,wear_land=40,... (default: the full design)")
+    lb.add_argument("--feeds-mm", default=None, help="comma-separated feeds of the design (mm)")
+    lb.add_argument("--speed-m-min", type=finite_float, default=None)
     sy = sub.add_parser("synth", help="a synthetic measured campaign from DEM cuts with a hidden effect")
     _add_common(sy)
     sy.add_argument("--campaign", required=True, help="declared conditions (campaign CSV)")
@@ -102,7 +112,19 @@ def _main(argv=None):
     out = Path(args.out)
     from slipcast import launcher
     launcher.use_backend(args.backend, args.scheduler)
-    return {"synth": _synth, "loop": _loop, "run": _cut, "campaign": _campaign}[args.cmd](args, out)
+    return {"synth": _synth, "loop": _loop, "run": _cut, "campaign": _campaign,
+            "library": _library}[args.cmd](args, out)
+
+
+def _library(args, out):
+    from . import library
+    design = library.design_from_options(args)            # every cell's spec checked before any cut
+    library.cells(design)
+    check_outputs(out)
+    rows = library.build(design, out)
+    for r in library.summarise(rows):
+        print(json.dumps(r))
+    return 0
 
 
 def _synth(args, out):
@@ -127,11 +149,30 @@ def _synth(args, out):
 
 def _loop(args, out):
     from . import pipeline
+    if args.library:
+        return _library_loop(args, out)
     plan = pipeline.plan(args.experiments, args.preset, params=args.params, seed=args.seed,
                          duration_ms=args.duration_ms, timestep_safety=args.timestep_safety,
                          max_steps=args.max_steps, scatter_seeds=args.scatter_seeds, train=args.train)
     check_outputs(out)
     rep = pipeline.run(plan, out)["report"]
+    print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "
+          f"Ft MAPE {rep['baseline']['Ft_mape']:.1f} -> {rep['after']['Ft_mape']:.1f} %")
+    return 0
+
+
+def _library_loop(args, out):
+    from . import library_loop, measured
+    from .library import load as load_library
+    camp_ = measured.load(args.experiments)
+    means = measured.measured_means(camp_)
+    load_library(args.library)                            # a library from other code: refused here
+    train = ({t["test_id"] for t in camp.select(camp_["tests"], args.train, args.experiments, option="--train")}
+             if args.train else None)
+    check_outputs(out)
+    rep = library_loop.run(camp_["tests"], means, args.library, train_ids=train, confirm_seeds=args.confirm_seeds,
+                           dem={"params": args.params})
+    library_loop.write_report(rep, out, camp_["tests"])
     print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "
           f"Ft MAPE {rep['baseline']['Ft_mape']:.1f} -> {rep['after']['Ft_mape']:.1f} %")
     return 0

@@ -99,6 +99,21 @@ class LibraryDesign:
             raise SpecError(f"{source}: design: {exc}") from None
 
 
+def parse_arms(text, option="--arms"):
+    """Arms from 'baseline,edge_radius=60,...' (one line naming the bad item otherwise)."""
+    arms = []
+    for item in (x.strip() for x in text.split(",") if x.strip()):
+        if item == BASELINE:
+            arms.append(Arm(BASELINE))
+            continue
+        name, _, val = item.partition("=")
+        try:
+            arms.append(Arm(name.strip(), float(val)))
+        except ValueError:
+            raise SpecError(f"{option}: '{item}' is not baseline or NAME=VALUE") from None
+    return tuple(arms)
+
+
 def cut_of(design: LibraryDesign, arm: Arm, feed_mm: float, seed: int, bond=None):
     """The CutSpec of one cell of the design (validated; errors name the arm)."""
     from slipcast.bond import load_params
@@ -274,20 +289,19 @@ def summarise(rows):
     return out
 
 
-def _main(argv=None):
-    from slipcast.cli_util import OneLineParser
-    ap = OneLineParser(prog="cutting.library")
-    ap.add_argument("--preset", default="tiny")
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--seeds", type=int, default=4, help="model packing seeds (from MODEL_SEED_BASE)")
-    args = ap.parse_args(argv)
+def design_from_options(args):
+    """The LibraryDesign of the `cutting library` options (one line naming a bad option)."""
+    kw = {"preset": args.preset, "seeds": tuple(MODEL_SEED_BASE + k for k in range(args.seeds))}
     if args.seeds < 2:
-        raise SpecError(f"--seeds must be >= 2 (got {args.seeds})")
-    design = LibraryDesign(preset=args.preset, seeds=tuple(MODEL_SEED_BASE + k for k in range(args.seeds)))
-    build(design, args.out)
-
-
-if __name__ == "__main__":
-    import sys
-    from slipcast.cli_util import main_guard
-    sys.exit(main_guard(_main, "cutting.library")())
+        raise SpecError(f"--seeds must be >= 2 (got {args.seeds}): a paired difference needs a standard error")
+    if args.arms is not None:
+        kw["arms"] = parse_arms(args.arms)
+    if args.feeds_mm is not None:
+        try:
+            kw["feeds_mm"] = tuple(float(f) for f in args.feeds_mm.split(",") if f.strip())
+        except ValueError:
+            raise SpecError(f"--feeds-mm: not a comma-separated list of numbers ({args.feeds_mm!r})") from None
+    for k in ("speed_m_min", "duration_ms", "timestep_safety"):
+        if getattr(args, k, None) is not None:
+            kw[k] = getattr(args, k)
+    return LibraryDesign(**kw)
