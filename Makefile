@@ -7,7 +7,7 @@ PRESET  ?= quick
 OUT     ?= out
 TABLE   ?= sweeps/tension_sigma.table
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check pack calibration-tests signature ratecheck cut bench sweep calibrate clean timestep-study paper-cut paper-cut-save
+.PHONY: setup test test-fast validate demo example-campaign loop-check pack calibration-tests signature ratecheck cut bench sweep calibrate clean timestep-study paper-cut paper-cut-save effect-library
 
 setup: $(STAMP)
 $(STAMP):
@@ -42,6 +42,13 @@ example-campaign: setup
 # the loop on generated campaigns with and without a hidden effect (DEM, ~1 h here)
 loop-check: setup
 	$(PY) -m cutting.loopcheck $(SYNTH_CUT) --out $(OUT)/loop-check
+
+# the effect library of the tiny preset (paired arms x feeds x model seeds 1001...; about 9 min a cut
+# on one core here, cached by spec hash, extended rather than re-cut): docs/loop.md
+LIBRARY_ARMS ?= baseline,edge_radius=60,wear_land=40
+LIBRARY_SEEDS ?= 4
+effect-library: setup
+	$(PY) -m cutting library --preset tiny --seeds $(LIBRARY_SEEDS) --arms $(LIBRARY_ARMS) --out cutting/libraries/tiny
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)

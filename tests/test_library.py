@@ -1,0 +1,78 @@
+"""The effect library (cutting.library): design, rows, staleness check; and, with YADE, a tiny
+library cut for real, loaded and tested by the noise-aware loop (cutting.gls)."""
+import json
+
+import numpy as np
+import pytest
+
+from cutting import gls, library
+from slipcast.errors import SpecError
+
+#: a design small enough for the smoke layer: two arms x one feed x two model seeds, short cuts
+SMOKE_DESIGN = library.LibraryDesign(feeds_mm=(0.025,), arms=(library.Arm("baseline"), library.Arm("edge_radius", 40.0)),
+                                     seeds=(library.MODEL_SEED_BASE, library.MODEL_SEED_BASE + 1),
+                                     duration_ms=0.06)
+
+
+def _fake_rows(design):
+    rows = []
+    for a, f, s, sp in library.cells(design):
+        rows.append({"arm": a.name, "effect": a.effect, "level": a.level, "unit": library.ARM_UNIT.get(a.effect, ""),
+                     "feed_mm": f, "seed": s, "spec_hash": sp.hash, "Fc_N_per_mm": 1.0, "Ft_N_per_mm": 0.5,
+                     "Fc_se_N_per_mm": 0.1, "Ft_se_N_per_mm": 0.1, "window_um": 50.0, "cracks_tensile": 1,
+                     "cracks_shear": 0, "n_chips": 1})
+    return rows
+
+
+def test_model_seeds_are_outside_every_campaign_default():
+    assert min(SMOKE_DESIGN.seeds) >= library.MODEL_SEED_BASE > 1
+
+
+def test_a_design_needs_two_seeds_and_a_baseline():
+    with pytest.raises(SpecError, match="at least 2"):
+        library.LibraryDesign(seeds=(1001,))
+    with pytest.raises(SpecError, match="baseline"):
+        library.LibraryDesign(arms=(library.Arm("edge_radius", 30.0),))
+    with pytest.raises(SpecError, match="--arms: 'edge=x'"):
+        library.parse_arms("baseline,edge=x")
+
+
+def test_a_library_row_from_other_code_is_refused_naming_its_line(tmp_path):
+    rows = _fake_rows(SMOKE_DESIGN)
+    library.write(SMOKE_DESIGN, rows, tmp_path)
+    design, back = library.load(tmp_path)
+    assert design == SMOKE_DESIGN and len(back) == len(rows)
+    rows[2]["spec_hash"] = "0123456789ab"
+    library.write(SMOKE_DESIGN, rows, tmp_path)
+    with pytest.raises(SpecError, match=r"library.csv: line 4: .*0123456789ab.*rebuild"):
+        library.load(tmp_path)
+
+
+def test_a_missing_library_is_one_line(tmp_path):
+    with pytest.raises(SpecError, match="library.json: no such library file"):
+        library.load(tmp_path)
+
+
+@pytest.mark.smoke
+def test_a_tiny_library_is_cut_paired_loaded_and_tested(tmp_path, runs_root):
+    """Real YADE: the design's four cuts, the rows' hashes match the current code on load, the
+    paired differences are per seed, and the noise-aware test returns every candidate with a
+    detection limit (a campaign made of the library's own baseline: nothing may be found)."""
+    rows = library.build(SMOKE_DESIGN, tmp_path / "lib", log=lambda *a, **k: None)
+    assert len(rows) == 4 and all(np.isfinite(r["Fc_N_per_mm"]) for r in rows)
+    design, back = library.load(tmp_path / "lib")
+    assert [r["spec_hash"] for r in back] == [r["spec_hash"] for r in rows]
+    dc, dt = library.paired_differences(back, "edge_radius=40")[0.025]
+    assert len(dc) == 2
+    model = gls.LibraryModel.from_rows(back)
+    tests = [{"test_id": "A", "feed_mm": 0.025, "width_mm": 2.5, "cut_order": 1}]
+    base = [r for r in back if r["arm"] == "baseline"]
+    fc = np.mean([r["Fc_N_per_mm"] for r in base]) * 2.5
+    ft = np.mean([r["Ft_N_per_mm"] for r in base]) * 2.5
+    sd = max(abs(fc), abs(ft), 1e-3)
+    res = gls.test_campaign(model, tests, {"A": {"Fc_N": fc, "Ft_N": ft, "cov_N2": [[sd ** 2, 0], [0, sd ** 2]]}},
+                            null_draws=200)
+    assert [c["name"] for c in res["candidates"]] == ["edge_radius"]
+    assert res["effect_found"] is None
+    assert res["candidates"][0]["detection_limit"] > 0
+    json.dumps({k: v for k, v in res.items() if k != "fixed"})      # the report is JSON
