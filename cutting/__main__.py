@@ -22,6 +22,7 @@ from slipcast.results import read_summary
 from . import campaign as camp
 from . import loop as loop_defaults
 from .bounds import DEFAULT_MAX_STEPS
+from .cut import FC_MEAN, FT_MEAN
 from .spec_build import cut_spec, RESULT_FILES
 from .tool import DEFAULT_FRICTION
 
@@ -126,7 +127,7 @@ def _loop(args, out):
                          duration_ms=args.duration_ms, timestep_safety=args.timestep_safety,
                          max_steps=args.max_steps, scatter_seeds=args.scatter_seeds, train=args.train)
     check_outputs(out)
-    rep = pipeline.run(plan, out)["report"]
+    rep = pipeline.execute(plan, out)["report"]
     print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "
           f"Ft MAPE {rep['baseline']['Ft_mape']:.1f} -> {rep['after']['Ft_mape']:.1f} %")
     return 0
@@ -185,7 +186,7 @@ def _run_ensemble(spec_for, n, out, force):
                                               "runs": {s: str(d) for s, d in zip(seeds(n), dirs)}})
     atomic_write_text(out / "ensemble.csv", "quantity,mean,std\n" +
                       "".join(f"{k},{mean[k]!r},{std[k]!r}\n" for k in mean))
-    for k in ("Fc_mean_N_per_mm", "Ft_mean_N_per_mm", "cracks_tensile", "cracks_shear", "n_chips",
+    for k in (FC_MEAN, FT_MEAN, "cracks_tensile", "cracks_shear", "n_chips",
               "subsurface_damage_um", "Ra_um"):
         if k in mean:
             print(f"{k:<24} {mean[k]:>10.4g} +- {std[k]:.3g}  (seeds 1..{n})")

@@ -11,11 +11,12 @@ from pathlib import Path
 from slipcast.errors import SpecError
 from slipcast.io import parse_number
 from slipcast.results import read_summary
+from .cut import FC_MEAN, FT_MEAN
 from .tool import DEFAULT_FRICTION
 
 REQUIRED = ["test_id", "feed_mm", "speed_m_min", "width_mm", "rake_deg", "clearance_deg"]
 OPTIONAL = ["edge_radius_um", "wear_land_um", "cut_order", "tool_id"]
-TABLE_KEYS = ["Fc_mean_N_per_mm", "Ft_mean_N_per_mm", "Fc_mean_N", "Ft_mean_N", "Ft_over_Fc", "tensile_fraction",
+TABLE_KEYS = [FC_MEAN, FT_MEAN, "Fc_mean_N", "Ft_mean_N", "Ft_over_Fc", "tensile_fraction",
               "n_chips", "subsurface_damage_um", "Ra_um"]
 
 
@@ -125,7 +126,7 @@ def format_table(table):
     hdr = f"{'test':<8}{'h_mm':>7}{'Fc_N/mm':>9}{'Ft_N/mm':>9}{'Ft/Fc':>7}{'tens%':>7}{'chips':>6}{'dmg_um':>8}{'Ra_um':>7}"
     lines = [hdr]
     for t in table:
-        lines.append(f"{t['test_id']:<8}{t['feed_mm']:>7.3f}{t['Fc_mean_N_per_mm']:>9.3f}{t['Ft_mean_N_per_mm']:>9.3f}"
+        lines.append(f"{t['test_id']:<8}{t['feed_mm']:>7.3f}{t[FC_MEAN]:>9.3f}{t[FT_MEAN]:>9.3f}"
                      f"{t['Ft_over_Fc']:>7.2f}{100 * t['tensile_fraction']:>7.1f}{t['n_chips']:>6d}"
                      f"{t['subsurface_damage_um']:>8.1f}{t['Ra_um']:>7.1f}")
     return "\n".join(lines)

@@ -89,6 +89,10 @@ DEFAULT_FACING_DEPTH_RMAX = 4.0
 DEFAULT_FAR_END_FREE_FEEDS = 0.0
 #: free band (in Rmax) between the machined surface and the held part of the entry end
 ENTRY_END_FREE_BAND_RMAX = 4.0
+#: the steady-window mean forces in a cut's summary.json, per mm of width (what campaigns,
+#: ensembles and the validation checks read)
+FC_MEAN = "Fc_mean_N_per_mm"
+FT_MEAN = "Ft_mean_N_per_mm"
 
 
 @dataclasses.dataclass(frozen=True)

@@ -72,7 +72,7 @@ def _main(argv=None):
     macro, dirs = suite.run_suite(args.preset, load_params(params), quiet=False)
     lab = suite.macro_table(macro, suite.load_card(suite.DEFAULT_CARD))
     say("3/4 the campaign: reference cuts, measured vs simulated, updating and the residual loop")
-    res = pipeline.run(plan, out / "loop", **DEMO_LOOP)
+    res = pipeline.execute(plan, out / "loop", **DEMO_LOOP)
     say("4/4 report")
     lines = report_lines(args, time.time() - t0, pk, params, lab, dirs, plan, res, out / "figures", out)
     atomic_write_text(out / "report.md", "\n".join(lines) + "\n")

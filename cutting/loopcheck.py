@@ -84,7 +84,7 @@ def _main(argv=None):
                            duration_ms=args.duration_ms, timestep_safety=args.timestep_safety)
         plan = pipeline.plan(camp_dir, args.preset, duration_ms=args.duration_ms,
                              timestep_safety=args.timestep_safety)
-        rep = pipeline.run(plan, out / "loops" / tag)["report"]
+        rep = pipeline.execute(plan, out / "loops" / tag)["report"]
         scatter = rep["model_scatter"]
         res = {"case": label, "hidden": hidden, **score(hidden, rep), "verdict": rep["verdict"],
                "before": {k: rep["baseline"][k] for k in ("Fc_mape", "Ft_mape")},

@@ -3,7 +3,7 @@
 What ``python3 -m cutting loop``, the demo (cutting.demo) and the detection check
 (cutting.loopcheck) do with a measured campaign, written once.  :func:`plan` loads the
 campaign and builds (validates) every reference cut's spec before any DEM run, so a bad
-input is refused with nothing written; :func:`run` then
+input is refused with nothing written; :func:`execute` then
 
 1. cuts the campaign's declared conditions on ``scatter_seeds`` packings (the model's own
    seed-to-seed scatter, :func:`cutting.loop.dem_scatter`; skipped below 2 seeds),
@@ -55,7 +55,7 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
     return Pipeline(str(experiments), camp, means, sim, preset, seed, dem, scatter_seeds, train_ids, log)
 
 
-def run(p: Pipeline, out, **loop_options) -> dict:
+def execute(p: Pipeline, out, **loop_options) -> dict:
     """Run the pipeline, write the loop report into *out*; returns {"report": the loop's report
     (dem_cuts, wall_s, settings, history_checks added), "reference": the reference cuts,
     "comparison": (rows, metrics) of measured vs reference, "scatter": the model's scatter}.

@@ -24,9 +24,6 @@ import math
 
 from slipcast.spec import Spec, require
 
-#: tool-workpiece friction of the reference study: every cut's default (and the campaign rows',
-#: the paper cut's, and the baseline the friction and wear-land effects are measured from)
-DEFAULT_FRICTION = 0.2
 #: facets approximating a rounded edge
 EDGE_ARC_SEGMENTS = 8
 #: half-height (z) of the facet triangles, in units of the face length
@@ -40,7 +37,8 @@ class ToolSpec(Spec):
     clearance_deg: float = 7.0
     edge_radius_m: float = 0.0
     wear_land_m: float = 0.0
-    friction: float = DEFAULT_FRICTION
+    #: tool-workpiece friction: the reference study's 0.2 (DEFAULT_FRICTION)
+    friction: float = 0.2
 
     def check(self):
         require(-45.0 < self.rake_deg < 90.0, "rake_deg", f"must be within (-45, 90) (got {self.rake_deg})")
@@ -48,6 +46,11 @@ class ToolSpec(Spec):
         require(self.edge_radius_m >= 0, "edge_radius_m", f"must be >= 0 (got {self.edge_radius_m})")
         require(self.wear_land_m >= 0, "wear_land_m", f"must be >= 0 (got {self.wear_land_m})")
         require(0 <= self.friction <= 2, "friction", f"must be within [0, 2] (got {self.friction})")
+
+
+#: the tool friction of every cut unless given (campaign rows, the paper cut, and the baseline
+#: the friction and wear-land effects are measured from)
+DEFAULT_FRICTION = ToolSpec.friction
 
 
 def profile(tool: ToolSpec, rake_len: float, clearance_len: float):

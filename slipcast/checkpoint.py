@@ -12,7 +12,7 @@ When checkpoints are taken is a run control, not part of the spec (it does
 not change what is computed): every :data:`DEFAULT_EVERY_S` of wall time
 (``SLIPCAST_CHECKPOINT_S`` in the environment overrides it; 0 switches it off),
 and whenever the run is asked to stop (SIGTERM / SIGHUP / SIGINT, see
-``yade_scripts/run.py``).
+``slipcast/yade/entry.py``).
 """
 from __future__ import annotations
 

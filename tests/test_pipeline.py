@@ -33,7 +33,7 @@ def stand_in(monkeypatch):
 
 def test_pipeline_loads_compares_updates_loops_and_reports(stand_in, tmp_path):
     plan = pipeline.plan(EXAMPLE, "tiny", duration_ms=0.1, timestep_safety=1.0, log=lambda *_: None)
-    res = pipeline.run(plan, tmp_path / "loop", max_effects=1, refine_passes=1)
+    res = pipeline.execute(plan, tmp_path / "loop", max_effects=1, refine_passes=1)
     rep = res["report"]
     assert set(res["reference"]) == {t["test_id"] for t in plan.tests}
     rows, metrics = res["comparison"]
@@ -48,5 +48,5 @@ def test_pipeline_loads_compares_updates_loops_and_reports(stand_in, tmp_path):
 def test_pipeline_without_scatter(stand_in, tmp_path):
     assert pipeline.plan(EXAMPLE, "tiny", train="S1,S2", log=lambda *_: None).train_ids == {"S1", "S2"}
     plan = pipeline.plan(EXAMPLE, "tiny", scatter_seeds=0, log=lambda *_: None)
-    res = pipeline.run(plan, tmp_path / "loop")
+    res = pipeline.execute(plan, tmp_path / "loop")
     assert res["scatter"] is None and res["report"]["model_scatter"] is None

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 
+from cutting.cut import FC_MEAN, FT_MEAN
 from slipcast import launcher
 from slipcast.results import read_summary
 from . import stats
@@ -105,8 +106,8 @@ def feed_trend(ctx):
     but it is not part of the rule: the claim validated is the trend's sign."""
     a = ctx.summaries(_cut_specs(CUT_SEEDS, feed_mm=FEEDS_MM[0]))
     b = ctx.summaries(_cut_specs(CUT_SEEDS, feed_mm=FEEDS_MM[1]))
-    fa = [s["Fc_mean_N_per_mm"] for s in a]
-    fb = [s["Fc_mean_N_per_mm"] for s in b]
+    fa = [s[FC_MEAN] for s in a]
+    fb = [s[FC_MEAN] for s in b]
     p = stats.paired_increase(fa, fb)
     ma, _, sea, _ = stats.mean_se(fa)
     mb, _, seb, _ = stats.mean_se(fb)
@@ -133,8 +134,8 @@ def edge_radius(ctx):
     being loosened."""
     sharp = ctx.summaries(_cut_specs(CUT_SEEDS, feed_mm=EDGE_FEED_MM))
     edged = ctx.summaries(_cut_specs(CUT_SEEDS, feed_mm=EDGE_FEED_MM, edge_radius_um=EDGE_RADIUS_UM))
-    fa = [s["Ft_mean_N_per_mm"] for s in sharp]
-    fb = [s["Ft_mean_N_per_mm"] for s in edged]
+    fa = [s[FT_MEAN] for s in sharp]
+    fb = [s[FT_MEAN] for s in edged]
     p = stats.paired_increase(fa, fb)
     ma, _, sea, _ = stats.mean_se(fa)
     mb, _, seb, _ = stats.mean_se(fb)

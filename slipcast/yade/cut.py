@@ -9,8 +9,8 @@ import time
 import numpy as np
 
 from cutting import post
-from cutting.cut import (CutSpec, ENTRY_END_FREE_BAND_RMAX, HOLD_DEPTH, MIN_ENGAGED_TRAVEL_RMAX,
-                         START_GAP)
+from cutting.cut import (CutSpec, ENTRY_END_FREE_BAND_RMAX, FC_MEAN, FT_MEAN, HOLD_DEPTH,
+                         MIN_ENGAGED_TRAVEL_RMAX, START_GAP)
 from cutting.tool import ToolSpec, face_triangle, profile
 from slipcast.errors import SpecError
 from slipcast.units import MM
@@ -293,7 +293,7 @@ def _finish(spec: CutSpec, h, rec):
     width_mm = spec.width_of_cut_m / MM
     total = mon.n_total
     return {
-        "Fc_mean_N_per_mm": fc_m, "Ft_mean_N_per_mm": ft_m, "Fc_std_N_per_mm": fc_s, "Ft_std_N_per_mm": ft_s,
+        FC_MEAN: fc_m, FT_MEAN: ft_m, "Fc_std_N_per_mm": fc_s, "Ft_std_N_per_mm": ft_s,
         "Fc_mean_N": fc_m * width_mm, "Ft_mean_N": ft_m * width_mm, "Ft_over_Fc": ft_m / fc_m if fc_m else float("nan"),
         "cracks_tensile": mon.n_tensile, "cracks_shear": mon.n_shear,
         "tensile_fraction": mon.n_tensile / total if total else float("nan"),

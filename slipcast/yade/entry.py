@@ -29,7 +29,7 @@ def load_run(run_dir):
     return spec, tasks.load(data["task"])
 
 
-def run(kind, run_dir):
+def run_task(kind, run_dir):
     import yade
     from yade import O
     from .harness import Harness
@@ -56,7 +56,7 @@ def main(argv):
     """Exit status: 0, EXIT_STOPPED (stopped on request, checkpoint saved) or 1 (failed; the
     reason on one tagged line for the launcher, the traceback in the log)."""
     try:
-        run(argv[0], argv[1])
+        run_task(argv[0], argv[1])
     except Stopped as exc:
         print(results.tagged(results.STOPPED_TAG, exc), flush=True)
         return EXIT_STOPPED
