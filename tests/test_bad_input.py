@@ -48,6 +48,15 @@ def _campaign_folder(root, name, tests=None, forces=None, meta=None, extra=None)
         (d / rel).write_text(text)
 
 
+def _stale_library(folder):
+    """An effect library whose first row's spec hash is not what the current code builds."""
+    from cutting import library
+    design = library.LibraryDesign(feeds_mm=(0.03,), arms=(library.Arm("baseline"),), seeds=(1001, 1002))
+    rows = [{"arm": "baseline", "effect": "baseline", "level": 0.0, "unit": "", "feed_mm": 0.03, "seed": s,
+             "spec_hash": "0123456789ab", **{c: 1.0 for c in library.COLUMNS[7:]}} for s in design.seeds]
+    library.write(design, rows, folder)
+
+
 def make_inputs(root: Path):
     """Every input file the cases name, under *root* ({in} in the cases)."""
     root.mkdir()
@@ -55,6 +64,7 @@ def make_inputs(root: Path):
     (root / "a_file").write_text("not a folder\n")
     w = lambda name, text: (root / name).write_text(text)  # noqa: E731
     w("camp.csv", TESTS_CSV)
+    _stale_library(root / "stale_lib")
     w("camp_short_row.csv", TESTS_CSV + "T3,0.05,120\n")
     w("camp_id_last_short.csv", "feed_mm,speed_m_min,width_mm,rake_deg,clearance_deg,test_id\n"
                                 "0.03,120,2.5,5,7,T1\n0.05,120\n")
@@ -110,8 +120,21 @@ LOOP = ["loop", "--preset", "tiny", "--duration-ms", "0.1", "--out", OUT, "--exp
 FIT = ["fit", "--preset", "tiny", "--out", OUT]
 SWEEP = ["sweep"]
 
+LIB = ["library", "--preset", "tiny", "--out", OUT]
+
 #: (case id, CLI, argv, needle in the one stderr line)
 CASES = [
+    # ---- the effect library and the loop on it
+    ("library-seeds-1", "cutting", LIB + ["--seeds", "1"], "--seeds"),
+    ("library-arm-unknown", "cutting", LIB + ["--arms", "baseline,colour=3"], "arm effect 'colour' unknown"),
+    ("library-arm-not-a-number", "cutting", LIB + ["--arms", "baseline,edge_radius=big"], "--arms"),
+    ("library-no-baseline", "cutting", LIB + ["--arms", "edge_radius=30"], "baseline"),
+    ("library-feeds-word", "cutting", LIB + ["--feeds-mm", "thin,thick"], "--feeds-mm"),
+    ("library-edge-negative", "cutting", LIB + ["--arms", "baseline,edge_radius=-5"], "edge_radius"),
+    ("loop-library-missing", "cutting", LOOP + [str(EXAMPLE), "--library", f"{IN}/a_dir"], "no such library file"),
+    ("loop-library-from-other-code", "cutting", LOOP + [str(EXAMPLE), "--library", f"{IN}/stale_lib"],
+     "a library made by other code"),
+    ("synth-packings-0", "cutting", SYNTH + ["--answer", OUT + ".answer.json", "--packings", "0"], "--packings"),
     # ---- cutting run: options
     ("run-speed-1e12", "cutting", CUT[:6] + ["1e12"] + CUT[7:], "P-wave speed"),
     ("run-duration-1e9", "cutting", CUT + ["--duration-ms", "1e9"], "--max-steps"),
