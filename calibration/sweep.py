@@ -175,8 +175,15 @@ def run_table(table, workers=2, backend="local", scheduler=None, log=_stderr):
     from slipcast import launcher
     rows = parse_table(table)
     todo = [r for r in rows if not result_path(table, r["line"]).is_file()]
-    # the rows' packings first (a row's YADE process only reads its packing)
-    deps = {d.hash: d for r in todo for d in row_spec(r["params"], f"{table}: line {r['line']}").requires()}
+    # the rows' packings first (a row's YADE process only reads its packing); a row whose spec
+    # cannot be built fails in its own process and is reported with the others
+    deps = {}
+    for r in todo:
+        try:
+            spec = row_spec(r["params"], f"{table}: line {r['line']}")
+        except SpecError:
+            continue
+        deps.update({d.hash: d for d in spec.requires()})
     launcher.run_many(list(deps.values()), workers=workers)
     if backend == "local":
         with ThreadPoolExecutor(max_workers=workers) as ex:
