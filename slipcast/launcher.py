@@ -134,8 +134,9 @@ def run(spec, out_dir=None, force=False, timeout_s=None, quiet=False, profile=No
     run_dir = run_dir_for(spec, out_dir)
     if not force and is_complete(run_dir, spec):
         return run_dir
-    for dep in spec.requires():
-        run(dep, quiet=True, timeout_s=timeout_s)
+    if force or checkpoint.valid_meta(run_dir, spec.hash) is None:    # a resumed run holds its state
+        for dep in spec.requires():
+            run(dep, quiet=True, timeout_s=timeout_s)
     with run_lock(run_dir) as lock_fd:
         if not force and is_complete(run_dir, spec):      # made by another process while we waited
             return run_dir
