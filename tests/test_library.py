@@ -76,3 +76,23 @@ def test_a_tiny_library_is_cut_paired_loaded_and_tested(tmp_path, runs_root):
     assert res["effect_found"] is None
     assert res["candidates"][0]["detection_limit"] > 0
     json.dumps({k: v for k, v in res.items() if k != "fixed"})      # the report is JSON
+
+
+def test_the_library_report_gives_effects_record_lengths_and_detection_limits(tmp_path):
+    """From rows alone (made up here, hashes those the current code builds): the paired table,
+    the K for a 10 % error, and a detection limit per candidate that shrinks as K grows."""
+    from cutting import library_report
+    design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"),
+                                   library.Arm("edge_radius", 60.0)), seeds=(1001, 1002, 1003, 1004))
+    rng = np.random.default_rng(5)
+    rows = _fake_rows(design)
+    for r in rows:
+        bump = 2.0 if r["effect"] == "edge_radius" else 0.0
+        r["Fc_N_per_mm"] = 10 * r["feed_mm"] * 30 * (1 + 0.2 * rng.standard_normal()) + bump
+        r["Ft_N_per_mm"] = 3.0 * (1 + 0.2 * rng.standard_normal()) + 2 * bump
+    library.write(design, rows, tmp_path)
+    text = library_report.markdown(tmp_path, packings=(1, 16))
+    assert "| edge_radius=60 | 0.03 | 4 |" in text and "K (Fc)" in text
+    model = gls.LibraryModel.from_rows(library.load(tmp_path)[1])
+    lim = library_report.detection_limits(model, library_report.design_tests(model), (1, 16), null_draws=300)
+    assert 0 < lim[16]["edge_radius"] < lim[1]["edge_radius"]

@@ -1,0 +1,130 @@
+"""What an effect library says before any campaign: effect sizes, their paired and unpaired
+scatter, the record length a test needs, and the detection limit of a campaign design.
+
+    python3 -m cutting.library_report LIBRARY_DIR [--packings 1,4,16] [--width-mm 2.5]
+
+Every figure comes from the library's rows (``library.csv``): nothing is assumed.
+"""
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+
+from slipcast.errors import SpecError
+
+from . import gls, library
+
+#: the relative standard error a test mean should reach (the brief's 10 % error target)
+TARGET_RSE = 0.10
+
+
+def k_for_rse(rows, target=TARGET_RSE):
+    """Per feed: the baseline's seed-to-seed relative SD of Fc and Ft, and the number K of
+    packings a test's record must join for a mean within *target* relative standard error."""
+    out = []
+    for feed in sorted({r["feed_mm"] for r in rows if r["arm"] == library.BASELINE}):
+        sel = [r for r in rows if r["arm"] == library.BASELINE and r["feed_mm"] == feed]
+        d = {"feed_mm": feed, "n_seeds": len(sel)}
+        for k in ("Fc", "Ft"):
+            v = np.array([r[f"{k}_N_per_mm"] for r in sel])
+            cv = float(v.std(ddof=1) / abs(v.mean())) if len(v) > 1 and v.mean() else math.nan
+            d[f"{k}_cv"] = cv
+            d[f"{k}_K_for_{target:.0%}"] = math.ceil((cv / target) ** 2) if math.isfinite(cv) else None
+        out.append(d)
+    return out
+
+
+def design_tests(model, tests_per_feed=2, width_mm=2.5):
+    """A campaign design on the library's feeds: *tests_per_feed* tests at each, cut orders
+    interleaved with the feed (so a wear land's growth is not a feed trend)."""
+    tests, order = [], 0
+    n = len(model.feeds) * tests_per_feed
+    orders = [1 + (2 * k) % n + (1 if (2 * k) >= n else 0) for k in range(n)]
+    for j in range(tests_per_feed):
+        for f in model.feeds:
+            tests.append({"test_id": f"D{order + 1}", "feed_mm": float(f), "width_mm": width_mm,
+                          "cut_order": orders[order]})
+            order += 1
+    return tests
+
+
+def detection_limits(model, tests, packings, null_draws=2000, rng=None):
+    """{K: {candidate: limit}} for a campaign of *tests* whose records each join K packings:
+    the measured covariance is the library's own seed covariance of a cut over K."""
+    out = {}
+    for K in packings:
+        meas = {}
+        for t in tests:
+            mu, C = gls.predict(model, [t])
+            meas[t["test_id"]] = {"Fc_N": mu[0], "Ft_N": mu[1], "cov_N2": C * len(model.seeds) / K}
+        y, C_meas = gls.measured_vector(tests, meas)
+        fx = gls.Fixed.build(model, tests, C_meas)
+        thr = float(np.quantile(gls.gaussian_null(fx, null_draws, rng or np.random.default_rng(0)),
+                                1 - gls.ALPHA, method="higher"))
+        out[K] = {e: gls.detection_limit(fx, e, thr) for e in model.candidates}
+        out[K]["_threshold"] = thr
+    return out
+
+
+def markdown(folder, packings=(1, 4, 16), width_mm=2.5):
+    design, rows = library.load(folder)
+    lines = [f"# Effect library {folder}", "",
+             f"{len(rows)} cuts: preset {design.preset}, feeds {list(design.feeds_mm)} mm, "
+             f"{design.speed_m_min:g} m/min, {design.duration_ms:g} ms, seeds {list(design.seeds)}.", "",
+             "| arm | h mm | n | Fc N/mm | Ft N/mm | seed SD Fc / Ft | paired dFc | paired dFt | paired SD dFc / dFt |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in library.summarise(rows):
+        def pm(k):
+            return (f"{r[k + '_N_per_mm']:+.2f} +- {r[k + '_se_N_per_mm']:.2f}" if k + "_N_per_mm" in r else "")
+        paired = (f"{r.get('dFc_paired_sd_N_per_mm', math.nan):.2f} / {r.get('dFt_paired_sd_N_per_mm', math.nan):.2f}"
+                  if "dFc_N_per_mm" in r else "")
+        lines.append(f"| {r['arm']} | {r['feed_mm']:g} | {r['n']} | {r['Fc_mean_N_per_mm']:.2f} | "
+                     f"{r['Ft_mean_N_per_mm']:.2f} | {r['Fc_sd_N_per_mm']:.2f} / {r['Ft_sd_N_per_mm']:.2f} | "
+                     f"{pm('dFc')} | {pm('dFt')} | {paired} |")
+    lines += ["", f"Packings a test's record must join for a mean within {TARGET_RSE:.0%} relative standard error "
+              "(baseline seed-to-seed scatter of one cut):", "",
+              "| h mm | seeds | Fc CV | K (Fc) | Ft CV | K (Ft) |", "|---|---|---|---|---|---|"]
+    for d in k_for_rse(rows):
+        lines.append(f"| {d['feed_mm']:g} | {d['n_seeds']} | {d['Fc_cv']:.2f} | {d[f'Fc_K_for_{TARGET_RSE:.0%}']} | "
+                     f"{d['Ft_cv']:.2f} | {d[f'Ft_K_for_{TARGET_RSE:.0%}']} |")
+    try:
+        model = gls.LibraryModel.from_rows(rows)
+    except SpecError as exc:
+        lines += ["", f"No detection limits yet: {exc}."]
+        return "\n".join(lines) + "\n"
+    tests = design_tests(model, width_mm=width_mm)
+    lim = detection_limits(model, tests, packings)
+    lines += ["", f"Detection limits (80 % power, alpha {gls.ALPHA:g} per campaign over all candidates; Gaussian "
+              f"null from the library's covariance) of a campaign of {len(tests)} tests, "
+              f"{len(tests) // len(model.feeds)} per library feed, each record joining K packings, "
+              f"model on {len(model.seeds)} paired seeds:", "",
+              "| K | " + " | ".join(f"{e} ({library.ARM_UNIT.get(e, '')}{'/cut' if e == 'wear_land' else ''})"
+                                   for e in model.candidates) + " |",
+              "|---|" + "---|" * len(model.candidates)]
+    for K, d in lim.items():
+        lines.append(f"| {K} | " + " | ".join(f"{d[e]:.3g}" for e in model.candidates) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _main(argv=None):
+    from slipcast.cli_util import OneLineParser
+    ap = OneLineParser(prog="cutting.library_report")
+    ap.add_argument("library")
+    ap.add_argument("--packings", default="1,4,16", help="comma-separated K values for the detection limits")
+    ap.add_argument("--width-mm", type=float, default=2.5)
+    args = ap.parse_args(argv)
+    try:
+        ks = [int(k) for k in args.packings.split(",") if k.strip()]
+    except ValueError:
+        raise SpecError(f"--packings: not a comma-separated list of integers ({args.packings!r})") from None
+    if not ks or min(ks) < 1:
+        raise SpecError(f"--packings: every K must be >= 1 (got {args.packings!r})")
+    sys.stdout.write(markdown(args.library, ks, args.width_mm))
+    return 0
+
+
+if __name__ == "__main__":
+    from slipcast.cli_util import main_guard
+    sys.exit(main_guard(_main, "cutting.library_report")())
