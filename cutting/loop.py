@@ -208,6 +208,10 @@ def loo_errors(tests, measured, sim, s, betas):
     near MIN_BETA) then carries little weight, instead of its misfit / beta blowing up
     the scale (a plain mean of m_o / beta_o does, for tests that barely respond)."""
     rows = []
+    # tests outside the training set (cutting loop --train) have no measured exponent of
+    # their own: they take the training tests' mean
+    mean_beta = float(np.mean(list(betas.values()))) if betas else 1.0
+    betas = {t["test_id"]: betas.get(t["test_id"], mean_beta) for t in tests}
     for t in tests:
         others = [o for o in tests if o["test_id"] != t["test_id"]]
         if not others:

@@ -218,3 +218,12 @@ def test_smoke_loop_on_dem_cuts_of_a_cached_example(tmp_path, smoke_cut):
     assert rep["baseline"]["Fc_mape"] == pytest.approx(0.0, abs=1e-9)
     assert rep["model_scatter"]["Fc"] > 0                         # two packings, two forces
     assert rep["verdict"] in (out / "loop_report.md").read_text()
+
+
+def test_a_training_subset_gives_held_out_errors_for_every_test():
+    """cutting loop --train: the tests outside the training set have no exponent of their own
+    (they were not simulated at two strengths); they are still predicted and scored."""
+    tests = campaign()
+    rep = loop.run_loop(tests, measure(tests, {}, seed=6), toy(), train_ids={"T0", "T2", "T4"},
+                        log=lambda *_: None)
+    assert [r["test_id"] for r in rep["baseline"]["held_out_per_test"]] == [t["test_id"] for t in tests]
