@@ -150,30 +150,12 @@ def _synth(args, out):
 
 def _loop(args, out):
     from . import pipeline
-    if args.library:
-        return _library_loop(args, out)
     plan = pipeline.plan(args.experiments, args.preset, params=args.params, seed=args.seed,
                          duration_ms=args.duration_ms, timestep_safety=args.timestep_safety,
-                         max_steps=args.max_steps, scatter_seeds=args.scatter_seeds, train=args.train)
+                         max_steps=args.max_steps, scatter_seeds=args.scatter_seeds, train=args.train,
+                         library=args.library, confirm_seeds=args.confirm_seeds)
     check_outputs(out)
     rep = pipeline.execute(plan, out)["report"]
-    print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "
-          f"Ft MAPE {rep['baseline']['Ft_mape']:.1f} -> {rep['after']['Ft_mape']:.1f} %")
-    return 0
-
-
-def _library_loop(args, out):
-    from . import library_loop, measured
-    from .library import load as load_library
-    camp_ = measured.load(args.experiments)
-    means = measured.measured_means(camp_)
-    load_library(args.library)                            # a library from other code: refused here
-    train = ({t["test_id"] for t in camp.select(camp_["tests"], args.train, args.experiments, option="--train")}
-             if args.train else None)
-    check_outputs(out)
-    rep = library_loop.run(camp_["tests"], means, args.library, train_ids=train, confirm_seeds=args.confirm_seeds,
-                           dem={"params": args.params})
-    library_loop.write_report(rep, out, camp_["tests"])
     print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "
           f"Ft MAPE {rep['baseline']['Ft_mape']:.1f} -> {rep['after']['Ft_mape']:.1f} %")
     return 0

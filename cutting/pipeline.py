@@ -34,6 +34,10 @@ class Pipeline:
     scatter_seeds: int
     train_ids: set | None
     log: object
+    #: an effect library folder: the noise-aware loop on it (cutting.library_loop) instead
+    #: of re-simulating candidates; confirm_seeds: its DEM confirmation cuts
+    library: str | None = None
+    confirm_seeds: int = 0
 
     @property
     def tests(self):
@@ -41,9 +45,10 @@ class Pipeline:
 
 
 def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep_safety=None, max_steps=None,
-         scatter_seeds=loop.SCATTER_SEEDS, train=None, log=print) -> Pipeline:
-    """Load and check the campaign folder *experiments* and every reference cut; run nothing.
-    *train*: comma-separated test ids used for updating (default all)."""
+         scatter_seeds=loop.SCATTER_SEEDS, train=None, log=print, library=None, confirm_seeds=0) -> Pipeline:
+    """Load and check the campaign folder *experiments* and every reference cut (and the
+    effect *library*, every row against the current code, every test within its feeds);
+    run nothing.  *train*: comma-separated test ids used for updating (default all)."""
     camp = measured.load(experiments)
     means = measured.measured_means(camp)
     source = str(Path(experiments) / "tests.csv")
@@ -52,7 +57,15 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
                max_steps=max_steps)
     sim = loop.dem_simulator(preset, seed=seed, quiet=True, log=log, **dem)
     sim.check(camp["tests"])
-    return Pipeline(str(experiments), camp, means, sim, preset, seed, dem, scatter_seeds, train_ids, log)
+    if library:
+        from . import gls
+        from .library import load as load_library
+        model = gls.LibraryModel.from_rows(load_library(library)[1])
+        for t in camp["tests"]:
+            model.feed_weights(t)
+        gls.measured_vector(camp["tests"], means)      # every test's error usable
+    return Pipeline(str(experiments), camp, means, sim, preset, seed, dem, scatter_seeds, train_ids, log,
+                    library, confirm_seeds)
 
 
 def execute(p: Pipeline, out, **loop_options) -> dict:
@@ -61,6 +74,8 @@ def execute(p: Pipeline, out, **loop_options) -> dict:
     "comparison": (rows, metrics) of measured vs reference, "scatter": the model's scatter}.
     *loop_options* go to :func:`cutting.loop.run_loop` (max_effects, refine_passes, ...)."""
     t0 = time.time()
+    if p.library:
+        return _execute_on_library(p, out, t0)
     scatter, scatter_cuts = None, 0
     if p.scatter_seeds >= 2:
         p.log(f"the model's own packing scatter: the reference cuts on {p.scatter_seeds} packing seeds")
@@ -77,3 +92,15 @@ def execute(p: Pipeline, out, **loop_options) -> dict:
     rep["history_checks"] = loop.history_checks(p.campaign["histories"]) if p.campaign["histories"] else {}
     loop.write_report(rep, out, p.tests, p.means)
     return {"report": rep, "reference": reference, "comparison": comparison, "scatter": scatter}
+
+
+def _execute_on_library(p: Pipeline, out, t0) -> dict:
+    """The loop on the effect library (cutting.library_loop): no reference cuts of its own."""
+    from . import library_loop
+    rep = library_loop.run(p.tests, p.means, p.library, train_ids=p.train_ids, confirm_seeds=p.confirm_seeds,
+                           log=p.log, dem=p.dem)
+    rep["wall_s"] = time.time() - t0
+    rep["settings"] = {"preset": p.preset, "experiments": p.experiments, "library": p.library}
+    rep["history_checks"] = loop.history_checks(p.campaign["histories"]) if p.campaign["histories"] else {}
+    library_loop.write_report(rep, out, p.tests)
+    return {"report": rep, "reference": None, "comparison": None, "scatter": None}
