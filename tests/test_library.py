@@ -76,6 +76,35 @@ def test_a_tiny_library_is_cut_paired_loaded_and_tested(tmp_path, runs_root):
     assert res["effect_found"] is None
     assert res["candidates"][0]["detection_limit"] > 0
     json.dumps({k: v for k, v in res.items() if k != "fixed"})      # the report is JSON
+    _loop_cli_on(tmp_path, back)
+
+
+def _loop_cli_on(tmp_path, rows):
+    """`cutting loop --library`: a campaign folder of averages at the library's feed (the
+    library's own baseline means: plumbing, not physics) gives the report's every key."""
+    from cutting.__main__ import main
+    camp = tmp_path / "camp"
+    camp.mkdir()
+    (camp / "campaign.json").write_text(json.dumps({"material": "test", "units": {"force": "N", "time": "s"},
+                                                    "sample_rate_Hz": 2e6, "notes": "smoke"}))
+    (camp / "tests.csv").write_text("test_id,feed_mm,speed_m_min,width_mm,rake_deg,clearance_deg,cut_order\n"
+                                    "A,0.025,120,2.5,5,7,1\nB,0.025,120,2.5,5,7,2\n")
+    base = [r for r in rows if r["arm"] == "baseline"]
+    fc = np.mean([r["Fc_N_per_mm"] for r in base]) * 2.5
+    ft = np.mean([r["Ft_N_per_mm"] for r in base]) * 2.5
+    sd = max(abs(fc), abs(ft), 1e-3)
+    (camp / "averages.csv").write_text(f"test_id,Fc_N,Ft_N,Fc_std_N,Ft_std_N\nA,{fc},{ft},{sd},{sd}\n"
+                                       f"B,{fc},{ft},{sd},{sd}\n")
+    out = tmp_path / "loop"
+    code = main(["loop", "--preset", "tiny", "--duration-ms", "0.06", "--scatter-seeds", "0", "--experiments",
+                 str(camp), "--library", str(tmp_path / "lib"), "--out", str(out)])
+    assert code == 0
+    rep = json.loads((out / "loop_report.json").read_text())
+    for key in ("baseline", "after", "effects_found", "verdict", "detection_limit", "chi2_per_dof",
+                "false_alarm_rate", "dem_cuts"):
+        assert key in rep, key
+    assert set(rep["detection_limit"]) == {"edge_radius"} and rep["dem_cuts"] == 0
+    assert (out / "loop_report.md").is_file() and (out / "evidence.png").is_file()
 
 
 def test_the_library_report_gives_effects_record_lengths_and_detection_limits(tmp_path):
@@ -96,3 +125,20 @@ def test_the_library_report_gives_effects_record_lengths_and_detection_limits(tm
     model = gls.LibraryModel.from_rows(library.load(tmp_path)[1])
     lim = library_report.detection_limits(model, library_report.design_tests(model), (1, 16), null_draws=300)
     assert 0 < lim[16]["edge_radius"] < lim[1]["edge_radius"]
+
+
+def test_the_loop_cli_runs_on_a_library_without_any_cut(tmp_path, monkeypatch):
+    """`cutting loop --library` on made-up rows (hashes the current code builds): the whole
+    report, and no simulation started (the launcher is replaced by a failing stub)."""
+    from slipcast import launcher
+
+    def no_simulation(*a, **k):
+        pytest.fail("the library loop started a simulation")
+    monkeypatch.setattr(launcher, "run", no_simulation)
+    rng = np.random.default_rng(9)
+    rows = _fake_rows(SMOKE_DESIGN)
+    for r in rows:
+        r["Fc_N_per_mm"] = 2.0 * (1 + 0.2 * rng.standard_normal()) + (1.0 if r["effect"] == "edge_radius" else 0)
+        r["Ft_N_per_mm"] = 1.0 * (1 + 0.2 * rng.standard_normal()) + (2.0 if r["effect"] == "edge_radius" else 0)
+    library.write(SMOKE_DESIGN, rows, tmp_path / "lib")
+    _loop_cli_on(tmp_path, rows)
