@@ -59,8 +59,9 @@ EXTRAPOLATE = 1.5
 CHI2_FLAG_PROB = 0.01
 #: the library arm that gives the strength direction
 STRENGTH_EFFECT = "strength_scale"
-#: reference value each effect's library level is counted from (friction: the tool's 0.2)
-LEVEL_ORIGIN = {"edge_radius": 0.0, "wear_land": 0.0, "friction": 0.2}
+#: reference value each effect's library level is counted from (friction: the tool's 0.2;
+#: the strength scale: 1, the baseline's)
+LEVEL_ORIGIN = {"edge_radius": 0.0, "wear_land": 0.0, "friction": 0.2, "strength_scale": 1.0}
 
 
 def level_of(effect, value, test):

@@ -37,17 +37,13 @@ def k_for_rse(rows, target=TARGET_RSE):
 
 
 def design_tests(model, tests_per_feed=2, width_mm=2.5):
-    """A campaign design on the library's feeds: *tests_per_feed* tests at each, cut orders
-    interleaved with the feed (so a wear land's growth is not a feed trend)."""
-    tests, order = [], 0
+    """A campaign design on the library's feeds: *tests_per_feed* tests at each, in a cut
+    order that is a fixed permutation (so a wear land's growth is not a feed trend)."""
     n = len(model.feeds) * tests_per_feed
-    orders = [1 + (2 * k) % n + (1 if (2 * k) >= n else 0) for k in range(n)]
-    for j in range(tests_per_feed):
-        for f in model.feeds:
-            tests.append({"test_id": f"D{order + 1}", "feed_mm": float(f), "width_mm": width_mm,
-                          "cut_order": orders[order]})
-            order += 1
-    return tests
+    orders = np.random.default_rng(0).permutation(n) + 1
+    feeds = [float(f) for _ in range(tests_per_feed) for f in model.feeds]
+    return [{"test_id": f"D{k + 1}", "feed_mm": f, "width_mm": width_mm, "cut_order": int(o)}
+            for k, (f, o) in enumerate(zip(feeds, orders))]
 
 
 def detection_limits(model, tests, packings, null_draws=2000, rng=None):
