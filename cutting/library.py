@@ -27,12 +27,6 @@ from slipcast.errors import SpecError
 #: campaigns start at seed 1), so the loop's model never shares a packing with the
 #: data it is judged on
 MODEL_SEED_BASE = 1001
-#: batch means over the steady window: this many batches (fewer when the window
-#: holds fewer samples than MIN_BATCH_SAMPLES x this); ten batches leave nine degrees of
-#: freedom for the within-cut standard error while each batch still spans several
-#: monitor samples
-N_BATCHES = 10
-MIN_BATCH_SAMPLES = 4
 #: arm name of the reference cuts (no effect, strength scale 1)
 BASELINE = "baseline"
 #: the effects a library arm can carry, with the cut_spec keyword (user units) each sets;
@@ -136,30 +130,21 @@ def cells(design: LibraryDesign, bond=None):
             for f in design.feeds_mm]
 
 
-def batch_means_se(t, x, window):
-    """Standard error of the mean of *x* over *window* (t0, t1) from batch means."""
-    sel = (t >= window[0]) & (t <= window[1])
-    v = np.asarray(x, dtype=float)[sel]
-    nb = min(N_BATCHES, len(v) // MIN_BATCH_SAMPLES)
-    if nb < 2:
-        return float("nan")
-    means = [b.mean() for b in np.array_split(v, nb)]
-    return float(np.std(means, ddof=1) / math.sqrt(nb))
-
-
 def row_of(arm: Arm, feed_mm, seed, spec, run_dir):
     """The library row of one finished cut."""
-    import pandas as pd
-    run_dir = Path(run_dir)
-    summ = json.loads((run_dir / "summary.json").read_text())
-    hist = pd.read_csv(run_dir / "history.csv")
+    from slipcast.results import read_summary
+    from .cut import FC_MEAN, FT_MEAN
+    res = read_summary(run_dir)
+    summ, hist = res.summary, res.history()
+    from .uncertainty import mean_with_covariance
     t = hist["time_s"].to_numpy()
     w = summ["steady_window_s"]
+    sel = (t >= w[0]) & (t <= w[1])
+    err = mean_with_covariance(hist["Fc_N_per_mm"].to_numpy()[sel], hist["Ft_N_per_mm"].to_numpy()[sel])
     return {"arm": arm.name, "effect": arm.effect, "level": arm.level, "unit": ARM_UNIT.get(arm.effect, ""),
             "feed_mm": feed_mm, "seed": seed, "spec_hash": spec.hash,
-            "Fc_N_per_mm": summ["Fc_mean_N_per_mm"], "Ft_N_per_mm": summ["Ft_mean_N_per_mm"],
-            "Fc_se_N_per_mm": batch_means_se(t, hist["Fc_N_per_mm"].to_numpy(), w),
-            "Ft_se_N_per_mm": batch_means_se(t, hist["Ft_N_per_mm"].to_numpy(), w),
+            "Fc_N_per_mm": summ[FC_MEAN], "Ft_N_per_mm": summ[FT_MEAN],
+            "Fc_se_N_per_mm": err["Fc_se_N"], "Ft_se_N_per_mm": err["Ft_se_N"],      # per mm in, per mm out
             "window_um": (w[1] - w[0]) * spec.speed_m_s * 1e6,
             "cracks_tensile": summ["cracks_tensile"], "cracks_shear": summ["cracks_shear"],
             "n_chips": summ["n_chips"]}

@@ -125,6 +125,7 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, dem):
     from slipcast.bond import load_params
     from slipcast.results import read_summary
     from .campaign import spec_for_row
+    from .cut import FC_MEAN, FT_MEAN
     from .effects import apply as apply_effects
     from .spec_build import default_params
     bond0 = load_params(dem.get("params") or default_params())
@@ -149,8 +150,8 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, dem):
         pred = []
         for i, t in enumerate(tests):
             vals = [read_summary(d) for d in dirs[i * n_seeds:(i + 1) * n_seeds]]
-            pred += [float(np.mean([v["Fc_mean_N_per_mm"] for v in vals])) * t["width_mm"],
-                     float(np.mean([v["Ft_mean_N_per_mm"] for v in vals])) * t["width_mm"]]
+            pred += [float(np.mean([v[FC_MEAN] for v in vals])) * t["width_mm"],
+                     float(np.mean([v[FT_MEAN] for v in vals])) * t["width_mm"]]
         out[arm] = {**_mape(np.array(pred), y, range(len(tests))), "held_out": None,
                     "train": _mape(np.array(pred), y, train)}
     return out["before"], out["after"], n

@@ -32,6 +32,11 @@ def k_for_rse(rows, target=TARGET_RSE):
             cv = float(v.std(ddof=1) / abs(v.mean())) if len(v) > 1 and v.mean() else math.nan
             d[f"{k}_cv"] = cv
             d[f"{k}_K_for_{target:.0%}"] = math.ceil((cv / target) ** 2) if math.isfinite(cv) else None
+            # the same from within each cut: its batch-means error relative to its mean
+            rse = float(np.sqrt(np.mean([(r[f"{k}_se_N_per_mm"] / r[f"{k}_N_per_mm"]) ** 2 for r in sel
+                                         if r[f"{k}_N_per_mm"]])))
+            d[f"{k}_within_rse"] = rse
+            d[f"{k}_K_within_for_{target:.0%}"] = math.ceil((rse / target) ** 2) if math.isfinite(rse) else None
         out.append(d)
     return out
 
@@ -81,10 +86,13 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5):
                      f"{pm('dFc')} | {pm('dFt')} | {paired} |")
     lines += ["", f"Packings a test's record must join for a mean within {TARGET_RSE:.0%} relative standard error "
               "(baseline seed-to-seed scatter of one cut):", "",
-              "| h mm | seeds | Fc CV | K (Fc) | Ft CV | K (Ft) |", "|---|---|---|---|---|---|"]
+              "| h mm | seeds | Fc seed CV | K (Fc) | Ft seed CV | K (Ft) | Fc within-cut RSE | K | "
+              "Ft within-cut RSE | K |", "|---|---|---|---|---|---|---|---|---|---|"]
+    t = f"{TARGET_RSE:.0%}"
     for d in k_for_rse(rows):
-        lines.append(f"| {d['feed_mm']:g} | {d['n_seeds']} | {d['Fc_cv']:.2f} | {d[f'Fc_K_for_{TARGET_RSE:.0%}']} | "
-                     f"{d['Ft_cv']:.2f} | {d[f'Ft_K_for_{TARGET_RSE:.0%}']} |")
+        lines.append(f"| {d['feed_mm']:g} | {d['n_seeds']} | {d['Fc_cv']:.2f} | {d[f'Fc_K_for_{t}']} | "
+                     f"{d['Ft_cv']:.2f} | {d[f'Ft_K_for_{t}']} | {d['Fc_within_rse']:.2f} | "
+                     f"{d[f'Fc_K_within_for_{t}']} | {d['Ft_within_rse']:.2f} | {d[f'Ft_K_within_for_{t}']} |")
     try:
         model = gls.LibraryModel.from_rows(rows)
     except SpecError as exc:
