@@ -36,6 +36,21 @@ PACKED = EXAMPLE / "checkpoint"
 #: (file in a checkpoint, file in the packed copy): the scene is stored raw-then-xz, not gzip-then-xz
 PACKED_FILES = ((checkpoint.SCENE_FILE, "scene.yade.xz"), (checkpoint.STATE_FILE, checkpoint.STATE_FILE + ".xz"))
 XZ_PRESET = 9 | lzma.PRESET_EXTREME
+#: a packed file is stored in parts of at most this size (NAME.00, NAME.01, ...): the
+#: repository keeps every tracked file under 5 MB, and the scene's archive grows past it
+#: as the cut breaks bonds
+PART_BYTES = 4 * 1024 * 1024
+
+
+def _write_parts(path: Path, data: bytes):
+    for k in range(0, max(len(data), 1), PART_BYTES):
+        (path.parent / f"{path.name}.{k // PART_BYTES:02d}").write_bytes(data[k:k + PART_BYTES])
+
+
+def _read_parts(path: Path) -> bytes:
+    """A packed file from its parts (or from one whole file, as packed before the split)."""
+    parts = sorted(path.parent.glob(f"{path.name}.[0-9][0-9]"))
+    return b"".join(p.read_bytes() for p in parts) if parts else path.read_bytes()
 #: the study's cutting conditions (README: the paper-scale reference cut)
 STUDY_CUT = dict(feed_mm=0.1, speed_m_min=60.0, rake_deg=5.0, clearance_deg=7.0, friction=DEFAULT_FRICTION,
                  duration_ms=1.0, seed=1)
@@ -72,7 +87,7 @@ def restore_packed(spec, run_dir: Path) -> bool:
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir()
     for name, packed in PACKED_FILES:
-        data = lzma.decompress((PACKED / packed).read_bytes())
+        data = lzma.decompress(_read_parts(PACKED / packed))
         (tmp / name).write_bytes(gzip.compress(data) if name.endswith(".gz") else data)
     shutil.copyfile(PACKED / checkpoint.META_FILE, tmp / checkpoint.META_FILE)
     for name in (checkpoint.DIR_NAME, checkpoint.DIR_NAME + ".old"):
@@ -93,7 +108,7 @@ def save_packed(spec, run_dir: Path):
         data = (src / name).read_bytes()
         if name.endswith(".gz"):
             data = gzip.decompress(data)
-        (tmp / packed).write_bytes(lzma.compress(data, preset=XZ_PRESET))
+        _write_parts(tmp / packed, lzma.compress(data, preset=XZ_PRESET))
     shutil.copyfile(src / checkpoint.META_FILE, tmp / checkpoint.META_FILE)
     shutil.rmtree(PACKED, ignore_errors=True)
     tmp.rename(PACKED)

@@ -15,6 +15,16 @@ def _fake_checkpoint(run_dir, spec_hash, step):
                                                        "saved_utc": "2026-01-01T00:00:00Z"}))
 
 
+def test_a_packed_file_larger_than_a_part_is_split_and_joined(tmp_path, monkeypatch):
+    """Every tracked file stays under 5 MB: a packed file is stored in PART_BYTES parts."""
+    monkeypatch.setattr(paper_cut, "PART_BYTES", 1000)
+    data = bytes(range(256)) * 10
+    paper_cut._write_parts(tmp_path / "x.xz", data)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.xz.00", "x.xz.01", "x.xz.02"]
+    assert max(p.stat().st_size for p in tmp_path.iterdir()) <= 1000
+    assert paper_cut._read_parts(tmp_path / "x.xz") == data
+
+
 def test_pack_then_unpack_gives_the_same_payload(tmp_path, monkeypatch):
     monkeypatch.setattr(paper_cut, "EXAMPLE", tmp_path / "example")
     monkeypatch.setattr(paper_cut, "PACKED", tmp_path / "example" / "checkpoint")
@@ -23,7 +33,7 @@ def test_pack_then_unpack_gives_the_same_payload(tmp_path, monkeypatch):
     _fake_checkpoint(src, spec.hash, 20001)
     paper_cut.save_packed(spec, src)
     assert sorted(p.name for p in (tmp_path / "example" / "checkpoint").iterdir()) == \
-        sorted([checkpoint.META_FILE] + [packed for _, packed in paper_cut.PACKED_FILES])
+        sorted([checkpoint.META_FILE] + [packed + ".00" for _, packed in paper_cut.PACKED_FILES])
     dst = tmp_path / "run_b"
     assert paper_cut.restore_packed(spec, dst)
     a, b = src / checkpoint.DIR_NAME, dst / checkpoint.DIR_NAME

@@ -88,8 +88,9 @@ def test_paper_cut_checkpoint_unpickles_without_yade():
     import pickle
     import sys
     from pathlib import Path
+    from cutting.paper_cut import _read_parts
     packed = Path(__file__).resolve().parent.parent / "examples" / "paper_cut" / "checkpoint" / "state.pkl.xz"
-    if not packed.is_file():
+    if not (packed.parent / "meta.json").is_file():
         pytest.skip("no committed checkpoint (the paper cut completed)")
     seen = set()
 
@@ -97,7 +98,7 @@ def test_paper_cut_checkpoint_unpickles_without_yade():
         def find_class(self, module, name):
             seen.add((module, name))
             return super().find_class(module, name)
-    state = Recording(io.BytesIO(lzma.decompress(packed.read_bytes()))).load()
+    state = Recording(io.BytesIO(lzma.decompress(_read_parts(packed)))).load()
     assert {("slipcast.packing", "Packing"), ("slipcast.bond", "BondSpec")} <= seen
     assert set(state) == {"scene", "recorder"}
     assert not any(m == "yade" or m.startswith("yade.") for m in sys.modules)
