@@ -127,14 +127,16 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, dem):
     from .campaign import spec_for_row
     from .cut import FC_MEAN, FT_MEAN
     from .effects import apply as apply_effects
+    from .loop import contexts
     from .spec_build import default_params
     bond0 = load_params(dem.get("params") or default_params())
     seeds = [MODEL_SEED_BASE + k for k in range(n_seeds)]
+    ctx = contexts(tests, means)
 
     def specs(effects, a):
         out = []
         for t in tests:
-            row, bond = apply_effects(t, bond0.with_strength_scale(math.exp(a)), effects)
+            row, bond = apply_effects(t, bond0.with_strength_scale(math.exp(a)), effects, ctx[t["test_id"]])
             for s in seeds:
                 out.append(spec_for_row(row, design.preset, seed=s, duration_ms=design.duration_ms, bond=bond,
                                         timestep_safety=design.timestep_safety, source="confirmation"))

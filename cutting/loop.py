@@ -3,7 +3,7 @@
 The loop works on per-test mean forces through a ``simulate(tests, effects,
 strength_scale) -> {test_id: {"Fc_N", "Ft_N"}}`` callable: :func:`dem_simulator`
 runs the DEM cuts (geometric effects re-simulated through their
-``cut_kwargs``); tests use analytic stand-ins.
+``cut_change``); tests use analytic stand-ins.
 
 1. Model updating: one strength scale s (bond tensile strength and cohesion
    together, as the reference study updated them) fitted on the training
@@ -263,12 +263,14 @@ def fit_effect_parameter(cand, tests, measured, simulate, effects, s, scatter=No
 REFINE_PASSES = 3
 
 
-def with_context(tests, measured):
-    """Tests annotated with what the effects' re-simulation needs from the campaign:
-    ``_Ft_N`` the measured thrust (compliance: the tool deflects under the real
-    force) and ``_v_ref`` the campaign's median speed (rate dependence)."""
+def contexts(tests, measured):
+    """{test_id: effects.Context}: what the effects' re-simulation needs from the campaign,
+    the measured thrust (compliance: the tool deflects under the real force) and the
+    campaign's median speed (rate dependence)."""
+    from .effects import Context
     v_ref = float(np.median([t["speed_m_min"] for t in tests]))
-    return [dict(t, _Ft_N=measured[t["test_id"]]["Ft_N"], _v_ref=v_ref) for t in tests]
+    return {t["test_id"]: Context(measured_Ft_N=float(measured[t["test_id"]]["Ft_N"]), reference_speed_m_min=v_ref)
+            for t in tests}
 
 
 def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=MAX_EFFECTS,
@@ -280,7 +282,6 @@ def run_loop(tests, measured, simulate, train_ids=None, log=print, max_effects=M
     ranked beside a strength change (:func:`rank`); off, on the residual alone
     (kept to show what the nuisance buys).  Its length is the
     loop of the module docstring, step for step (update, rank, fit, refine, re-update)."""
-    tests = with_context(tests, measured)
     train = [t for t in tests if (train_ids is None or t["test_id"] in train_ids)]
     effects, found = {}, []
     s, sim_train, betas = fit_strength(train, measured, simulate, effects)
@@ -383,11 +384,12 @@ def dem_scatter(tests, preset, n_seeds=SCATTER_SEEDS, seed=1, log=None, **dem_kw
 
 
 def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety=None, quiet=True, log=None,
-                  workers=None, source="campaign", max_steps=None):
+                  workers=None, source="campaign", max_steps=None, contexts=None):
     """simulate(tests, effects, strength_scale) running DEM cuts (cached by spec hash).
 
-    Effects enter through their modules' ``cut_kwargs`` (geometric effects
-    re-simulated); the strength scale multiplies sigma_c and c.  The simulated
+    Effects enter through their modules' ``cut_change`` (geometric effects
+    re-simulated), each test with its campaign context (*contexts*, {test_id:
+    effects.Context}, from :func:`contexts`); the strength scale multiplies sigma_c and c.  The simulated
     mean forces are taken from each run's history (N for the test's width)
     with :func:`cutting.measured.steady_average`, the very averaging applied
     to the measured histories, so that both sides use the same window rule.
@@ -402,13 +404,14 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
     from .measured import steady_average
     from slipcast.errors import SpecError
     from .spec_build import default_params
-    from .effects import apply as apply_effects
+    from .effects import Context, apply as apply_effects
     bond0 = load_params(params or default_params())
     count = {"runs": 0}
+    contexts = contexts or {}
 
     def spec_for(t, effects, s):
         bond = bond0.with_strength_scale(s)
-        row, bond = apply_effects(t, bond, effects)
+        row, bond = apply_effects(t, bond, effects, contexts.get(t["test_id"], Context()))
         return spec_for_row(row, preset, seed=seed, duration_ms=duration_ms, bond=bond,
                             timestep_safety=timestep_safety, source=source, max_steps=max_steps)
 

@@ -55,7 +55,8 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
     train_ids = {t["test_id"] for t in select(camp["tests"], train, source, option="--train")} if train else None
     dem = dict(params=params, duration_ms=duration_ms, timestep_safety=timestep_safety, source=source,
                max_steps=max_steps)
-    sim = loop.dem_simulator(preset, seed=seed, quiet=True, log=log, **dem)
+    sim = loop.dem_simulator(preset, seed=seed, quiet=True, log=log, contexts=loop.contexts(camp["tests"], means),
+                             **dem)
     sim.check(camp["tests"])
     if library:
         from . import gls

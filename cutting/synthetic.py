@@ -4,7 +4,7 @@
         --out DIR --answer FILE.json [--strength-scale S --noise 0.02 --ringing-hz F ...]
 
 Each test of the campaign is cut in YADE with the *hidden* effects applied
-through the effect modules' ``cut_kwargs`` (an edge radius, a wear land
+through the effect modules' ``cut_change`` (an edge radius, a wear land
 growing with cut order, a strength factor ...), exactly as the loop would
 re-simulate them.  The DEM history (forces per mm) is turned into what a
 dynamometer would give:
@@ -56,7 +56,7 @@ def parse_hidden(items, option="--hidden"):
         name = name.strip()
         if not sep or name not in known:
             raise SpecError(f"{option}: '{it}' must be NAME=VALUE with NAME one of {sorted(known)}")
-        if known[name].cut_kwargs is None:
+        if known[name].cut_change is None:
             raise SpecError(f"{option}: '{name}' lives on the measurement side; use its own option "
                             "(--ringing-hz, --drift-fraction)")
         try:

@@ -6,7 +6,7 @@ Signature amplitude A = C (mm/N) >= 0.  Re-simulated with the reduced feed.
 """
 import numpy as np
 
-from . import Effect
+from . import CutChange, Effect
 
 
 def features(tests, base, ctx):
@@ -20,6 +20,15 @@ def features(tests, base, ctx):
     return np.column_stack([-ft * dfc, -ft * dft])
 
 
-EFFECT = Effect("compliance", "compliance_mm_per_N", "mm/N", (0.0, 1e-2), features,
-                lambda row, v: {"feed_mm": max(row["feed_mm"] * 0.05, row["feed_mm"] - v * row.get("_Ft_N", 0.0))},
+#: the actual feed never falls below this fraction of the nominal one (a tool deflected
+#: past it no longer cuts: the linear compliance model has left its range)
+MIN_FEED_FRACTION = 0.05
+
+
+def cut_change(row, v, ctx):
+    """The feed the deflected tool actually cuts: h - C x the measured thrust."""
+    return CutChange({"feed_mm": max(row["feed_mm"] * MIN_FEED_FRACTION, row["feed_mm"] - v * ctx.measured_Ft_N)})
+
+
+EFFECT = Effect("compliance", "compliance_mm_per_N", "mm/N", (0.0, 1e-2), features, cut_change,
                 "machine/tool compliance reducing the actual feed")

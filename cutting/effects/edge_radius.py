@@ -6,7 +6,7 @@ of cut), A >= 0 in N/mm.  The ratio 2 is the typical ploughing-force split
 """
 import numpy as np
 
-from . import Effect
+from . import CutChange, Effect
 
 PLOUGH_FT_OVER_FC = 2.0
 
@@ -16,5 +16,9 @@ def features(tests, base, ctx):
     return np.column_stack([b, PLOUGH_FT_OVER_FC * b])
 
 
-EFFECT = Effect("edge_radius", "edge_radius_um", "um", (0.0, 80.0), features,
-                lambda row, v: {"edge_radius_um": v}, "rounded cutting edge ploughing the surface")
+def cut_change(row, v, ctx):
+    return CutChange({"edge_radius_um": v})
+
+
+EFFECT = Effect("edge_radius", "edge_radius_um", "um", (0.0, 80.0), features, cut_change,
+                "rounded cutting edge ploughing the surface")

@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from . import Effect
+from . import CutChange, Effect
 from ..tool import DEFAULT_FRICTION
 
 MU0 = DEFAULT_FRICTION
@@ -25,4 +25,4 @@ def features(tests, base, ctx):
 
 
 EFFECT = Effect("friction", "delta_friction", "-", (-0.2, 0.6), features,
-                lambda row, v: {"friction": MU0 + v}, "tool-workpiece friction other than 0.2", sign=0)
+                lambda row, v, ctx: CutChange({"friction": MU0 + v}), "tool-workpiece friction other than 0.2", sign=0)

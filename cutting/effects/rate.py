@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from . import Effect
+from . import CutChange, Effect
 
 
 def features(tests, base, ctx):
@@ -20,6 +20,11 @@ def features(tests, base, ctx):
     return np.column_stack([fc * lv, ft * lv])
 
 
-EFFECT = Effect("rate", "strength_per_log_speed", "-", (0.0, 2.0), features,
-                lambda row, v: {"_strength_factor": 1 + v * math.log(row["speed_m_min"] / row.get("_v_ref", row["speed_m_min"]))},
+def cut_change(row, v, ctx):
+    """Bond strengths x (1 + A ln(v / v_ref)) for this test's speed."""
+    v_ref = ctx.reference_speed_m_min or row["speed_m_min"]
+    return CutChange(strength_factor=1 + v * math.log(row["speed_m_min"] / v_ref))
+
+
+EFFECT = Effect("rate", "strength_per_log_speed", "-", (0.0, 2.0), features, cut_change,
                 "rate-dependent bond strength")

@@ -7,7 +7,7 @@ land VB = value * n (um per cut).
 """
 import numpy as np
 
-from . import Effect
+from . import CutChange, Effect
 from ..tool import DEFAULT_FRICTION
 
 MU_FLANK = DEFAULT_FRICTION
@@ -20,5 +20,5 @@ def features(tests, base, ctx):
 
 
 EFFECT = Effect("wear_land", "wear_land_um_per_cut", "um/cut", (0.0, 100.0), features,
-                lambda row, v: {"wear_land_um": v * row.get("cut_order", 1)},
+                lambda row, v, ctx: CutChange({"wear_land_um": v * row.get("cut_order", 1)}),
                 "flank wear land growing with cut order")
