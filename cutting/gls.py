@@ -27,10 +27,14 @@ F itself without one), the deviance of a candidate at value x is
 and its evidence is D(0) - min_x D(x) >= 0: the fit gained by the candidate
 beside a strength change (which an Ft/Fc split unlike the strength's cannot be
 mimicked by).  Evidence grows with signal-to-noise and falls when either noise
-grows.  The threshold is the (1 - alpha) quantile of the largest evidence over
-all candidates under the null -- Gaussian draws from the model's own covariance,
-scaled by the inflation lambda that seed splits of the library measure
-(:func:`split_null`) -- so alpha is a false-alarm rate per campaign.
+grows.  The threshold is the larger of two (1 - alpha) quantiles of the largest
+evidence over all candidates under the null: Gaussian campaigns drawn from the
+model's own covariance (scaled by the inflation lambda the seed splits measure),
+and the seed splits of the library themselves (:func:`split_null`: a model half and
+a pseudo-measured half, no effect in either) -- so alpha is a false-alarm rate per
+campaign.  With few seeds the split quantile is itself noisy and usually the larger:
+the test is then conservative (on the toy of tests/test_gls.py, 8 seeds and 35 splits,
+the threshold ranged 3.6-19 over 20 libraries, with 1 false alarm in 20 campaigns).
 """
 from __future__ import annotations
 
