@@ -34,7 +34,8 @@ and the seed splits of the library themselves (:func:`split_null`: a model half 
 a pseudo-measured half, no effect in either) -- so alpha is a false-alarm rate per
 campaign.  With few seeds the split quantile is itself noisy and usually the larger:
 the test is then conservative (on the toy of tests/test_gls.py, 8 seeds and 35 splits,
-the threshold ranged 3.6-19 over 20 libraries, with 1 false alarm in 20 campaigns).
+the threshold ranged 3.6-19 over 20 libraries, with 1 false alarm in 20 campaigns:
+tests/test_gls.py::test_over_fresh_libraries_the_false_alarm_rate_holds_too, pytest -s).
 """
 from __future__ import annotations
 

@@ -184,3 +184,20 @@ def test_a_feed_outside_the_library_is_refused_naming_the_test(lib):
     model = lib[1]
     with pytest.raises(gls.SpecError, match="test 'X'.*outside"):
         model.feed_weights({"test_id": "X", "feed_mm": 0.1})
+
+
+def test_over_fresh_libraries_the_false_alarm_rate_holds_too():
+    """The rate a user meets who builds one library: each campaign judged with its own library
+    and its own seed-split null (20 libraries, 35 splits each); the thresholds' spread is what
+    the cutting.gls docstring quotes."""
+    n, alarms, thresholds = 20, 0, []
+    for k in range(n):
+        toy = Toy(np.random.default_rng(500 + k))
+        model, tests = toy_library(toy), toy_tests()
+        cal = gls.calibrate(model, tests, max_splits=35)
+        r = gls.test_campaign(model, tests, toy_campaign(toy, tests, 6, first_seed=1), calibration=cal,
+                              null_draws=800, rng=np.random.default_rng(k))
+        alarms += r["effect_found"] is not None
+        thresholds.append(r["threshold"])
+    print(f"thresholds {min(thresholds):.1f}-{max(thresholds):.1f}, {alarms} false alarms in {n}")
+    assert alarms / n <= gls.ALPHA + binomial_slack(gls.ALPHA, n), alarms
