@@ -92,3 +92,30 @@ def test_a_child_given_the_lock_keeps_it_after_the_launcher_lets_go(tmp_path):
         child.wait()
     with open(lock, "a") as fh:
         fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)     # free once the child is gone
+
+
+def test_a_run_resuming_from_its_checkpoint_does_not_build_its_dependencies(tmp_path, monkeypatch):
+    """The checkpoint holds what the run was built from (the paper cut's packing): resuming
+    must not first spend minutes regenerating it; a fresh run builds it first."""
+    from slipcast import checkpoint
+
+    class Dep:
+        KIND, hash = "packing", "dep000000000"
+
+        def requires(self):
+            return ()
+
+    class Spec:
+        KIND, hash = "cut", "abc000000000"
+
+        def requires(self):
+            return (Dep(),)
+    built = []
+    monkeypatch.setattr(launcher, "_run_locked", lambda spec, run_dir, *a: built.append(spec.KIND) or run_dir)
+    monkeypatch.setattr(checkpoint, "valid_meta", lambda run_dir, h: {"step": 10} if h == Spec.hash else None)
+    launcher.run(Spec(), out_dir=tmp_path / "run")
+    assert built == ["cut"]
+    monkeypatch.setattr(checkpoint, "valid_meta", lambda run_dir, h: None)
+    built.clear()
+    launcher.run(Spec(), out_dir=tmp_path / "run2")
+    assert built == ["packing", "cut"]
