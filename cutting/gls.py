@@ -47,6 +47,11 @@ import numpy as np
 
 from slipcast.errors import SpecError
 
+#: paired seeds the test needs: from two, every interpolation between an arm and its
+#: baseline finds a value where the two seeds' lines cross and the model's scatter there
+#: reads as zero (measured on the pilot library: Ft's model SD fell from 0.95 to 0.06 N at
+#: a 7.5 um edge); three seeds rarely cross at one value
+MIN_MODEL_SEEDS = 3
 #: false alarms per campaign, over all candidates together
 ALPHA = 0.05
 #: power the detection limit is quoted at
@@ -96,9 +101,9 @@ class LibraryModel:
                     if all((a, f, s) in cell for a in arm_names for f in feeds)]
         if seeds is not None:
             complete = [s for s in complete if s in set(seeds)]
-        if len(complete) < 2:
+        if len(complete) < MIN_MODEL_SEEDS:
             raise SpecError(f"effect library: {len(complete)} seed(s) hold every arm at every feed; "
-                            f"the paired test needs at least 2")
+                            f"the paired test needs at least {MIN_MODEL_SEEDS}")
 
         def grid(arm):
             return np.array([[[cell[(arm, f, s)]["Fc_N_per_mm"], cell[(arm, f, s)]["Ft_N_per_mm"]]
@@ -170,12 +175,29 @@ def contributions(model: LibraryModel, tests, effect=None, value=0.0):
     return Q
 
 
+def _feed_block(Qf):
+    """The covariance over seeds of one feed's contributions [seeds, 2n] (ddof 1).  A sample
+    covariance of more forces than seeds-1 is singular, and a generalised least-squares fit
+    would read its null space as noise-free; then only its variances are kept (each force's
+    own seed-to-seed scatter, the pairing of an arm with its baseline included)."""
+    active = np.flatnonzero(np.any(Qf != 0, axis=0))
+    n = Qf.shape[1]
+    C = np.zeros((n, n))
+    if len(active) == 0:
+        return C
+    sub = np.cov(Qf[:, active], rowvar=False, ddof=1).reshape(len(active), len(active))
+    if Qf.shape[0] <= len(active):
+        sub = np.diag(np.diag(sub))
+    C[np.ix_(active, active)] = sub
+    return C
+
+
 def predict(model, tests, effect=None, value=0.0):
     """(mean forces mu [2n], model covariance [2n, 2n]) of the campaign's tests (N)."""
     Q = contributions(model, tests, effect, value)
     mu = Q.sum(axis=0).mean(axis=0)
     S = Q.shape[1]
-    C = sum(np.cov(Q[f], rowvar=False, ddof=1).reshape(len(mu), len(mu)) for f in range(Q.shape[0])) / S
+    C = sum(_feed_block(Q[f]) for f in range(Q.shape[0])) / S
     return mu, C
 
 

@@ -66,9 +66,10 @@ class LibraryDesign:
     def __post_init__(self):
         if not self.feeds_mm:
             raise SpecError("library design: feeds_mm must name at least one feed")
-        if len(self.seeds) < 2:
-            raise SpecError(f"library design: seeds must hold at least 2 packing seeds (got {len(self.seeds)}): "
-                            f"a paired difference needs a seed-to-seed standard error")
+        from .gls import MIN_MODEL_SEEDS
+        if len(self.seeds) < MIN_MODEL_SEEDS:
+            raise SpecError(f"library design: seeds must hold at least {MIN_MODEL_SEEDS} packing seeds "
+                            f"(got {len(self.seeds)}): the paired test's model scatter needs them")
         if not any(a.effect == BASELINE for a in self.arms):
             raise SpecError("library design: arms must include the baseline")
         for a in self.arms:
@@ -276,9 +277,11 @@ def summarise(rows):
 
 def design_from_options(args):
     """The LibraryDesign of the `cutting library` options (one line naming a bad option)."""
+    from .gls import MIN_MODEL_SEEDS
     kw = {"preset": args.preset, "seeds": tuple(MODEL_SEED_BASE + k for k in range(args.seeds))}
-    if args.seeds < 2:
-        raise SpecError(f"--seeds must be >= 2 (got {args.seeds}): a paired difference needs a standard error")
+    if args.seeds < MIN_MODEL_SEEDS:
+        raise SpecError(f"--seeds must be >= {MIN_MODEL_SEEDS} (got {args.seeds}): the paired test's model "
+                        f"scatter needs them")
     if args.arms is not None:
         kw["arms"] = parse_arms(args.arms)
     if args.feeds_mm is not None:

@@ -18,6 +18,8 @@ from . import gls, library
 
 #: the relative standard error a test mean should reach (the brief's 10 % error target)
 TARGET_RSE = 0.10
+#: seeds a sample covariance of (Fc, Ft) needs to be positive definite
+MIN_SEEDS_FOR_CORRELATION = 3
 
 
 def k_for_rse(rows, target=TARGET_RSE):
@@ -55,10 +57,14 @@ def detection_limits(model, tests, packings, null_draws=2000, rng=None):
     """{K: {candidate: limit}} for a campaign of *tests* whose records each join K packings:
     the measured covariance is the library's own seed covariance of a cut over K."""
     out = {}
+    # a 2 x 2 covariance from fewer than MIN_SEEDS_FOR_CORRELATION seeds is singular: then
+    # the variances alone (Fc and Ft errors taken as uncorrelated)
+    diagonal = len(model.seeds) < MIN_SEEDS_FOR_CORRELATION
     for K in packings:
         meas = {}
         for t in tests:
             mu, C = gls.predict(model, [t])
+            C = np.diag(np.diag(C)) if diagonal else C
             meas[t["test_id"]] = {"Fc_N": mu[0], "Ft_N": mu[1], "cov_N2": C * len(model.seeds) / K}
         y, C_meas = gls.measured_vector(tests, meas)
         fx = gls.Fixed.build(model, tests, C_meas)
@@ -101,7 +107,9 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5):
     tests = design_tests(model, width_mm=width_mm)
     lim = detection_limits(model, tests, packings)
     lines += ["", f"Detection limits (80 % power, alpha {gls.ALPHA:g} per campaign over all candidates; Gaussian "
-              f"null from the library's covariance) of a campaign of {len(tests)} tests, "
+              f"null from the library's covariance"
+              + ("; Fc and Ft errors uncorrelated, too few seeds for their correlation" if len(model.seeds)
+                 < MIN_SEEDS_FOR_CORRELATION else "") + f") of a campaign of {len(tests)} tests, "
               f"{len(tests) // len(model.feeds)} per library feed, each record joining K packings, "
               f"model on {len(model.seeds)} paired seeds:", "",
               "| K | " + " | ".join(f"{e} ({library.ARM_UNIT.get(e, '')}{'/cut' if e == 'wear_land' else ''})"

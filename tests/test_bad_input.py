@@ -51,7 +51,7 @@ def _campaign_folder(root, name, tests=None, forces=None, meta=None, extra=None)
 def _stale_library(folder):
     """An effect library whose first row's spec hash is not what the current code builds."""
     from cutting import library
-    design = library.LibraryDesign(feeds_mm=(0.03,), arms=(library.Arm("baseline"),), seeds=(1001, 1002))
+    design = library.LibraryDesign(feeds_mm=(0.03,), arms=(library.Arm("baseline"),), seeds=(1001, 1002, 1003))
     rows = [{"arm": "baseline", "effect": "baseline", "level": 0.0, "unit": "", "feed_mm": 0.03, "seed": s,
              "spec_hash": "0123456789ab", **{c: 1.0 for c in library.COLUMNS[7:]}} for s in design.seeds]
     library.write(design, rows, folder)
@@ -125,7 +125,7 @@ LIB = ["library", "--preset", "tiny", "--out", OUT]
 #: (case id, CLI, argv, needle in the one stderr line)
 CASES = [
     # ---- the effect library and the loop on it
-    ("library-seeds-1", "cutting", LIB + ["--seeds", "1"], "--seeds"),
+    ("library-seeds-2", "cutting", LIB + ["--seeds", "2"], "--seeds must be >= 3"),
     ("library-arm-unknown", "cutting", LIB + ["--arms", "baseline,colour=3"], "arm effect 'colour' unknown"),
     ("library-arm-not-a-number", "cutting", LIB + ["--arms", "baseline,edge_radius=big"], "--arms"),
     ("library-no-baseline", "cutting", LIB + ["--arms", "edge_radius=30"], "baseline"),

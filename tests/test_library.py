@@ -8,9 +8,10 @@ import pytest
 from cutting import gls, library
 from slipcast.errors import SpecError
 
-#: a design small enough for the smoke layer: two arms x one feed x two model seeds, short cuts
+#: a design small enough for the smoke layer: two arms x one feed x three model seeds (the
+#: fewest the paired test takes, gls.MIN_MODEL_SEEDS), short cuts
 SMOKE_DESIGN = library.LibraryDesign(feeds_mm=(0.025,), arms=(library.Arm("baseline"), library.Arm("edge_radius", 40.0)),
-                                     seeds=(library.MODEL_SEED_BASE, library.MODEL_SEED_BASE + 1),
+                                     seeds=tuple(library.MODEL_SEED_BASE + k for k in range(gls.MIN_MODEL_SEEDS)),
                                      duration_ms=0.06)
 
 
@@ -29,8 +30,8 @@ def test_model_seeds_are_outside_every_campaign_default():
 
 
 def test_a_design_needs_two_seeds_and_a_baseline():
-    with pytest.raises(SpecError, match="at least 2"):
-        library.LibraryDesign(seeds=(1001,))
+    with pytest.raises(SpecError, match=f"at least {gls.MIN_MODEL_SEEDS}"):
+        library.LibraryDesign(seeds=(1001, 1002))
     with pytest.raises(SpecError, match="baseline"):
         library.LibraryDesign(arms=(library.Arm("edge_radius", 30.0),))
     with pytest.raises(SpecError, match="--arms: 'edge=x'"):
@@ -48,6 +49,12 @@ def test_a_library_row_from_other_code_is_refused_naming_its_line(tmp_path):
         library.load(tmp_path)
 
 
+def test_the_paired_test_refuses_a_library_of_fewer_seeds_than_it_needs():
+    rows = [r for r in _fake_rows(SMOKE_DESIGN) if r["seed"] < library.MODEL_SEED_BASE + gls.MIN_MODEL_SEEDS - 1]
+    with pytest.raises(SpecError, match=f"needs at least {gls.MIN_MODEL_SEEDS}"):
+        gls.LibraryModel.from_rows(rows)
+
+
 def test_a_missing_library_is_one_line(tmp_path):
     with pytest.raises(SpecError, match="library.json: no such library file"):
         library.load(tmp_path)
@@ -59,11 +66,11 @@ def test_a_tiny_library_is_cut_paired_loaded_and_tested(tmp_path, runs_root):
     paired differences are per seed, and the noise-aware test returns every candidate with a
     detection limit (a campaign made of the library's own baseline: nothing may be found)."""
     rows = library.build(SMOKE_DESIGN, tmp_path / "lib", log=lambda *a, **k: None)
-    assert len(rows) == 4 and all(np.isfinite(r["Fc_N_per_mm"]) for r in rows)
+    assert len(rows) == 2 * gls.MIN_MODEL_SEEDS and all(np.isfinite(r["Fc_N_per_mm"]) for r in rows)
     design, back = library.load(tmp_path / "lib")
     assert [r["spec_hash"] for r in back] == [r["spec_hash"] for r in rows]
     dc, dt = library.paired_differences(back, "edge_radius=40")[0.025]
-    assert len(dc) == 2
+    assert len(dc) == gls.MIN_MODEL_SEEDS
     model = gls.LibraryModel.from_rows(back)
     tests = [{"test_id": "A", "feed_mm": 0.025, "width_mm": 2.5, "cut_order": 1}]
     base = [r for r in back if r["arm"] == "baseline"]
