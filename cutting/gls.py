@@ -389,6 +389,16 @@ def _chi2_quantiles(dof, p):
     return max(q[0], 0.0), q[1]
 
 
+def threshold_of(fx: Fixed, alpha=ALPHA, calibration=None, null_draws=NULL_DRAWS, rng=None):
+    """(threshold, the Gaussian null's draws x lambda): the larger of that null's and the seed
+    splits' (1 - alpha) quantiles of the largest evidence over all candidates ("higher": the
+    fraction of the null above it is at most alpha)."""
+    lam = calibration.inflation if calibration else 1.0
+    null = gaussian_null(fx, null_draws, rng) * lam
+    threshold = float(np.quantile(null, 1 - alpha, method="higher"))
+    return max(threshold, calibration.quantile(alpha) if calibration else 0.0), null
+
+
 def test_campaign(model: LibraryModel, tests, measured, alpha=ALPHA, calibration=None, rng=None,
                   null_draws=NULL_DRAWS):
     """The noise-aware test of one campaign: per candidate its value, 95 % interval,
@@ -401,10 +411,7 @@ def test_campaign(model: LibraryModel, tests, measured, alpha=ALPHA, calibration
     lam = calibration.inflation if calibration else 1.0
     y, C_meas = measured_vector(tests, measured)
     fx = Fixed.build(model, tests, C_meas)
-    null = gaussian_null(fx, null_draws, rng) * lam
-    threshold = float(np.quantile(null, 1 - alpha))
-    split_q = calibration.quantile(alpha) if calibration else 0.0
-    threshold = max(threshold, split_q)
+    threshold, null = threshold_of(fx, alpha, calibration, null_draws, rng)
     ev, D0 = fx.evidence(y[None])
     out = []
     for e, (E, xbest, Ds) in ev.items():

@@ -68,8 +68,7 @@ def detection_limits(model, tests, packings, null_draws=2000, rng=None):
             meas[t["test_id"]] = {"Fc_N": mu[0], "Ft_N": mu[1], "cov_N2": C * len(model.seeds) / K}
         y, C_meas = gls.measured_vector(tests, meas)
         fx = gls.Fixed.build(model, tests, C_meas)
-        thr = float(np.quantile(gls.gaussian_null(fx, null_draws, rng or np.random.default_rng(0)),
-                                1 - gls.ALPHA, method="higher"))
+        thr, _ = gls.threshold_of(fx, null_draws=null_draws, rng=rng or np.random.default_rng(0))
         out[K] = {e: gls.detection_limit(fx, e, thr) for e in model.candidates}
         out[K]["_threshold"] = thr
     return out
