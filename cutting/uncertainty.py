@@ -59,13 +59,3 @@ def mean_with_covariance(fc, ft):
     return {"Fc_N": float(fc.mean()), "Ft_N": float(ft.mean()), "Fc_se_N": float(math.sqrt(cov[0, 0])),
             "Ft_se_N": float(math.sqrt(cov[1, 1])), "cov_N2": cov.tolist(), "batches": nb,
             "tau_samples": tau, "short": short}
-
-
-def combine_declared(est, declared_fc_std=None, declared_ft_std=None):
-    """*est* with any declared standard errors of the mean (``*_std_N`` of averages.csv)
-    added in quadrature to the diagonal."""
-    cov = np.array(est["cov_N2"], dtype=float)
-    for k, v in ((0, declared_fc_std), (1, declared_ft_std)):
-        if v:
-            cov[k, k] += float(v) ** 2
-    return dict(est, cov_N2=cov.tolist(), Fc_se_N=float(math.sqrt(cov[0, 0])), Ft_se_N=float(math.sqrt(cov[1, 1])))

@@ -43,11 +43,3 @@ def test_a_record_shorter_than_its_correlation_is_flagged_short():
     rng = np.random.default_rng(3)
     est = uncertainty.mean_with_covariance(ar1(60, 0.97, rng), ar1(60, 0.97, rng))
     assert est["short"] and est["batches"] == uncertainty.MIN_BATCHES
-
-
-def test_declared_errors_add_in_quadrature():
-    rng = np.random.default_rng(4)
-    est = uncertainty.mean_with_covariance(rng.standard_normal(1000), rng.standard_normal(1000))
-    out = uncertainty.combine_declared(est, 0.3, None)
-    assert math.isclose(out["Fc_se_N"] ** 2, est["Fc_se_N"] ** 2 + 0.09)
-    assert out["Ft_se_N"] == est["Ft_se_N"]
