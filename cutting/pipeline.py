@@ -61,10 +61,14 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
     if library:
         from . import gls
         from .library import load as load_library
+        from slipcast.errors import SpecError
         model = gls.LibraryModel.from_rows(load_library(library)[1])
-        for t in camp["tests"]:
-            model.feed_weights(t)
-        gls.measured_vector(camp["tests"], means)      # every test's error usable
+        try:
+            for t in camp["tests"]:
+                model.feed_weights(t)
+            gls.measured_vector(camp["tests"], means)      # every test's error usable
+        except SpecError as exc:                           # name the campaign the test is in
+            raise SpecError(f"{source}: {exc}") from None
     return Pipeline(str(experiments), camp, means, sim, preset, seed, dem, scatter_seeds, train_ids, log,
                     library, confirm_seeds)
 

@@ -57,6 +57,17 @@ def _stale_library(folder):
     library.write(design, rows, folder)
 
 
+def _library_of_current_code(folder):
+    """A 3-seed library at h 0.03 mm whose hashes are the current code's (values made up)."""
+    from cutting import library
+    design = library.LibraryDesign(feeds_mm=(0.03,), arms=(library.Arm("baseline"), library.Arm("edge_radius", 30.0)),
+                                   seeds=(1001, 1002, 1003))
+    rows = [{"arm": a.name, "effect": a.effect, "level": a.level, "unit": "", "feed_mm": f, "seed": s,
+             "spec_hash": sp.hash, **{c: 1.0 + 0.1 * s % 7 for c in library.COLUMNS[7:]}}
+            for a, f, s, sp in library.cells(design)]
+    library.write(design, rows, folder)
+
+
 def make_inputs(root: Path):
     """Every input file the cases name, under *root* ({in} in the cases)."""
     root.mkdir()
@@ -65,6 +76,7 @@ def make_inputs(root: Path):
     w = lambda name, text: (root / name).write_text(text)  # noqa: E731
     w("camp.csv", TESTS_CSV)
     _stale_library(root / "stale_lib")
+    _library_of_current_code(root / "lib_3seeds")
     w("camp_short_row.csv", TESTS_CSV + "T3,0.05,120\n")
     w("camp_id_last_short.csv", "feed_mm,speed_m_min,width_mm,rake_deg,clearance_deg,test_id\n"
                                 "0.03,120,2.5,5,7,T1\n0.05,120\n")
@@ -134,6 +146,8 @@ CASES = [
     ("loop-library-missing", "cutting", LOOP + [str(EXAMPLE), "--library", f"{IN}/a_dir"], "no such library file"),
     ("loop-library-from-other-code", "cutting", LOOP + [str(EXAMPLE), "--library", f"{IN}/stale_lib"],
      "a library made by other code"),
+    ("loop-library-feed-outside", "cutting", LOOP + [str(EXAMPLE), "--library", f"{IN}/lib_3seeds"],
+     "tests.csv: test 'S2': feed 0.045 mm lies outside the effect library's feeds"),
     ("synth-packings-0", "cutting", SYNTH + ["--answer", OUT + ".answer.json", "--packings", "0"], "--packings"),
     # ---- cutting run: options
     ("run-speed-1e12", "cutting", CUT[:6] + ["1e12"] + CUT[7:], "P-wave speed"),
