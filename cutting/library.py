@@ -165,6 +165,15 @@ def write(design, rows, out):
                                              "git_commit": launcher.git_commit(), "columns": COLUMNS})
 
 
+#: the library.csv columns kept as text; "seed" is an integer, every other one a float
+TEXT_COLUMNS = ("arm", "effect", "unit", "spec_hash")
+
+
+def _typed(r):
+    """A library.csv row (strings) as the row build() writes (KeyError/ValueError if bad)."""
+    return {c: r[c] if c in TEXT_COLUMNS else int(r[c]) if c == "seed" else float(r[c]) for c in COLUMNS}
+
+
 def _existing_rows(out, todo):
     """Rows of an earlier (partial) build in *out* whose spec hash is still the one the current
     code builds for their cell: a library is extended, not re-cut."""
@@ -185,9 +194,7 @@ def build(design: LibraryDesign, out, log=print, bond=None):
     rows = []
     for k, (a, f, s, sp) in enumerate(todo, start=1):
         if sp.hash in have:
-            r = dict(have[sp.hash])
-            rows.append({c: (r[c] if c in ("arm", "effect", "unit", "spec_hash") else
-                             int(r[c]) if c == "seed" else float(r[c])) for c in COLUMNS})
+            rows.append(_typed(have[sp.hash]))
             continue
         d = launcher.run_many([sp], workers=1, quiet=True)[0]
         rows.append(row_of(a, f, s, sp, d))
@@ -217,11 +224,7 @@ def load(folder, bond=None, check=True):
     with open(csv_path, newline="") as fh:
         for k, r in enumerate(csv.DictReader(fh), start=2):
             try:
-                row = {c: r[c] for c in COLUMNS}
-                for c in COLUMNS[4:]:
-                    if c not in ("spec_hash",):
-                        row[c] = float(row[c])
-                row["seed"], row["level"] = int(row["seed"]), float(row["level"])
+                row = _typed(r)
             except (KeyError, TypeError, ValueError) as exc:
                 raise SpecError(f"{csv_path}: line {k}: bad or missing column ({exc})") from None
             if row["arm"] not in arms:

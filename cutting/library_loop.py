@@ -55,7 +55,7 @@ def errors(y, mu, Ci, g, train_idx, all_idx):
     return a, pred, {**_mape(pred, y, all_idx), "held_out": _mape(held, y, range(len(all_idx)))}
 
 
-def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, preset=None, log=print, dem=None):
+def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, dem=None):
     """The report of the library loop (module docstring)."""
     design, rows = load_library(library_dir)
     model = gls.LibraryModel.from_rows(rows)
