@@ -86,6 +86,16 @@ def spec_for_row(row, preset, params=None, seed=1, duration_ms=None, mass_scalin
                     labels=column_labels(row), max_steps=max_steps or DEFAULT_MAX_STEPS)
 
 
+def effect_spec(row, preset, bond0, effects, strength_scale, ctx, seed, source, **cut):
+    """The cut of campaign test *row* as the model sees it with *effects* ({name: value}) and the
+    bond strengths x *strength_scale*: each effect's ``cut_change`` with the campaign's part
+    *ctx* (effects.Context), then :func:`spec_for_row` (*cut*: duration_ms, timestep_safety,
+    max_steps).  The one place the loop and the library's confirmation build such a cut."""
+    from .effects import apply as apply_effects
+    row, bond = apply_effects(row, bond0.with_strength_scale(strength_scale), effects, ctx)
+    return spec_for_row(row, preset, seed=seed, bond=bond, source=source, **cut)
+
+
 def campaign_specs(rows, preset, params=None, seed=1, duration_ms=None, mass_scaling=1.0, timestep_safety=None,
                    source="campaign", max_steps=None):
     """Every row's cut spec (all validated: the first bad row is a one-line SpecError)."""

@@ -116,7 +116,7 @@ def cut_of(design: LibraryDesign, arm: Arm, feed_mm: float, seed: int, bond=None
     bond = bond or load_params(default_params())
     kw = {}
     if arm.effect == "strength_scale":
-        bond = bond.replace(sigma_c_Pa=bond.sigma_c_Pa * arm.level, cohesion_Pa=bond.cohesion_Pa * arm.level)
+        bond = bond.with_strength_scale(arm.level)
     elif arm.effect != BASELINE:
         kw[ARM_KEYWORD[arm.effect]] = arm.level
     return cut_spec(design.preset, feed_mm=feed_mm, speed_m_min=design.speed_m_min, rake_deg=design.rake_deg,

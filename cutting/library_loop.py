@@ -124,9 +124,8 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, dem):
     from slipcast import launcher
     from slipcast.bond import load_params
     from slipcast.results import read_summary
-    from .campaign import spec_for_row
+    from .campaign import effect_spec
     from .cut import FC_MEAN, FT_MEAN
-    from .effects import apply as apply_effects
     from .loop import contexts
     from .spec_build import default_params
     bond0 = load_params(dem.get("params") or default_params())
@@ -134,13 +133,9 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, dem):
     ctx = contexts(tests, means)
 
     def specs(effects, a):
-        out = []
-        for t in tests:
-            row, bond = apply_effects(t, bond0.with_strength_scale(math.exp(a)), effects, ctx[t["test_id"]])
-            for s in seeds:
-                out.append(spec_for_row(row, design.preset, seed=s, duration_ms=design.duration_ms, bond=bond,
-                                        timestep_safety=design.timestep_safety, source="confirmation"))
-        return out
+        return [effect_spec(t, design.preset, bond0, effects, math.exp(a), ctx[t["test_id"]], s, "confirmation",
+                            duration_ms=design.duration_ms, timestep_safety=design.timestep_safety)
+                for t in tests for s in seeds]
     arms = {"before": specs({}, a0), "after": specs({found["name"]: found["value"]}, a1)}
     y, _ = gls.measured_vector(tests, means)
     out, n = {}, 0

@@ -400,20 +400,18 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
     """
     from slipcast import launcher
     from slipcast.bond import load_params
-    from .campaign import spec_for_row
+    from .campaign import effect_spec
     from .measured import steady_average
     from slipcast.errors import SpecError
     from .spec_build import default_params
-    from .effects import Context, apply as apply_effects
+    from .effects import Context
     bond0 = load_params(params or default_params())
     count = {"runs": 0}
     contexts = contexts or {}
 
     def spec_for(t, effects, s):
-        bond = bond0.with_strength_scale(s)
-        row, bond = apply_effects(t, bond, effects, contexts.get(t["test_id"], Context()))
-        return spec_for_row(row, preset, seed=seed, duration_ms=duration_ms, bond=bond,
-                            timestep_safety=timestep_safety, source=source, max_steps=max_steps)
+        return effect_spec(t, preset, bond0, effects, s, contexts.get(t["test_id"], Context()), seed, source,
+                           duration_ms=duration_ms, timestep_safety=timestep_safety, max_steps=max_steps)
 
     def simulate(tests, effects, s):
         specs = [spec_for(t, effects, s) for t in tests]
