@@ -45,7 +45,7 @@ loop-check: setup
 
 # the effect library of the tiny preset (paired arms x feeds x model seeds 1001...; about 9 min a cut
 # on one core here, cached by spec hash, extended rather than re-cut): docs/loop.md
-LIBRARY_ARMS ?= baseline,edge_radius=60,wear_land=40
+LIBRARY_ARMS ?= baseline,edge_radius=20,edge_radius=60,wear_land=40
 LIBRARY_SEEDS ?= 4
 effect-library: setup
 	$(PY) -m cutting library --preset tiny --seeds $(LIBRARY_SEEDS) --arms $(LIBRARY_ARMS) --out cutting/libraries/tiny

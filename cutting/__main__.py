@@ -101,7 +101,8 @@ def _parser():
     sy.add_argument("--drift-fraction", type=finite_float, default=0.0)
     sy.add_argument("--rng-seed", type=count_at_least_zero, default=0)
     sy.add_argument("--packings", type=int, default=1,
-                    help="K: each test's record joins K cuts on K packings (seeds from --first-seed)")
+                    help="K: each test's record joins K cuts on K packings of its own (the i-th test: seeds "
+                         "from --first-seed + i K)")
     sy.add_argument("--first-seed", type=count_at_least_zero, default=None,
                     help="first packing seed of the records (default --seed); the seeds go to the answer only")
     return ap

@@ -381,6 +381,42 @@ def detection_limit(fx: Fixed, effect, threshold, power_z=Z_POWER):
     return best
 
 
+def record_covariance(model, tests, packings, effect=None, value=0.0, diagonal=False):
+    """The measured covariance [2n, 2n] of a campaign whose every record joins *packings* cuts
+    made with *effect* at *value* (None: baseline): the library's per-cut covariance of each
+    test at that value (its seeds' scatter) over K, one 2 x 2 block per test; *diagonal*
+    drops the Fc-Ft correlation (too few seeds to estimate it)."""
+    S = len(model.seeds)
+    C = np.zeros((2 * len(tests), 2 * len(tests)))
+    for i, t in enumerate(tests):
+        c = predict(model, [t], effect, value)[1] * S / packings
+        C[2 * i:2 * i + 2, 2 * i:2 * i + 2] = np.diag(np.diag(c)) if diagonal else c
+    return C
+
+
+def design_detection_limit(model, tests, effect, packings, diagonal=False, points=SCAN_POINTS // 2,
+                           null_draws=NULL_DRAWS, power_z=Z_POWER):
+    """Smallest |value| of *effect* that a campaign of *tests* with K = *packings* joined cuts
+    per record detects with POWER, the campaign made WITH the effect: its records scatter as
+    the library's cuts at that value do (an edge that ploughs on some packings scatters more
+    than a sharp tool), and its threshold is the one its own noise gives.  Scans *points*
+    values of the candidate's range by |value|; (value, threshold), value inf when none."""
+    lo, hi = model.scan_range(effect, tests)
+    xs = [x for x in np.linspace(lo, hi, 2 * points + 1 if lo < 0 else points + 1) if x != 0]
+    for x in sorted(xs, key=abs):
+        C_meas = record_covariance(model, tests, packings, effect, x, diagonal)
+        fx = Fixed.build(model, tests, C_meas)
+        thr, _ = threshold_of(fx, null_draws=null_draws, rng=np.random.default_rng(0))
+        mu, Cm = predict(model, tests, effect, x)
+        Ci, _ = _inverse(C_meas + Cm)
+        d = mu - fx.mu0
+        gCg = float(fx.g @ Ci @ fx.g)
+        r = d - (float(fx.g @ Ci @ d) / gCg if gCg > 0 else 0.0) * fx.g
+        if math.sqrt(max(float(r @ Ci @ r), 0.0)) >= math.sqrt(thr) + power_z:
+            return abs(float(x)), thr
+    return math.inf, None
+
+
 def _chi2_quantiles(dof, p):
     """(low, high) two-sided quantiles of chi2_dof (Wilson-Hilferty; scipy-free)."""
     from statistics import NormalDist

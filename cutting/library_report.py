@@ -53,24 +53,18 @@ def design_tests(model, tests_per_feed=2, width_mm=2.5):
             for k, (f, o) in enumerate(zip(feeds, orders))]
 
 
-def detection_limits(model, tests, packings, null_draws=2000, rng=None):
-    """{K: {candidate: limit}} for a campaign of *tests* whose records each join K packings:
-    the measured covariance is the library's own seed covariance of a cut over K."""
-    out = {}
+def detection_limits(model, tests, packings, null_draws=2000):
+    """{K: {candidate: limit}} for a campaign of *tests* whose records each join K packings,
+    the campaign made with the candidate at the limit (gls.design_detection_limit: its records
+    scatter as the library's cuts at that value; Fc-Ft correlation dropped below
+    MIN_SEEDS_FOR_CORRELATION seeds)."""
     # a 2 x 2 covariance from fewer than MIN_SEEDS_FOR_CORRELATION seeds is singular: then
     # the variances alone (Fc and Ft errors taken as uncorrelated)
     diagonal = len(model.seeds) < MIN_SEEDS_FOR_CORRELATION
+    out = {}
     for K in packings:
-        meas = {}
-        for t in tests:
-            mu, C = gls.predict(model, [t])
-            C = np.diag(np.diag(C)) if diagonal else C
-            meas[t["test_id"]] = {"Fc_N": mu[0], "Ft_N": mu[1], "cov_N2": C * len(model.seeds) / K}
-        y, C_meas = gls.measured_vector(tests, meas)
-        fx = gls.Fixed.build(model, tests, C_meas)
-        thr, _ = gls.threshold_of(fx, null_draws=null_draws, rng=rng or np.random.default_rng(0))
-        out[K] = {e: gls.detection_limit(fx, e, thr) for e in model.candidates}
-        out[K]["_threshold"] = thr
+        out[K] = {e: gls.design_detection_limit(model, tests, e, K, diagonal, null_draws=null_draws)[0]
+                  for e in model.candidates}
     return out
 
 
@@ -106,7 +100,8 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5):
     tests = design_tests(model, width_mm=width_mm)
     lim = detection_limits(model, tests, packings)
     lines += ["", f"Detection limits (80 % power, alpha {gls.ALPHA:g} per campaign over all candidates; Gaussian "
-              f"null from the library's covariance"
+              f"null from the library's covariance; the campaign's records made with the effect, so "
+              f"they scatter as the library's cuts at that value do"
               + ("; Fc and Ft errors uncorrelated, too few seeds for their correlation" if len(model.seeds)
                  < MIN_SEEDS_FOR_CORRELATION else "") + f") of a campaign of {len(tests)} tests, "
               f"{len(tests) // len(model.feeds)} per library feed, each record joining K packings, "

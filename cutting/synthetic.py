@@ -111,8 +111,8 @@ MIN_SAMPLES_PER_CUT_FACTOR = 2
 def plan(rows, preset, hidden, strength_scale=1.0, seed=1, duration_ms=None, noise=DEFAULT_NOISE,
          sample_rate_hz=DEFAULT_SAMPLE_RATE_HZ, ringing_hz=None, ringing_damping=0.05, drift_fraction=0.0,
          rng_seed=0, params=None, timestep_safety=None, source="synthetic", max_steps=None, packings=1):
-    """(rows with their cut order, per row the hidden-effect cut specs on *packings* packing
-    seeds seed ... seed + packings - 1), every setting and every cut checked before anything
+    """(rows with their cut order, per row the hidden-effect cut specs on its own *packings*
+    packing seeds, :func:`test_seeds`), every setting and every cut checked before anything
     runs; each error is one line naming the option (or the file, test and column)."""
     import math
     from slipcast.bond import load_params, estimated_timestep
@@ -145,9 +145,10 @@ def plan(rows, preset, hidden, strength_scale=1.0, seed=1, duration_ms=None, noi
     bond0 = bond0.with_strength_scale(strength_scale)
     rows = [dict(r, cut_order=r.get("cut_order", k + 1)) for k, r in enumerate(rows)]
     specs = []
-    for r in rows:                     # every spec built (and validated) before any run
+    for i, r in enumerate(rows):       # every spec built (and validated) before any run
         row, bond = apply_effects(r, bond0, hidden)
-        spec = spec_for_row(row, preset, seed=seed, duration_ms=duration_ms, bond=bond, source=source,
+        seeds = test_seeds(seed, i, packings)
+        spec = spec_for_row(row, preset, seed=seeds[0], duration_ms=duration_ms, bond=bond, source=source,
                             timestep_safety=timestep_safety, max_steps=max_steps)
         n = spec.duration_s * sample_rate_hz
         if n < MIN_SAMPLES_PER_CUT_FACTOR * MIN_SAMPLES:
@@ -160,10 +161,18 @@ def plan(rows, preset, hidden, strength_scale=1.0, seed=1, duration_ms=None, noi
         if sample_rate_hz > record_hz:
             raise SpecError(f"--sample-rate-hz {sample_rate_hz:g} is above the rate the DEM records forces "
                             f"(~{record_hz:.3g} Hz): a faster dynamometer would only interpolate")
-        specs.append([spec] + [spec_for_row(row, preset, seed=seed + k, duration_ms=duration_ms, bond=bond,
+        specs.append([spec] + [spec_for_row(row, preset, seed=k, duration_ms=duration_ms, bond=bond,
                                             source=source, timestep_safety=timestep_safety, max_steps=max_steps)
-                               for k in range(1, packings)])
+                               for k in seeds[1:]])
     return rows, specs
+
+
+def test_seeds(first_seed, test_index, packings):
+    """The packing seeds of the *test_index*-th test (row order): its own K = *packings*
+    consecutive seeds from first_seed + test_index x K.  Every test cuts fresh material, as in
+    a laboratory: two tests at the same conditions are two records, not one record twice."""
+    start = first_seed + test_index * packings
+    return list(range(start, start + packings))
 
 
 #: how a test's record is made from its K cuts (stated in the answer file)
@@ -221,7 +230,8 @@ def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, dura
     # campaign folder never stands without its answer
     atomic_write_json(answer, {"_comment": ANSWER_COMMENT, "campaign": str(out), "hidden_effects": hidden,
                                "strength_scale": strength_scale,
-                               "packing_seed": seed, "packing_seeds": list(range(seed, seed + packings)),
+                               "packing_seed": seed,
+                               "packing_seeds": {r["test_id"]: test_seeds(seed, i, packings) for i, r in enumerate(rows)},
                                "record": RECORD_RULE, "preset": preset, "noise": noise, "rng_seed": rng_seed,
                                "ringing_Hz": ringing_hz, "ringing_damping": ringing_damping,
                                "drift_fraction": drift_fraction, "sample_rate_Hz": sample_rate_hz,

@@ -134,6 +134,31 @@ def test_the_library_report_gives_effects_record_lengths_and_detection_limits(tm
     assert 0 < lim[16]["edge_radius"] < lim[1]["edge_radius"]
 
 
+def test_a_design_limit_counts_the_scatter_the_effect_itself_brings(tmp_path):
+    """A campaign made WITH an edge whose push varies from packing to packing scatters more
+    than a sharp one: its detection limit (records at the effect's own scatter) must be larger
+    than the one a baseline-scatter campaign would give.  Rows made up here: the same mean
+    effect, once with a packing-to-packing spread of the push and once without."""
+    from cutting import library_report
+    design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"),
+                                   library.Arm("edge_radius", 60.0)), seeds=tuple(range(1001, 1009)))
+
+    def model_of(spread):
+        rng = np.random.default_rng(11)
+        rows = _fake_rows(design)
+        push = {s: 1.0 + spread * rng.standard_normal() for s in design.seeds}
+        for r in rows:
+            bump = 2.0 * push[r["seed"]] if r["effect"] == "edge_radius" else 0.0
+            r["Fc_N_per_mm"] = 3.0 + 0.3 * rng.standard_normal() + 0.5 * bump
+            r["Ft_N_per_mm"] = 1.0 + 0.2 * rng.standard_normal() + bump
+        return gls.LibraryModel.from_rows(rows)
+    steady, ploughing = model_of(0.0), model_of(1.5)
+    tests = library_report.design_tests(steady)
+    lim_steady = gls.design_detection_limit(steady, tests, "edge_radius", 4, null_draws=300)[0]
+    lim_plough = gls.design_detection_limit(ploughing, tests, "edge_radius", 4, null_draws=300)[0]
+    assert 0 < lim_steady < lim_plough
+
+
 def test_the_loop_cli_runs_on_a_library_without_any_cut(tmp_path, monkeypatch):
     """`cutting loop --library` on made-up rows (hashes the current code builds): the whole
     report, and no simulation started (the launcher is replaced by a failing stub)."""

@@ -95,3 +95,14 @@ def test_packings_below_one_are_refused_before_any_cut():
     with pytest.raises(SpecError, match="--packings must be an integer >= 1"):
         synthetic.plan([{"test_id": "S1", "feed_mm": 0.03, "speed_m_min": 120, "width_mm": 2.5, "rake_deg": 5,
                          "clearance_deg": 7}], "tiny", {}, packings=0)
+
+
+def test_every_test_cuts_packings_of_its_own():
+    """Two tests at the same conditions are two records on different packings (never the same
+    cuts twice), and no seed is shared between tests: seeds first + i K ... first + i K + K - 1."""
+    row = {"feed_mm": 0.03, "speed_m_min": 120, "width_mm": 2.5, "rake_deg": 5, "clearance_deg": 7}
+    rows = [dict(row, test_id=f"S{i}") for i in range(3)]
+    _, specs = synthetic.plan(rows, "tiny", {}, seed=7, packings=2, duration_ms=0.1)
+    seeds = [[sp.packing.seed for sp in cuts] for cuts in specs]
+    assert seeds == [[7, 8], [9, 10], [11, 12]]
+    assert len({sp.hash for cuts in specs for sp in cuts}) == 6
