@@ -39,9 +39,13 @@ example-campaign: setup
 	$(PY) -m cutting synth --campaign cutting/campaigns/synthetic_tiny.csv $(SYNTH_CUT) \
 	  --hidden edge_radius=30 --answer examples/synthetic_tiny.answer.json --out examples/synthetic_tiny
 
-# the loop on generated campaigns with and without a hidden effect (DEM, ~1 h here)
+# the noise-aware loop on LOOPCHECK_CAMPAIGNS generated DEM campaigns per case (clean, above and
+# below the library's detection limits): scores kept in cutting/loopchecks/tiny/results (commit
+# them: a re-run carries on where it stopped). docs/loop.md
+LOOPCHECK_CAMPAIGNS ?= 10
 loop-check: setup
-	$(PY) -m cutting.loopcheck $(SYNTH_CUT) --out $(OUT)/loop-check
+	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --campaigns $(LOOPCHECK_CAMPAIGNS) \
+	  --out cutting/loopchecks/tiny
 
 # the effect library of the tiny preset (paired arms x feeds x model seeds 1001...; about 9 min a cut
 # on one core here, cached by spec hash, extended rather than re-cut): docs/loop.md

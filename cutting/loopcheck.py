@@ -1,7 +1,13 @@
 """Detection check of the loop on generated campaigns: correct, wrong, missed, false alarm.
 
+    python3 -m cutting.loopcheck --library cutting/libraries/tiny --campaigns 10 --out DIR
+        [--packings K --first-seed S --cases auto --confirm-seeds N]
     python3 -m cutting.loopcheck --preset tiny --duration-ms 0.1 --timestep-safety 1.0 --out DIR
         [--cases edge_radius=30 wear_land=10 clean]
+
+With ``--library`` (``make loop-check``): the noise-aware loop on the effect library, many
+campaigns per case (:mod:`cutting.library_check`).  Without it, the re-simulating loop
+(:func:`cutting.loop.run_loop`) on one campaign per case, as follows.
 
 For every case a synthetic campaign is generated from DEM cuts
 (:mod:`cutting.synthetic`, hidden effect as given, the true strength
@@ -23,7 +29,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from slipcast.cli_util import OneLineParser, finite_float, main_guard
+from slipcast.cli_util import OneLineParser, count_at_least_one, count_at_least_zero, finite_float, main_guard
 from slipcast.packing import PRESETS
 
 #: relative tolerance on a recovered parameter: 25 %, what a campaign's effect estimate needs to be useful
@@ -57,10 +63,25 @@ def _main(argv=None):
     ap.add_argument("--preset", default="tiny", choices=PRESETS)
     ap.add_argument("--duration-ms", type=finite_float, default=None)
     ap.add_argument("--timestep-safety", type=finite_float, default=None)
-    ap.add_argument("--cases", nargs="*", default=DEFAULT_CASES)
+    ap.add_argument("--cases", nargs="*", default=None,
+                    help=f"clean and NAME=VALUE (default {' '.join(DEFAULT_CASES)}; with --library: auto, "
+                         "from the library's detection limits)")
     ap.add_argument("--campaign", default=str(CAMPAIGN))
     ap.add_argument("--out", required=True)
+    ap.add_argument("--library", default=None, help="an effect library folder: the library loop-check")
+    ap.add_argument("--campaigns", type=count_at_least_one, default=10, help="campaigns per case (--library)")
+    ap.add_argument("--packings", type=count_at_least_one, default=1,
+                    help="K packings joined in each test's record (--library)")
+    ap.add_argument("--first-seed", type=count_at_least_zero, default=1,
+                    help="first measured packing seed (--library; campaigns take disjoint seeds from it)")
+    ap.add_argument("--confirm-seeds", type=count_at_least_zero, default=2,
+                    help="model seeds of the DEM confirmation cuts (--library)")
     args = ap.parse_args(argv)
+    if args.library:
+        from . import library_check
+        return library_check.main(args)
+    if args.cases is None:
+        args.cases = DEFAULT_CASES
     out = Path(args.out)
     # every case, its cuts and the output place: checked before any run
     from slipcast.errors import SpecError

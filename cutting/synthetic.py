@@ -213,12 +213,14 @@ def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, dura
                        packings)
     rng = np.random.default_rng(rng_seed)
     histories, run_dirs = {}, {}
+    log(f"[synth] {len(rows)} tests x {packings} packing(s): {sum(map(len, specs))} cuts")
+    flat = launcher.run_many([sp for cuts in specs for sp in cuts], quiet=quiet)    # side by side
     for k, (r, cuts) in enumerate(zip(rows, specs)):
         log(f"[synth] {k + 1}/{len(rows)} {r['test_id']} (h {r['feed_mm']} mm, cut {r['cut_order']}, "
             f"{len(cuts)} packing(s))")
         b = r["width_mm"]
         parts = []
-        for d in launcher.run_many(cuts, quiet=quiet):
+        for d in flat[k * packings:(k + 1) * packings]:
             res = read_summary(d)
             hist = res.history()
             parts.append((hist["time_s"].to_numpy(), hist["Fc_N_per_mm"].to_numpy() * b,

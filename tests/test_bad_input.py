@@ -272,6 +272,11 @@ CASES = [
     ("loopcheck-duration-1e9", "cutting.loopcheck", ["--out", OUT, "--duration-ms", "1e9"], "--duration-ms"),
     ("loopcheck-out-under-file", "cutting.loopcheck", ["--out", f"{IN}/a_file/x"], "not a directory"),
     ("loopcheck-campaign-short-row", "cutting.loopcheck", ["--out", OUT, "--campaign", f"{IN}/camp_short_row.csv"], "line 4"),
+    ("loopcheck-library-stale", "cutting.loopcheck", ["--out", OUT, "--library", f"{IN}/stale_lib"], "0123456789ab"),
+    ("loopcheck-seeds-into-model", "cutting.loopcheck", ["--out", OUT, "--library", f"{IN}/lib_3seeds",
+                                                         "--first-seed", "990"], "--first-seed"),
+    ("loopcheck-campaigns-0", "cutting.loopcheck", ["--out", OUT, "--library", f"{IN}/lib_3seeds",
+                                                    "--campaigns", "0"], "--campaigns"),
 ]
 
 

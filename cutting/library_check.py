@@ -1,0 +1,246 @@
+"""The loop-check on the effect library: many generated DEM campaigns per case, scored.
+
+    python3 -m cutting.loopcheck --library cutting/libraries/tiny --campaigns 10 [--packings 1]
+        [--first-seed 1] [--cases auto | clean edge_radius=30 ...] [--confirm-seeds 2] --out DIR
+
+A case is clean or one hidden effect.  ``auto`` makes them from the library's own design
+detection limits at K packings (:func:`cutting.gls.design_detection_limit`, the 80 % power
+point): clean; every candidate at ABOVE x its limit; the candidate with the smallest limit
+at BELOW x it.  A candidate whose limit is infinite (or ABOVE x it outside the library's
+levels) has no "above" case, and the table says so.
+
+Campaign c of every case is the design's tests (:func:`cutting.library_report.design_tests`:
+two per library feed, cut order a fixed permutation) made by :mod:`cutting.synthetic` on
+measured packing seeds of its own: first_seed + c n K ..., n tests of K packings each, all
+below the model's seeds (MODEL_SEED_BASE), so no campaign shares a packing with the model
+or with another campaign; the cases share them (clean and effect campaigns c are paired),
+and dynamometer noise is drawn from rng seed c.  The loop (:mod:`cutting.library_loop`,
+through :mod:`cutting.pipeline`) never sees the answer.
+
+Each campaign's score is written to ``results/<case>/c<k>.json`` when it is known; a re-run
+keeps every result whose identity (the library's rows, the case, seeds, K, settings) is
+unchanged, so the check can be carried on over sessions (commit ``results/``).  The table
+(``loopcheck.md`` / ``loopcheck.json``) counts per case: named correctly, value within
+PARAM_TOL, error after <= ERROR_RATIO x before, false alarms, "below the detection limit"
+calls, each with its binomial standard error.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from slipcast.errors import SpecError
+
+#: an "above" case sits at this multiple of its 80 %-power detection limit: the evidence's
+#: noncentrality grows with the square of the value, so at 2.5 x the limit the power is
+#: far above 80 % if the limit is right (a miss rate above ~20 % says it is not)
+ABOVE = 2.5
+#: a "below" case at this fraction of the limit: its expected evidence is ~0.1 x the
+#: threshold's, so "below the detection limit" (or not significant) is the right call
+BELOW = 0.3
+#: a recovered value within 25 % of the truth (the issue's criterion)
+PARAM_TOL = 0.25
+#: the error after updating with the found effect at most half the error before
+ERROR_RATIO = 0.5
+#: the cases that "auto" expands to
+AUTO = "auto"
+
+
+def design_rows(design, model):
+    """The campaign's tests (declared conditions) on the library's feeds and settings."""
+    from .library_report import design_tests
+    return [dict(t, speed_m_min=design.speed_m_min, rake_deg=design.rake_deg,
+                 clearance_deg=design.clearance_deg) for t in design_tests(model, width_mm=design.width_mm)]
+
+
+def auto_cases(model, tests, packings, log=print):
+    """[(label, hidden {name: value}, note)] from the design's detection limits (module doc)."""
+    from . import gls
+    cases, notes, limits = [("clean", {}, "")], [], {}
+    for e in model.candidates:
+        lim = gls.design_detection_limit(model, tests, e, packings)[0]
+        limits[e] = lim
+        hi = model.scan_range(e, tests)[1] / gls.EXTRAPOLATE     # the largest library level (per cut)
+        if not math.isfinite(lim) or ABOVE * lim > hi:
+            notes.append(f"{e}: no 'above' case (detection limit {lim:.3g} at K = {packings}; "
+                         f"{ABOVE:g} x it is beyond the library's largest level {hi:.3g})")
+            continue
+        v = float(f"{ABOVE * lim:.3g}")
+        cases.append((f"{e}={v:g}", {e: v}, f"{ABOVE:g} x its detection limit {lim:.3g}"))
+    finite = {e: v for e, v in limits.items() if math.isfinite(v)}
+    if finite:
+        e = min(finite, key=finite.get)
+        v = float(f"{BELOW * finite[e]:.3g}")
+        cases.append((f"{e}={v:g}", {e: v}, f"{BELOW:g} x its detection limit {finite[e]:.3g} (below)"))
+    for n in notes:
+        log(f"[loopcheck] {n}")
+    return cases, notes, limits
+
+
+def campaign_seed(first_seed, campaign, n_tests, packings):
+    """First measured packing seed of campaign *campaign* (its tests take n_tests x K from it)."""
+    return first_seed + campaign * n_tests * packings
+
+
+def check_seeds(first_seed, campaigns, n_tests, packings):
+    from .library import MODEL_SEED_BASE
+    last = campaign_seed(first_seed, campaigns, n_tests, packings) - 1
+    if last >= MODEL_SEED_BASE:
+        raise SpecError(f"--first-seed {first_seed}: {campaigns} campaigns of {n_tests} tests x {packings} "
+                        f"packings need measured seeds up to {last}, into the model's seeds "
+                        f"({MODEL_SEED_BASE} on): fewer campaigns or packings, or a lower --first-seed")
+
+
+def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design):
+    return {"library_rows": rows_hash, "case": label, "hidden": hidden, "first_seed": seed,
+            "packings": packings, "confirm_seeds": confirm_seeds, "duration_ms": design.duration_ms,
+            "timestep_safety": design.timestep_safety, "preset": design.preset}
+
+
+def rows_hash(rows):
+    """One hash of the library's cut set (its rows' spec hashes)."""
+    return hashlib.sha256(",".join(sorted(r["spec_hash"] for r in rows)).encode()).hexdigest()[:12]
+
+
+def _mean_mape(e):
+    return 0.5 * (e["Fc_mape"] + e["Ft_mape"])
+
+
+def score(hidden, rep):
+    """One campaign's scores from its loop report."""
+    found = rep["effects_found"]
+    first = found[0] if found else None
+    before, after = _mean_mape(rep["baseline"]), _mean_mape(rep["after"])
+    out = {"found": [f["name"] for f in found], "verdict": rep["verdict"], "before_mape": before,
+           "after_mape": after, "errors_from": rep.get("errors_from"), "chi2_per_dof": rep["chi2_per_dof"],
+           "dem_cuts": rep["dem_cuts"], "calls": {c["name"]: c["call"] for c in rep["candidates"]},
+           "detection_limit": rep["detection_limit"]}
+    if not hidden:
+        return {**out, "false_alarm": bool(found)}
+    (name, truth), = hidden.items()
+    named = bool(first) and first["name"] == name
+    rel = abs(first["value"] - truth) / truth if named and truth else None
+    return {**out, "named": named, "value": first["value"] if first else None, "truth": truth,
+            "relative_error": rel, "within_tol": rel is not None and rel <= PARAM_TOL,
+            "error_halved": named and after <= ERROR_RATIO * before,
+            "wrong_name": bool(first) and not named,
+            "below_call": not found and out["calls"].get(name) == "below the detection limit"}
+
+
+def run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log):
+    """Generate campaign *c* of a case, run the library loop on it, return its score."""
+    from . import pipeline, synthetic
+    tag = f"c{c}"
+    case = label.replace("=", "_")
+    camp, answer = out / "campaigns" / case / tag, out / "answers" / case / f"{tag}.json"
+    seed = ident["first_seed"]
+    synthetic.generate(rows, design.preset, hidden, camp, answer, seed=seed, packings=args.packings,
+                       duration_ms=design.duration_ms, timestep_safety=design.timestep_safety, rng_seed=c,
+                       quiet=True, log=log)
+    plan = pipeline.plan(camp, design.preset, duration_ms=design.duration_ms, timestep_safety=design.timestep_safety,
+                         library=str(lib_dir), confirm_seeds=args.confirm_seeds, log=log)
+    rep = pipeline.execute(plan, out / "loops" / case / tag)["report"]
+    return {"identity": ident, **score(hidden, rep), "wall_s": rep["wall_s"]}
+
+
+def _rate(flags):
+    """(k, n, k / n, binomial SE) of a list of booleans."""
+    n, k = len(flags), sum(bool(f) for f in flags)
+    p = k / n if n else math.nan
+    return k, n, p, math.sqrt(p * (1 - p) / n) if n else math.nan
+
+
+def table(cases, results, notes, packings, limits):
+    """(markdown lines, json rows) of the scored cases."""
+    lines = ["# Loop-check on the effect library", "",
+             f"Campaigns of the library design's tests, each record joining K = {packings} packing(s) "
+             "of its own (measured seeds disjoint from the model's and from every other campaign's). "
+             "k / n (binomial SE).", "",
+             "| case | why | campaigns | named correctly | value within 25 % | error after <= half | "
+             "false alarms | below-limit calls | median value / truth | mean MAPE before -> after |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    rows = []
+    for label, hidden, why in cases:
+        rs = results.get(label, [])
+        if not rs:
+            continue
+
+        def cell(key):
+            k, n, p, se = _rate([r.get(key) for r in rs])
+            return f"{k}/{n} ({se:.2f})", {"k": k, "n": n, "rate": p, "se": se}
+        d = {"case": label, "hidden": hidden, "why": why, "campaigns": len(rs)}
+        if hidden:
+            cols = {k: cell(k) for k in ("named", "within_tol", "error_halved", "wrong_name", "below_call")}
+            vals = [r["value"] / r["truth"] for r in rs if r.get("named")]
+            med = f"{np.median(vals):.2f}" if vals else "-"
+        else:
+            cols = {"false_alarm": cell("false_alarm")}
+            med = "-"
+        d.update({k: v[1] for k, v in cols.items()})
+        before = float(np.mean([r["before_mape"] for r in rs]))
+        after = float(np.mean([r["after_mape"] for r in rs]))
+        d.update(before_mape=before, after_mape=after)
+        rows.append(d)
+        get = lambda k: cols[k][0] if k in cols else "-"         # noqa: E731
+        lines.append(f"| {label} | {why or 'no effect'} | {len(rs)} | {get('named')} | {get('within_tol')} | "
+                     f"{get('error_halved')} | {get('false_alarm') if not hidden else get('wrong_name')} | "
+                     f"{get('below_call')} | {med} | {before:.1f} -> {after:.1f} |")
+    lines += ["", "Design detection limits at this K: " + ", ".join(f"{e} {v:.3g}" for e, v in limits.items())]
+    lines += [f"- {n}" for n in notes]
+    return lines, rows
+
+
+def main(args, log=print):
+    """The CLI of the library loop-check (cutting.loopcheck --library)."""
+    from slipcast.cli_util import check_outputs
+    from slipcast.io import atomic_write_json, atomic_write_text
+    from . import gls
+    from .library import load as load_library
+    lib_dir = Path(args.library)
+    design, lib_rows = load_library(lib_dir)
+    model = gls.LibraryModel.from_rows(lib_rows)
+    rows = design_rows(design, model)
+    if args.campaigns < 1:
+        raise SpecError(f"--campaigns must be >= 1 (got {args.campaigns})")
+    if args.packings < 1:
+        raise SpecError(f"--packings must be an integer >= 1 (got {args.packings})")
+    check_seeds(args.first_seed, args.campaigns, len(rows), args.packings)
+    if args.cases in (None, [AUTO]):
+        cases, notes, limits = auto_cases(model, rows, args.packings, log)
+    else:
+        from .synthetic import parse_hidden
+        if len(set(args.cases)) != len(args.cases):
+            raise SpecError(f"--cases names a case twice ({' '.join(args.cases)})")
+        cases = [(c, {} if c == "clean" else parse_hidden([c], "--cases"), "given") for c in args.cases]
+        notes, limits = [], {}
+    out = Path(args.out)
+    check_outputs(out)
+    h = rows_hash(lib_rows)
+    results = {}
+    for c in range(args.campaigns):          # campaign-major: a stopped check holds paired cases
+        seed = campaign_seed(args.first_seed, c, len(rows), args.packings)
+        for label, hidden, _ in cases:
+            ident = identity(h, label, hidden, seed, args.packings, args.confirm_seeds, design)
+            path = out / "results" / label.replace("=", "_") / f"c{c}.json"
+            old = json.loads(path.read_text()) if path.is_file() else None
+            if old and old.get("identity") == ident:
+                res = old
+            else:
+                t0 = time.time()
+                log(f"[loopcheck] campaign {c + 1}/{args.campaigns}, {label} (seeds from {seed})")
+                res = run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log)
+                res["wall_s"] = time.time() - t0
+                atomic_write_json(path, res)
+            results.setdefault(label, []).append(res)
+            lines, trows = table(cases, results, notes, args.packings, limits)
+            atomic_write_text(out / "loopcheck.md", "\n".join(lines) + "\n")
+            atomic_write_json(out / "loopcheck.json", {"cases": trows, "packings": args.packings,
+                                                       "campaigns": args.campaigns, "library": str(lib_dir),
+                                                       "detection_limits": limits, "notes": notes})
+    print("\n".join(lines))
+    return 0

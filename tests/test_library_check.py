@@ -1,0 +1,92 @@
+"""The loop-check on the effect library (cutting.library_check) without YADE: the cases it
+derives from the detection limits, its seeds, its scores, and that a re-run keeps the
+campaigns already scored (the campaigns themselves are replaced by a stub here; `make
+loop-check` runs them in DEM)."""
+import argparse
+
+import numpy as np
+import pytest
+
+from cutting import gls, library, library_check
+from slipcast.errors import SpecError
+
+DESIGN = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"), library.Arm("edge_radius", 60.0)),
+                               seeds=tuple(range(1001, 1007)))
+
+
+def _library(tmp_path):
+    """Made-up rows whose spec hashes the current code builds: a 60 um edge adds ~2 N/mm of Ft."""
+    rng = np.random.default_rng(3)
+    rows = []
+    for a, f, s, sp in library.cells(DESIGN):
+        bump = 2.0 if a.effect == "edge_radius" else 0.0
+        rows.append({"arm": a.name, "effect": a.effect, "level": a.level, "unit": library.ARM_UNIT.get(a.effect, ""),
+                     "feed_mm": f, "seed": s, "spec_hash": sp.hash,
+                     "Fc_N_per_mm": 40 * f * (1 + 0.15 * rng.standard_normal()) + 0.4 * bump,
+                     "Ft_N_per_mm": 0.6 * (1 + 0.3 * rng.standard_normal()) + bump,
+                     "Fc_se_N_per_mm": 0.1, "Ft_se_N_per_mm": 0.1, "window_um": 50.0, "cracks_tensile": 1,
+                     "cracks_shear": 0, "n_chips": 1})
+    library.write(DESIGN, rows, tmp_path / "lib")
+    return tmp_path / "lib"
+
+
+def _report(found=None, before=(40.0, 60.0), after=(15.0, 20.0), call="not significant"):
+    return {"effects_found": [found] if found else [], "baseline": {"Fc_mape": before[0], "Ft_mape": before[1]},
+            "after": {"Fc_mape": after[0], "Ft_mape": after[1]}, "verdict": "v", "chi2_per_dof": 1.0,
+            "dem_cuts": 4, "candidates": [{"name": "edge_radius", "call": call}],
+            "detection_limit": {"edge_radius": 10.0}}
+
+
+def test_scores_name_value_error_and_calls():
+    edge = {"name": "edge_radius", "value": 27.0}
+    s = library_check.score({"edge_radius": 30.0}, _report(edge))
+    assert s["named"] and s["within_tol"] and s["error_halved"] and not s["wrong_name"]
+    s = library_check.score({"edge_radius": 30.0}, _report({"name": "edge_radius", "value": 40.0}, after=(30, 40)))
+    assert s["named"] and not s["within_tol"] and not s["error_halved"]       # 33 % off; 35 > 0.5 x 50
+    s = library_check.score({"edge_radius": 30.0}, _report({"name": "wear_land", "value": 5.0}))
+    assert s["wrong_name"] and not s["named"]
+    assert library_check.score({}, _report(edge))["false_alarm"]
+    assert not library_check.score({}, _report())["false_alarm"]
+    s = library_check.score({"edge_radius": 3.0}, _report(call="below the detection limit"))
+    assert s["below_call"] and not s["named"]
+
+
+def test_measured_seeds_never_reach_the_model_seeds():
+    library_check.check_seeds(1, 10, 4, 2)                         # seeds 1 ... 80
+    with pytest.raises(SpecError, match="--first-seed 990"):
+        library_check.check_seeds(990, 10, 4, 1)                  # would reach 1029
+
+
+def _args(lib, out, **kw):
+    return argparse.Namespace(**{"library": str(lib), "campaigns": 2, "packings": 1, "first_seed": 1, "cases": None,
+                                 "confirm_seeds": 2, "out": str(out), **kw})
+
+
+def test_auto_cases_campaign_seeds_and_a_rerun_that_keeps_the_scored(tmp_path, monkeypatch):
+    lib = _library(tmp_path)
+    calls = []
+
+    def fake_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log):
+        calls.append((label, c, ident["first_seed"]))
+        found = ({"name": "edge_radius", "value": 0.9 * hidden["edge_radius"]}
+                 if hidden.get("edge_radius", 0) > 5 else None)          # the above case only
+        return {"identity": ident, **library_check.score(hidden, _report(found)), "wall_s": 0.0}
+    monkeypatch.setattr(library_check, "run_campaign", fake_campaign)
+    assert library_check.main(_args(lib, tmp_path / "chk"), log=lambda m: None) == 0
+    labels = [c[0] for c in calls]
+    assert labels[0] == "clean" and len(set(labels)) == 3          # clean, above, below
+    model = gls.LibraryModel.from_rows(library.load(lib)[1])
+    rows = library_check.design_rows(DESIGN, model)
+    limit = gls.design_detection_limit(model, rows, "edge_radius", 1)[0]
+    above, below = (float(lab.split("=")[1]) for lab in labels[1:3])
+    assert above == pytest.approx(library_check.ABOVE * limit, rel=1e-2)
+    assert below == pytest.approx(library_check.BELOW * limit, rel=1e-2)
+    seeds = {c: s for _, c, s in calls}
+    assert seeds == {0: 1, 1: 1 + len(rows)}                       # disjoint campaigns, paired cases
+    text = (tmp_path / "chk" / "loopcheck.md").read_text()
+    assert "| clean |" in text and "2/2" in text
+    calls.clear()
+    library_check.main(_args(lib, tmp_path / "chk"), log=lambda m: None)
+    assert calls == []                                             # every campaign kept
+    library_check.main(_args(lib, tmp_path / "chk", packings=2), log=lambda m: None)
+    assert len(calls) == 6                                         # another K: all scored again
