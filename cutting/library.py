@@ -30,6 +30,8 @@ MODEL_SEED_BASE = 1001
 #: arm name of the reference cuts (no effect, strength scale 1)
 BASELINE = "baseline"
 #: the effects a library arm can carry, with the cut_spec keyword (user units) each sets;
+#: the repository (a design's params file inside it is stored relative to it)
+REPO = Path(__file__).resolve().parent.parent
 #: strength_scale multiplies the bond strengths (sigma_c and c together)
 ARM_KEYWORD = {"edge_radius": "edge_radius_um", "wear_land": "wear_land_um", "friction": "friction",
                "strength_scale": None}
@@ -62,6 +64,9 @@ class LibraryDesign:
     rake_deg: float = 5.0
     clearance_deg: float = 7.0
     timestep_safety: float | None = None       # None: the CutSpec default
+    #: the bond parameter file every cut uses (None: cutting.spec_build.default_params()); a
+    #: path inside the repository is kept relative to it, so a clone finds it
+    params: str | None = None
 
     def __post_init__(self):
         if not self.feeds_mm:
@@ -109,11 +114,29 @@ def parse_arms(text, option="--arms"):
     return tuple(arms)
 
 
+def bond_of(design: LibraryDesign):
+    """The BondSpec of the design's parameter file (the default set without one)."""
+    from slipcast.bond import load_params
+    from .spec_build import default_params
+    if design.params is None:
+        return load_params(default_params())
+    path = Path(design.params)
+    return load_params(path if path.is_absolute() else REPO / path)
+
+
+def params_field(params):
+    """The design's `params` for a file given on the command line: relative to the repository
+    when inside it (a clone finds it), absolute otherwise; None stays None."""
+    if params is None:
+        return None
+    path = Path(params).resolve()
+    return str(path.relative_to(REPO)) if path.is_relative_to(REPO) else str(path)
+
+
 def cut_of(design: LibraryDesign, arm: Arm, feed_mm: float, seed: int, bond=None):
     """The CutSpec of one cell of the design (validated; errors name the arm)."""
-    from slipcast.bond import load_params
-    from .spec_build import cut_spec, default_params
-    bond = bond or load_params(default_params())
+    from .spec_build import cut_spec
+    bond = bond or bond_of(design)
     kw = {}
     if arm.effect == "strength_scale":
         bond = bond.with_strength_scale(arm.level)
@@ -295,4 +318,14 @@ def design_from_options(args):
     for k in ("speed_m_min", "duration_ms", "timestep_safety"):
         if getattr(args, k, None) is not None:
             kw[k] = getattr(args, k)
+    # options of the shared cut parser that a library does not take: refused, never ignored
+    if getattr(args, "mass_scaling", 1.0) != 1.0:
+        raise SpecError(f"--mass-scaling: a library cuts unscaled masses (got {args.mass_scaling:g})")
+    if getattr(args, "seed", 1) != 1:
+        raise SpecError(f"--seed: a library's packings are its model seeds {MODEL_SEED_BASE}, ... (--seeds N), "
+                        f"not one seed (got {args.seed})")
+    if getattr(args, "params", None) is not None:
+        if not Path(args.params).is_file():
+            raise SpecError(f"--params {args.params}: no such bond parameter file")
+        kw["params"] = params_field(args.params)
     return LibraryDesign(**kw)

@@ -55,7 +55,7 @@ def errors(y, mu, Ci, g, train_idx, all_idx):
     return a, pred, {**_mape(pred, y, all_idx), "held_out": _mape(held, y, range(len(all_idx)))}
 
 
-def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, dem=None):
+def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
     """The report of the library loop (module docstring)."""
     design, rows = load_library(library_dir)
     model = gls.LibraryModel.from_rows(rows)
@@ -88,7 +88,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, d
     source = FROM_LIBRARY
     dem_cuts = 0
     if found and confirm_seeds > 0:
-        before, after, dem_cuts = confirm(tests, means, found, a0, a1, design, confirm_seeds, train, log, dem or {})
+        before, after, dem_cuts = confirm(tests, means, found, a0, a1, design, confirm_seeds, train, log)
         source = FROM_DEM
     cands = res["candidates"]
     lead = cands[0] if cands else None
@@ -118,17 +118,16 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, d
                                                                    "design": design.to_json()}}
 
 
-def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, dem):
+def confirm(tests, means, found, a0, a1, design, n_seeds, train, log):
     """Errors before (updated baseline) and after (effect at its estimate) from DEM cuts of
     every test on the first *n_seeds* model seeds (paired)."""
     from slipcast import launcher
-    from slipcast.bond import load_params
     from slipcast.results import read_summary
     from .campaign import effect_spec
     from .cut import FC_MEAN, FT_MEAN
+    from .library import bond_of
     from .loop import contexts
-    from .spec_build import default_params
-    bond0 = load_params(dem.get("params") or default_params())
+    bond0 = bond_of(design)             # the library's own model: the parameters it was cut with
     seeds = [MODEL_SEED_BASE + k for k in range(n_seeds)]
     ctx = contexts(tests, means)
 

@@ -60,9 +60,14 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
     sim.check(camp["tests"])
     if library:
         from . import gls
-        from .library import load as load_library
+        from .library import bond_of, load as load_library
+        from slipcast.bond import load_params
         from slipcast.errors import SpecError
-        model = gls.LibraryModel.from_rows(load_library(library)[1])
+        design, lib_rows = load_library(library)
+        if params is not None and load_params(params) != bond_of(design):
+            raise SpecError(f"--params {params}: the library {library} was cut with other bond parameters "
+                            f"({design.params or 'the default set'}); its model is those")
+        model = gls.LibraryModel.from_rows(lib_rows)
         try:
             for t in camp["tests"]:
                 model.feed_weights(t)
@@ -103,7 +108,7 @@ def _execute_on_library(p: Pipeline, out, t0) -> dict:
     """The loop on the effect library (cutting.library_loop): no reference cuts of its own."""
     from . import library_loop
     rep = library_loop.run(p.tests, p.means, p.library, train_ids=p.train_ids, confirm_seeds=p.confirm_seeds,
-                           log=p.log, dem=p.dem)
+                           log=p.log)
     rep["wall_s"] = time.time() - t0
     rep["settings"] = {"preset": p.preset, "experiments": p.experiments, "library": p.library}
     rep["history_checks"] = loop.history_checks(p.campaign["histories"]) if p.campaign["histories"] else {}

@@ -174,3 +174,33 @@ def test_the_loop_cli_runs_on_a_library_without_any_cut(tmp_path, monkeypatch):
         r["Ft_N_per_mm"] = 1.0 * (1 + 0.2 * rng.standard_normal()) + (2.0 if r["effect"] == "edge_radius" else 0)
     library.write(SMOKE_DESIGN, rows, tmp_path / "lib")
     _loop_cli_on(tmp_path, rows)
+
+
+def test_a_library_cut_with_other_parameters_keeps_them(tmp_path):
+    """--params goes into the design (relative to the repository when inside it): every cell is
+    cut with that bond, load() checks the rows against it, and the default set's hashes differ."""
+    import argparse
+    from cutting.library import design_from_options, params_field
+    from slipcast.bond import load_params
+    shipped = library.REPO / "calibration" / "params" / "flatjoint.json"
+    other = tmp_path / "stronger.json"
+    b = load_params(shipped).with_strength_scale(1.5)
+    other.write_text(json.dumps({f: getattr(b, f) for f in b.to_dict()}))
+    assert params_field(str(shipped)) == "calibration/params/flatjoint.json"
+    opts = dict(preset="tiny", seeds=3, arms="baseline", feeds_mm="0.03", speed_m_min=None, duration_ms=None,
+                timestep_safety=None, mass_scaling=1.0, seed=1)
+    design = design_from_options(argparse.Namespace(params=str(other), **opts))
+    assert design.params == str(other.resolve())
+    cell = library.cells(design)[0]
+    assert cell[3].bond == b
+    default = library.cells(library.LibraryDesign(feeds_mm=(0.03,), arms=(library.Arm("baseline"),),
+                                                  seeds=design.seeds))[0]
+    assert cell[3].hash != default[3].hash
+    rows = _fake_rows(design)
+    library.write(design, rows, tmp_path / "lib")
+    assert library.load(tmp_path / "lib")[0].params == design.params       # checked against its own bond
+    for bad, match in ((dict(mass_scaling=4.0), "--mass-scaling"), (dict(seed=5), "--seed")):
+        with pytest.raises(SpecError, match=match):
+            design_from_options(argparse.Namespace(params=None, **{**opts, **bad}))
+    with pytest.raises(SpecError, match="--params"):
+        design_from_options(argparse.Namespace(params=str(tmp_path / "none.json"), **opts))
