@@ -214,16 +214,20 @@ def build(design: LibraryDesign, out, log=print, bond=None):
     from slipcast import launcher
     todo = cells(design, bond)                        # every spec validated before the first cut
     have = _existing_rows(out, todo)
-    rows = []
+    done = {sp.hash: _typed(have[sp.hash]) for _, _, _, sp in todo if sp.hash in have}
+
+    def in_order():                                   # every row known so far, cut or kept, in cell order
+        return [done[sp.hash] for _, _, _, sp in todo if sp.hash in done]
     for k, (a, f, s, sp) in enumerate(todo, start=1):
-        if sp.hash in have:
-            rows.append(_typed(have[sp.hash]))
+        if sp.hash in done:
             continue
         d = launcher.run_many([sp], workers=1, quiet=True)[0]
-        rows.append(row_of(a, f, s, sp, d))
-        write(design, rows, out)
-        log(f"[library] {k}/{len(todo)}: {a.name} h={f:g} mm seed {s}: Fc {rows[-1]['Fc_N_per_mm']:.3g}, "
-            f"Ft {rows[-1]['Ft_N_per_mm']:.3g} N/mm ({sp.hash})", flush=True)
+        done[sp.hash] = row_of(a, f, s, sp, d)
+        rows = in_order()
+        write(design, rows, out)                      # an interrupted extension keeps every earlier row
+        log(f"[library] {k}/{len(todo)}: {a.name} h={f:g} mm seed {s}: Fc {done[sp.hash]['Fc_N_per_mm']:.3g}, "
+            f"Ft {done[sp.hash]['Ft_N_per_mm']:.3g} N/mm ({sp.hash})", flush=True)
+    rows = in_order()
     write(design, rows, out)
     return rows
 

@@ -204,3 +204,26 @@ def test_a_library_cut_with_other_parameters_keeps_them(tmp_path):
             design_from_options(argparse.Namespace(params=None, **{**opts, **bad}))
     with pytest.raises(SpecError, match="--params"):
         design_from_options(argparse.Namespace(params=str(tmp_path / "none.json"), **opts))
+
+
+def test_an_interrupted_extension_keeps_every_earlier_row(tmp_path, monkeypatch):
+    """A new arm added to a library: the build stops after its first new cut (interrupted);
+    library.csv must still hold every row it had, the later seeds' included."""
+    from slipcast import launcher
+    old = library.LibraryDesign(feeds_mm=(0.03,), arms=(library.Arm("baseline"),), seeds=(1001, 1002, 1003))
+    library.write(old, _fake_rows(old), tmp_path)
+    new = library.LibraryDesign(feeds_mm=(0.03,), arms=(library.Arm("baseline"), library.Arm("edge_radius", 20.0)),
+                                seeds=old.seeds)
+    cuts = []
+
+    def one_cut_then_stop(specs, **kw):
+        if cuts:
+            raise KeyboardInterrupt
+        cuts.append(specs[0])
+        return [tmp_path]
+    monkeypatch.setattr(launcher, "run_many", one_cut_then_stop)
+    monkeypatch.setattr(library, "row_of", lambda a, f, s, sp, d: {**_fake_rows(new)[1], "spec_hash": sp.hash})
+    with pytest.raises(KeyboardInterrupt):
+        library.build(new, tmp_path, log=lambda *a, **k: None)
+    rows = library.load(tmp_path, check=False)[1]
+    assert len(rows) == 4 and {r["seed"] for r in rows if r["arm"] == "baseline"} == {1001, 1002, 1003}
