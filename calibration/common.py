@@ -43,8 +43,8 @@ def estimated_max_steps(spec) -> int:
 
 @dataclasses.dataclass(frozen=True)
 class QuasiStaticSpec(Spec):
-    #: timestep_safety came after the laboratory runs: left out of the hash at its default
-    LATER_FIELDS = ("timestep_safety",)
+    #: 2: the default step moved from 0.5 to 1.0 of the stable bound (one rule with the cuts)
+    KIND_VERSION = 2
     packing: PackingSpec = PackingSpec()
     bond: BondSpec = BondSpec()
     velocity_m_s: float = 0.05
@@ -53,8 +53,8 @@ class QuasiStaticSpec(Spec):
     max_strain: float = 0.05
     stop_fraction: float = 0.6
     monitor_period: int = 50
-    #: explicit step as a fraction of the bond law's stable step (the laboratory tests'
-    #: default, slipcast.bond.DEFAULT_TIMESTEP_SAFETY; the cuts run at 1.0, README)
+    #: explicit step as a fraction of the bond law's stable step
+    #: (slipcast.bond.DEFAULT_TIMESTEP_SAFETY, the cuts' rule too)
     timestep_safety: float = DEFAULT_TIMESTEP_SAFETY
 
     def check(self):

@@ -65,7 +65,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from slipcast.bond import BondSpec
+from slipcast.bond import BondSpec, DEFAULT_TIMESTEP_SAFETY
 from slipcast.packing import PackingSpec
 from slipcast.spec import Spec, require
 from slipcast.tasks import register
@@ -119,7 +119,7 @@ class CutSpec(Spec):
     #: explicit step as a fraction of slipcast.yade.contact_law.critical_timestep: the largest step whose
     #: statistics agree with the smallest's in the time-step study (README; validation/timestep.py):
     #: 1.5 already breaks more bonds (paired, 5 seeds: +31 +- 11 tensile cracks vs 0.5)
-    timestep_safety: float = 1.0
+    timestep_safety: float = DEFAULT_TIMESTEP_SAFETY
     #: steps between crack checks and force records.  One check is a Python pass
     #: over all interactions (~12 ms at quick scale, measured): every 100 steps
     #: cost 7.4 % (make bench), every 200 steps halves that; forces are still

@@ -73,9 +73,10 @@ import math
 from .spec import Spec, require
 
 #: explicit step as a fraction of the bond law's stable step (slipcast.yade.contact_law.
-#: critical_timestep): the laboratory tests' default, measured stable; the cuts run at 1.0
-#: (cutting.spec.CutSpec.timestep_safety, the time-step study)
-DEFAULT_TIMESTEP_SAFETY = 0.5
+#: critical_timestep), one rule for the laboratory tests and the cuts: the largest step whose
+#: paired statistics agree with those of a 4 x shorter one (the time-step study, README
+#: "The time step"; validation/timestep_study.md: 1.5 breaks more bonds in a cut)
+DEFAULT_TIMESTEP_SAFETY = 1.0
 #: bound on a particle's bonded contacts in the stable-step estimate (2D: 6 neighbours)
 COORDINATION_BOUND = 6.0
 

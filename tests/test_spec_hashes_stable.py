@@ -3,15 +3,17 @@ code moves.  One representative spec of every run kind, the paper-scale study cu
 (its run directory and committed checkpoint are named by this hash)."""
 import pytest
 
-#: name -> hash, measured before the files moved into their layers (docs/architecture.md)
+#: name -> hash, measured before the files moved into their layers (docs/architecture.md);
+#: the laboratory kinds re-pinned on purpose when their KIND_VERSION went to 2 (default step
+#: 0.5 -> 1.0 of the stable bound, calibration.common.QuasiStaticSpec)
 PINNED = {
     "bench_tiny_toolkit": "16e7655e3526",
-    "bending_quick": "aef06cc9259a",
-    "bending_tiny": "ee84714d306e",
-    "bending_tiny_default_bond_fast": "c15a482bc50c",
-    "biaxial_quick": "b15acdff28bc",
-    "biaxial_tiny": "ea2e9c3c92dc",
-    "biaxial_tiny_default_bond_fast": "20dd7ec84b0e",
+    "bending_quick": "01fd3a811707",   # lab kind 2 (step 1.0)
+    "bending_tiny": "fad70a52105f",   # lab kind 2 (step 1.0)
+    "bending_tiny_default_bond_fast": "09d497417c47",   # lab kind 2 (step 1.0)
+    "biaxial_quick": "3dce1df9dd4e",   # lab kind 2 (step 1.0)
+    "biaxial_tiny": "b0d80a4536bd",   # lab kind 2 (step 1.0)
+    "biaxial_tiny_default_bond_fast": "c6e3b845672f",   # lab kind 2 (step 1.0)
     "cut_quick_edge": "bb7ba8866a49",
     "cut_tiny_smoke": "5c62a7f689aa",
     "packing_quick_cutting_seed3": "dd16677c9c49",
@@ -22,12 +24,12 @@ PINNED = {
     "rest_default": "39a495cdb7d7",
     "rest_safety1_seed2": "fa2fdf6deaee",
     "selftest_ok": "06daf9606702",
-    "tension_quick": "bcf2da75a642",
-    "tension_tiny": "9386cbe356d9",
-    "tension_tiny_default_bond_fast": "ca20cd8d54a1",
-    "ucs_quick": "ade59d667088",
-    "ucs_tiny": "9f50e9387a58",
-    "ucs_tiny_default_bond_fast": "366cd9620b7b",
+    "tension_quick": "151b1e8e535b",   # lab kind 2 (step 1.0)
+    "tension_tiny": "bf8b78573607",   # lab kind 2 (step 1.0)
+    "tension_tiny_default_bond_fast": "df01909fb107",   # lab kind 2 (step 1.0)
+    "ucs_quick": "9a12b4255abe",   # lab kind 2 (step 1.0)
+    "ucs_tiny": "5037b5800492",   # lab kind 2 (step 1.0)
+    "ucs_tiny_default_bond_fast": "898b2089f9a1",   # lab kind 2 (step 1.0)
 }
 
 

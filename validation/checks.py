@@ -18,14 +18,13 @@ from slipcast.results import read_summary
 from . import stats
 
 #: the cuts of the trend checks: tiny preset (0.4 x 0.3 mm), 120 m/min, 0.15 ms
-#: (0.3 mm of travel), time step at 1.0 x the bond law's bound.  Why (measured,
+#: (0.3 mm of travel), time step at the default 1.0 x the bond law's bound.  Why (measured,
 #: tests/test_cutting.py's history): faster cutting is not an option (at 10 m/s the
 #: impact stress rho c v ~ 110 MPa alone breaks the 40 MPa bonds); at 0.1 ms the
 #: steady window of a 50 um cut (after the 87 um entry taper plus one h) is only
 #: 80 um of travel; timestep safety 1.0 gave a mean Fc within 10 % of 0.5 on one
 #: tiny cut, well inside the seed scatter.
 CUT = dict(speed_m_min=120.0, duration_ms=0.15)
-CUT_TIMESTEP_SAFETY = 1.0
 #: packing seeds of the cut ensembles.  One tiny cut is a few chips long; measured
 #: per-seed Fc ratios Fc(50 um) / Fc(25 um) over seeds 1-5 were 2.68, 4.83, 1.47, 1.93,
 #: 1.28 (faced top, 0.15 ms): five is the fewest that gave a paired SE well below the
@@ -90,7 +89,7 @@ def _lab(test, seeds, bond=None, **replace):
 
 def _cut_specs(seeds, **kw):
     from cutting.spec_build import cut_spec
-    return [cut_spec(PRESET, **{**CUT, **kw}, seed=s).replace(timestep_safety=CUT_TIMESTEP_SAFETY) for s in seeds]
+    return [cut_spec(PRESET, **{**CUT, **kw}, seed=s) for s in seeds]
 
 
 # --------------------------------------------------------------------------- the checks
