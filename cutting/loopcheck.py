@@ -76,7 +76,13 @@ def _main(argv=None):
                     help="first measured packing seed (--library; campaigns take disjoint seeds from it)")
     ap.add_argument("--confirm-seeds", type=count_at_least_zero, default=2,
                     help="model seeds of the DEM confirmation cuts (--library)")
+    ap.add_argument("--backend", choices=["local", "dask"], default="local",
+                    help="where the cuts run: YADE processes here, or a dask cluster (one task per cut)")
+    ap.add_argument("--scheduler", default=None,
+                    help="dask scheduler address (default with --backend dask: a LocalCluster on 127.0.0.1)")
     args = ap.parse_args(argv)
+    from slipcast import launcher
+    launcher.use_backend(args.backend, args.scheduler)
     if args.library:
         from . import library_check
         return library_check.main(args)
