@@ -256,14 +256,17 @@ class Fixed:
     grids: dict            # effect -> (values, [mu], [C], [(C^-1, ln det C)])
 
     @classmethod
-    def build(cls, model, tests, C_meas, points=SCAN_POINTS):
+    def build(cls, model, tests, C_meas, points=SCAN_POINTS, model_scale=1.0):
+        """*model_scale* multiplies the model's covariance: S / S' projects a library of S
+        seeds onto S' seeds with the same per-seed scatter (a design question only)."""
         mu0, Cm0 = predict(model, tests)
+        Cm0 = Cm0 * model_scale
         grids = {}
         for e in model.candidates:
             lo, hi = model.scan_range(e, tests)
             xs = np.linspace(lo, hi, points)
             pr = [predict(model, tests, e, x) for x in xs]
-            Cs = [C_meas + p[1] for p in pr]
+            Cs = [C_meas + model_scale * p[1] for p in pr]
             grids[e] = (xs, [p[0] for p in pr], Cs, [_inverse(C) for C in Cs])
         return cls(tests=tests, C_meas=C_meas, g=strength_direction(model, tests), mu0=mu0,
                    C0=C_meas + Cm0, inv0=_inverse(C_meas + Cm0), grids=grids)
@@ -395,20 +398,23 @@ def record_covariance(model, tests, packings, effect=None, value=0.0, diagonal=F
 
 
 def design_detection_limit(model, tests, effect, packings, diagonal=False, points=SCAN_POINTS // 2,
-                           null_draws=NULL_DRAWS, power_z=Z_POWER):
+                           null_draws=NULL_DRAWS, power_z=Z_POWER, model_seeds=None):
     """Smallest |value| of *effect* that a campaign of *tests* with K = *packings* joined cuts
     per record detects with POWER, the campaign made WITH the effect: its records scatter as
     the library's cuts at that value do (an edge that ploughs on some packings scatters more
     than a sharp tool), and its threshold is the one its own noise gives.  Scans *points*
-    values of the candidate's range by |value|; (value, threshold), value inf when none."""
+    values of the candidate's range by |value|; (value, threshold), value inf when none.
+    *model_seeds* S' projects the model's covariance from the library's S seeds to S' (the
+    same per-seed scatter, S / S' of the variance): what more model seeds would buy."""
+    scale = len(model.seeds) / model_seeds if model_seeds else 1.0
     lo, hi = model.scan_range(effect, tests)
     xs = [x for x in np.linspace(lo, hi, 2 * points + 1 if lo < 0 else points + 1) if x != 0]
     for x in sorted(xs, key=abs):
         C_meas = record_covariance(model, tests, packings, effect, x, diagonal)
-        fx = Fixed.build(model, tests, C_meas)
+        fx = Fixed.build(model, tests, C_meas, model_scale=scale)
         thr, _ = threshold_of(fx, null_draws=null_draws, rng=np.random.default_rng(0))
         mu, Cm = predict(model, tests, effect, x)
-        Ci, _ = _inverse(C_meas + Cm)
+        Ci, _ = _inverse(C_meas + scale * Cm)
         d = mu - fx.mu0
         gCg = float(fx.g @ Ci @ fx.g)
         r = d - (float(fx.g @ Ci @ d) / gCg if gCg > 0 else 0.0) * fx.g

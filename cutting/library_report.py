@@ -53,7 +53,7 @@ def design_tests(model, tests_per_feed=2, width_mm=2.5):
             for k, (f, o) in enumerate(zip(feeds, orders))]
 
 
-def detection_limits(model, tests, packings, null_draws=2000):
+def detection_limits(model, tests, packings, null_draws=2000, model_seeds=None):
     """{K: {candidate: limit}} for a campaign of *tests* whose records each join K packings,
     the campaign made with the candidate at the limit (gls.design_detection_limit: its records
     scatter as the library's cuts at that value; Fc-Ft correlation dropped below
@@ -63,12 +63,13 @@ def detection_limits(model, tests, packings, null_draws=2000):
     diagonal = len(model.seeds) < MIN_SEEDS_FOR_CORRELATION
     out = {}
     for K in packings:
-        out[K] = {e: gls.design_detection_limit(model, tests, e, K, diagonal, null_draws=null_draws)[0]
+        out[K] = {e: gls.design_detection_limit(model, tests, e, K, diagonal, null_draws=null_draws,
+                                                model_seeds=model_seeds)[0]
                   for e in model.candidates}
     return out
 
 
-def markdown(folder, packings=(1, 4, 16), width_mm=2.5):
+def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None):
     design, rows = library.load(folder)
     lines = [f"# Effect library {folder}", "",
              f"{len(rows)} cuts: preset {design.preset}, feeds {list(design.feeds_mm)} mm, "
@@ -99,6 +100,8 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5):
         return "\n".join(lines) + "\n"
     tests = design_tests(model, width_mm=width_mm)
     lim = detection_limits(model, tests, packings)
+    if projected_seeds is None:
+        projected_seeds = [f * len(model.seeds) for f in PROJECTED_SEED_FACTORS]
     lines += ["", f"Detection limits (80 % power, alpha {gls.ALPHA:g} per campaign over all candidates; Gaussian "
               f"null from the library's covariance; the campaign's records made with the effect, so "
               f"they scatter as the library's cuts at that value do"
@@ -110,8 +113,42 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5):
                                    for e in model.candidates) + " |",
               "|---|" + "---|" * len(model.candidates)]
     for K, d in lim.items():
-        lines.append(f"| {K} | " + " | ".join(f"{d[e]:.3g}" for e in model.candidates) + " |")
+        lines.append(f"| {K} | " + " | ".join(fmt_limit(model, tests, e, d[e]) for e in model.candidates) + " |")
+    lines += design_projection(model, tests, packings, projected_seeds)
     return "\n".join(lines) + "\n"
+
+
+def fmt_limit(model, tests, effect, value):
+    """A limit for the tables: marked * when it lies below the library's smallest level of the
+    effect (per cut of the largest cut order for a wear land): there the signature is a straight
+    line from zero, not a measured level."""
+    if not math.isfinite(value):
+        return "inf"
+    per = max(float(t.get("cut_order", 1)) for t in tests) if effect == "wear_land" else 1.0
+    return f"{value:.3g}" + ("*" if value < min(model.levels[effect]) / per else "")
+
+
+BELOW_LEVEL_NOTE = ("* below the library's smallest level of that effect: the signature there is interpolated "
+                    "linearly from zero, not measured; a level that small must be cut before such a limit is claimed.")
+#: model seed counts of the design projection (x the library's own)
+PROJECTED_SEED_FACTORS = (2, 4)
+
+
+def design_projection(model, tests, packings, seeds):
+    """Markdown lines: the detection limits a library of S' seeds would give (the model's
+    covariance scaled by S / S', the per-seed scatter as measured), with the cuts each design
+    costs: S' x arms x feeds for the library, tests x K per campaign."""
+    n_arms = 1 + sum(len(v) for v in model.levels.values())          # baseline + every arm
+    lines = ["", f"Projection (not measured: the model's covariance scaled from {len(model.seeds)} seeds to S', "
+             "per-seed scatter as measured here; library cuts = S' x arms x feeds, campaign cuts = tests x K):", "",
+             "| model seeds S' | library cuts | K | campaign cuts | " + " | ".join(model.candidates) + " |",
+             "|---|---|---|---|" + "---|" * len(model.candidates)]
+    for S in seeds:
+        lim = detection_limits(model, tests, packings, model_seeds=S)
+        for K, d in lim.items():
+            lines.append(f"| {S} | {S * n_arms * len(model.feeds)} | {K} | {len(tests) * K} | "
+                         + " | ".join(fmt_limit(model, tests, e, d[e]) for e in model.candidates) + " |")
+    return lines + ["", BELOW_LEVEL_NOTE]
 
 
 def _main(argv=None):
