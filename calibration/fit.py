@@ -41,6 +41,11 @@ BOUNDS = {"Ec_Pa": (1e9, 1e12), "kn_over_ks": (1.0, 10.0), "sigma_c_Pa": (1e5, 1
 COHESION_MAX_OVER_SIGMA = 25.0
 MAX_STEP_FACTOR = 3.0
 STALL_EVALS = 3
+#: a parameter's secant slope is kept within this factor of its physical guess: every
+#: parameter moves in the same step, so a secant from one target and its own parameter
+#: also carries the others' moves (seen at tiny scale: kn/ks 1.95 -> 1 lowered T by ~20 % while
+#: sigma_c moved -3 %, a "slope" of 7.7 whose next step in sigma_c was all but nil)
+SECANT_RANGE = 2.0
 TEST_FOR = {"E_GPa": "biaxial", "nu": "biaxial", "UCS_MPa": "ucs", "T_MPa": "tension", "MOR_MPa": "bending"}
 
 
@@ -64,8 +69,9 @@ def _secant_steps(targets, bond, macro, prev, slopes, out_of_reach):
             dp = math.log(p) - math.log(getattr(prev[0], name))
             if abs(dp) > 1e-6 and prev[1][t] > 0 and macro[t] > 0:
                 sec = (math.log(macro[t]) - math.log(prev[1][t])) / dp
-                if sec > 0.05:      # keep the physically signed, non-degenerate secant
-                    s = sec
+                g = INITIAL_SLOPES[name]
+                if sec > 0.05:      # keep the physically signed, non-degenerate secant, within range
+                    s = min(max(sec, g / SECANT_RANGE), g * SECANT_RANGE)
         slopes[name] = s
         y = max(macro[t], 1e-12)
         step = (math.log(targets[t]) - math.log(y)) / s
@@ -104,6 +110,7 @@ def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=pr
     slopes = {}
     prev = None
     out_of_reach = {}
+    since = 0       # the evaluations since a parameter last went to its bound: the fit's candidates
 
     def reach_score(ev):
         """Worst |error| over the targets a parameter still moves (0 when none is left)."""
@@ -111,7 +118,7 @@ def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=pr
                     if t in PARAM_FOR and t not in out_of_reach] or [0.0])
 
     def best_so_far():
-        return min(history, key=lambda ev: (reach_score(ev), ev["max_abs_error"]))
+        return min(history[since:] or history, key=lambda ev: (reach_score(ev), ev["max_abs_error"]))
     for k in range(max_evals):
         macro = evaluate(bond)
         errs = {t: (macro[t] - v) / v for t, v in targets.items()}
@@ -124,11 +131,12 @@ def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=pr
             break
         # stall: the best reachable score has not improved in the last STALL_EVALS evaluations
         best = best_so_far()
-        if len(history) > STALL_EVALS and best["evaluation"] <= len(history) - STALL_EVALS:
+        if len(history) - since > STALL_EVALS and best["evaluation"] <= len(history) - STALL_EVALS:
             for t, e in best["relative_errors"].items():
                 if abs(e) > tol:
                     out_of_reach.setdefault(t, "no improvement in %d evaluations" % STALL_EVALS)
             break
+        reset = False
         new = _secant_steps(targets, bond, macro, prev, slopes, out_of_reach)
         clamped = _clamp(new, bond)
         new.update(clamped)
@@ -139,16 +147,20 @@ def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=pr
                         math.isclose(getattr(bond, name), clamped[name], rel_tol=1e-9):
                     out_of_reach[t] = f"{name} at its bound {clamped[name]:.4g} and {t} still {100 * errs[t]:+.1f}%"
                     log(f"[fit] {t} out of reach ({out_of_reach[t]}); fitting the others")
+                    # the others' slopes change with that parameter: fresh stall count and
+                    # secants from the next evaluation on, which is held there
+                    since, reset, slopes = len(history), True, {}
         if all(t in out_of_reach or t not in PARAM_FOR for t in targets) or cand == bond:
             break                    # nothing left to move
-        prev = (bond, macro)
+        prev = None if reset else (bond, macro)
         bond = cand
     final = best_so_far()
     for t, e in final["relative_errors"].items():
         if abs(e) > tol and t not in out_of_reach and t not in PARAM_FOR:
             out_of_reach[t] = f"no parameter of its own; {100 * e:+.1f}% at the best set"
     final = best_so_far()
-    reachable_ok = reach_score(final) <= tol
+    left = [t for t in final["relative_errors"] if t in PARAM_FOR and t not in out_of_reach]
+    reachable_ok = bool(left) and reach_score(final) <= tol
     return {"params": final["params"], "achieved": final["achieved"], "relative_errors": final["relative_errors"],
             "n_evaluations": len(history), "wall_s": time.time() - t0, "history": history,
             "converged": final["max_abs_error"] <= tol, "tolerance": tol,

@@ -62,3 +62,36 @@ def test_a_target_without_a_parameter_is_reported_not_chased():
               log=lambda *_: None)
     assert abs(res["relative_errors"]["T_MPa"]) <= 0.01 and "MOR_MPa" in res["out_of_reach"]
     assert res["n_evaluations"] < 10
+
+
+
+def tiny_like(bond):
+    """A response shaped on the tiny DEM specimens' first fit steps (kn/ks 1.95 -> 1 lowered T
+    by ~20 % and UCS by ~25 % at nearly fixed strengths, and E with it): the strengths also
+    follow the stiffness ratio, so the step that takes kn/ks to its bound contaminates every
+    other parameter's secant."""
+    r = bond.kn_over_ks
+    return {"E_GPa": 26.38 * (bond.Ec_Pa / 35.15e9) * (1 - 0.19 / r) / (1 - 0.19 / 1.951),
+            "nu": 0.169 + 0.071 * math.log(r),
+            "T_MPa": 25.8 * (bond.sigma_c_Pa / 31.96e6) * (r / 1.951) ** 0.35,
+            "UCS_MPa": 340.7 * (bond.cohesion_Pa / 129.8e6) ** 0.8 * (r / 1.951) ** 0.45}
+
+
+def test_a_bound_that_changes_the_other_slopes_does_not_end_the_fit():
+    """nu out of reach (above nu(kn/ks = 1)): the fit must bound the contaminated secants, start
+    the stall count afresh at the bound and bring E, T, UCS within tolerance there (the old
+    fitter took a x3 step in sigma_c, T +144 %, and gave up after four evaluations)."""
+    start = BondSpec(Ec_Pa=35.15e9, kn_over_ks=1.951, sigma_c_Pa=31.96e6, cohesion_Pa=129.8e6)
+    card = {"E_GPa": 32.0, "nu": 0.16, "T_MPa": 25.0, "UCS_MPa": 300.0}
+    res = fit(card, tiny_like, start, tol=0.03, max_evals=20, log=lambda *_: None)
+    assert list(res["out_of_reach"]) == ["nu"] and res["params"]["kn_over_ks"] == pytest.approx(1.0)
+    for t in ("E_GPa", "T_MPa", "UCS_MPa"):
+        assert abs(res["relative_errors"][t]) <= 0.03, res["relative_errors"]
+    assert res["message"].endswith("the other targets within tolerance")
+
+
+def test_the_message_never_says_within_tolerance_when_nothing_is():
+    card = {"T_MPa": 20.0, "MOR_MPa": 1e4}
+    res = fit(card, lambda b: {"T_MPa": 5.0, "MOR_MPa": 30.0}, BondSpec(), tol=0.01, max_evals=10,
+              log=lambda *_: None)                     # T does not answer its parameter: stalls
+    assert "T_MPa" in res["out_of_reach"] and "within tolerance" not in res["message"]
