@@ -111,11 +111,13 @@ def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=pr
     prev = None
     out_of_reach = {}
     since = 0       # the evaluations since a parameter last went to its bound: the fit's candidates
+    at_bound = set()    # targets whose parameter sits at a bound: they alone leave the score
 
     def reach_score(ev):
-        """Worst |error| over the targets a parameter still moves (0 when none is left)."""
+        """Worst |error| over the targets a parameter can still move (0 when none is left); a
+        target that merely stalled (noise at the tolerance) still counts in the choice."""
         return max([abs(e) for t, e in ev["relative_errors"].items()
-                    if t in PARAM_FOR and t not in out_of_reach] or [0.0])
+                    if t in PARAM_FOR and t not in at_bound] or [0.0])
 
     def best_so_far():
         return min(history[since:] or history, key=lambda ev: (reach_score(ev), ev["max_abs_error"]))
@@ -150,6 +152,7 @@ def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=pr
                     # the others' slopes change with that parameter: fresh stall count and
                     # secants from the next evaluation on, which is held there
                     since, reset, slopes = len(history), True, {}
+                    at_bound.add(t)
         if all(t in out_of_reach or t not in PARAM_FOR for t in targets) or cand == bond:
             break                    # nothing left to move
         prev = None if reset else (bond, macro)
@@ -159,7 +162,7 @@ def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=pr
         if abs(e) > tol and t not in out_of_reach and t not in PARAM_FOR:
             out_of_reach[t] = f"no parameter of its own; {100 * e:+.1f}% at the best set"
     final = best_so_far()
-    left = [t for t in final["relative_errors"] if t in PARAM_FOR and t not in out_of_reach]
+    left = [t for t in final["relative_errors"] if t in PARAM_FOR and t not in at_bound]
     reachable_ok = bool(left) and reach_score(final) <= tol
     return {"params": final["params"], "achieved": final["achieved"], "relative_errors": final["relative_errors"],
             "n_evaluations": len(history), "wall_s": time.time() - t0, "history": history,

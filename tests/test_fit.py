@@ -95,3 +95,18 @@ def test_the_message_never_says_within_tolerance_when_nothing_is():
     res = fit(card, lambda b: {"T_MPa": 5.0, "MOR_MPa": 30.0}, BondSpec(), tol=0.01, max_evals=10,
               log=lambda *_: None)                     # T does not answer its parameter: stalls
     assert "T_MPa" in res["out_of_reach"] and "within tolerance" not in res["message"]
+
+
+def test_a_target_that_stalls_at_the_noise_still_counts_in_the_choice():
+    """Scripted responses (errors of E, T per evaluation): T stalls just above the tolerance.
+    The set returned must be the best over both (evaluation 2), not the one with the best E
+    and a T three times worse (evaluation 3), which is what dropping T from the score gave."""
+    errs = [(0.10, 0.10), (0.01, 0.035), (0.002, 0.09), (0.02, 0.06), (0.015, 0.05), (0.02, 0.05)]
+    calls = []
+
+    def scripted(bond):
+        e, t = errs[min(len(calls), len(errs) - 1)]
+        calls.append(bond)
+        return {"E_GPa": 32.0 * (1 + e), "T_MPa": 25.0 * (1 + t)}
+    res = fit({"E_GPa": 32.0, "T_MPa": 25.0}, scripted, BondSpec(), tol=0.03, max_evals=6, log=lambda *_: None)
+    assert res["best_evaluation"] == 2 and "T_MPa" in res["out_of_reach"]
