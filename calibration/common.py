@@ -43,8 +43,10 @@ def estimated_max_steps(spec) -> int:
 
 @dataclasses.dataclass(frozen=True)
 class QuasiStaticSpec(Spec):
-    #: 2: the default step moved from 0.5 to 1.0 of the stable bound (one rule with the cuts)
-    KIND_VERSION = 2
+    #: 2: the default step moved from 0.5 to 1.0 of the stable bound (one rule with the cuts);
+    #: 3: the bound takes the rotational mode into account (slipcast.bond.rotational_cap):
+    #: shorter steps for kn/ks < 3, unchanged for the shipped set
+    KIND_VERSION = 3
     packing: PackingSpec = PackingSpec()
     bond: BondSpec = BondSpec()
     velocity_m_s: float = 0.05

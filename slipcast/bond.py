@@ -79,6 +79,29 @@ from .spec import Spec, require
 DEFAULT_TIMESTEP_SAFETY = 1.0
 #: bound on a particle's bonded contacts in the stable-step estimate (2D: 6 neighbours)
 COORDINATION_BOUND = 6.0
+#: the bond set the time-step study validated DEFAULT_TIMESTEP_SAFETY on (the shipped one:
+#: kn/ks 3, rolling stiffness alpha_kr 1).  Its rotational mode is faster than its
+#: translational one by a known factor; a set whose rotational mode is faster still (a
+#: stiffer shear spring, kn/ks < 3, or stiffer rolling) gets its step shortened by that
+#: ratio (:func:`rotational_cap`)
+VALIDATED_KN_OVER_KS = 3.0
+VALIDATED_ALPHA_KR = 1.0
+
+
+def rotational_cap(bond, size_ratio: float) -> float:
+    """Factor (<= 1) on the translational stable step for *bond*'s rotational mode.
+
+    A disc spinning about z against its bonds has (per contact) the tangential spring
+    ks r^2 plus the rolling spring kr = alpha_kr ks r r' (slipcast.yade.contact_law), r' up
+    to size_ratio r, against I = 2/5 m r^2: omega_rot^2 / omega_tr^2 = 2.5 (1 + q alpha_kr) /
+    (kn/ks).  The translational bound (critical_timestep) ignores it; the time-step study
+    validated the step for the VALIDATED set, so the step is kept at that set's margin:
+    x sqrt(ratio of the validated set's omega_rot/omega_tr to this set's, squared) when below 1.
+    Measured: at kn/ks = 1 (a tiny-preset fit) and safety 1 every bending beam broke ~136 bonds
+    in its first steps, before any load; the shipped set gets exactly 1 (no change)."""
+    q = float(size_ratio)
+    ratio = (bond.kn_over_ks * (1.0 + q * VALIDATED_ALPHA_KR)) / (VALIDATED_KN_OVER_KS * (1.0 + q * bond.alpha_kr))
+    return 1.0 if ratio >= 1.0 else math.sqrt(ratio)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -151,4 +174,5 @@ def estimated_timestep(packing_spec, bond: BondSpec, safety: float, density_scal
     r = packing_spec.r_min_m
     mass = packing_spec.density_kg_m3 * density_scaling * 4.0 / 3.0 * math.pi * r ** 3
     t = packing_spec.r_min_m + packing_spec.r_max_m
-    return safety * math.sqrt(mass / (coordination_bound * bond.Ec_Pa * t))
+    cap = rotational_cap(bond, packing_spec.r_max_m / packing_spec.r_min_m)
+    return safety * cap * math.sqrt(mass / (coordination_bound * bond.Ec_Pa * t))

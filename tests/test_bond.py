@@ -59,3 +59,20 @@ def test_bending_criterion_breaks_only_the_parallel_bond_variant():
     # the flat-joint set carries the same spin past that load (it ends in shear or not at all)
     assert fj["cracks_tensile"] == 0
     assert fj["peak_edge_load_N"] > 1.2 * fj["tensile_strength_pred_N"]
+
+
+def test_the_rotational_cap_leaves_the_validated_set_alone_and_shortens_a_stiffer_shear():
+    """The shipped set (kn/ks 3, alpha_kr 1) keeps exactly the step the time-step study chose;
+    kn/ks = 1 makes the spin mode sqrt(3) x faster relative to the translational one, so its
+    step is sqrt(1/3) of the bound; a softer rolling spring or shear never lengthens a step."""
+    import math
+    from slipcast.bond import BondSpec, estimated_timestep, rotational_cap
+    from slipcast.packing import PackingSpec
+    shipped = BondSpec()
+    assert rotational_cap(shipped, 2.0) == 1.0
+    assert rotational_cap(shipped.replace(kn_over_ks=1.0), 2.0) == pytest.approx(math.sqrt(1 / 3))
+    assert rotational_cap(shipped.replace(kn_over_ks=5.0), 2.0) == 1.0
+    assert rotational_cap(shipped.replace(alpha_kr=3.0), 2.0) == pytest.approx(math.sqrt(3 / 7))
+    pk = PackingSpec()
+    assert estimated_timestep(pk, shipped.replace(kn_over_ks=1.0), 1.0) == pytest.approx(
+        math.sqrt(1 / 3) * estimated_timestep(pk, shipped, 1.0))

@@ -5,15 +5,15 @@ import pytest
 
 #: name -> hash, measured before the files moved into their layers (docs/architecture.md);
 #: the laboratory kinds re-pinned on purpose when their KIND_VERSION went to 2 (default step
-#: 0.5 -> 1.0 of the stable bound, calibration.common.QuasiStaticSpec)
+#: 0.5 -> 1.0 of the stable bound), and to 3 (the rotational mode's cap; calibration.common.QuasiStaticSpec)
 PINNED = {
     "bench_tiny_toolkit": "16e7655e3526",
-    "bending_quick": "01fd3a811707",   # lab kind 2 (step 1.0)
-    "bending_tiny": "fad70a52105f",   # lab kind 2 (step 1.0)
-    "bending_tiny_default_bond_fast": "09d497417c47",   # lab kind 2 (step 1.0)
-    "biaxial_quick": "3dce1df9dd4e",   # lab kind 2 (step 1.0)
-    "biaxial_tiny": "b0d80a4536bd",   # lab kind 2 (step 1.0)
-    "biaxial_tiny_default_bond_fast": "c6e3b845672f",   # lab kind 2 (step 1.0)
+    "bending_quick": "851c94578e39",   # lab kind 3 (rotational cap)
+    "bending_tiny": "86d8e33a0e70",   # lab kind 3 (rotational cap)
+    "bending_tiny_default_bond_fast": "a6fed3265c0e",   # lab kind 3 (rotational cap)
+    "biaxial_quick": "6ec9014f1850",   # lab kind 3 (rotational cap)
+    "biaxial_tiny": "74e8b21e37aa",   # lab kind 3 (rotational cap)
+    "biaxial_tiny_default_bond_fast": "21b9fcadf4e3",   # lab kind 3 (rotational cap)
     "cut_quick_edge": "bb7ba8866a49",
     "cut_tiny_smoke": "5c62a7f689aa",
     "packing_quick_cutting_seed3": "dd16677c9c49",
@@ -24,12 +24,12 @@ PINNED = {
     "rest_default": "39a495cdb7d7",
     "rest_safety1_seed2": "fa2fdf6deaee",
     "selftest_ok": "06daf9606702",
-    "tension_quick": "151b1e8e535b",   # lab kind 2 (step 1.0)
-    "tension_tiny": "bf8b78573607",   # lab kind 2 (step 1.0)
-    "tension_tiny_default_bond_fast": "df01909fb107",   # lab kind 2 (step 1.0)
-    "ucs_quick": "9a12b4255abe",   # lab kind 2 (step 1.0)
-    "ucs_tiny": "5037b5800492",   # lab kind 2 (step 1.0)
-    "ucs_tiny_default_bond_fast": "898b2089f9a1",   # lab kind 2 (step 1.0)
+    "tension_quick": "dd163e4d6313",   # lab kind 3 (rotational cap)
+    "tension_tiny": "5372e8a14749",   # lab kind 3 (rotational cap)
+    "tension_tiny_default_bond_fast": "d2ec59f58951",   # lab kind 3 (rotational cap)
+    "ucs_quick": "cb94ee971947",   # lab kind 3 (rotational cap)
+    "ucs_tiny": "0633e33b8e6e",   # lab kind 3 (rotational cap)
+    "ucs_tiny_default_bond_fast": "9c8198d98a00",   # lab kind 3 (rotational cap)
 }
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from slipcast.bond import BondSpec, COORDINATION_BOUND
+from slipcast.bond import BondSpec, COORDINATION_BOUND, rotational_cap
 
 #: temporary strength used during the bonding step so no range bond breaks
 #: before its real strength and stress-free state are installed
@@ -139,9 +139,13 @@ def critical_timestep(O, ids, bond: BondSpec, coordination_bound: float = COORDI
     The stiffest contact has kn <= Ec * t (A/L <= t); a particle with
     ``coordination_bound`` such contacts has k <= c * Ec * t, so
     dt = min sqrt(m / k) over particles, a conservative 2D bound that does not
-    skip stress-free bonds (GlobalStiffnessTimeStepper does: docs/yade.md).
+    skip stress-free bonds (GlobalStiffnessTimeStepper does: docs/yade.md); times the
+    rotational mode's cap (slipcast.bond.rotational_cap: 1 for the shipped set, shorter for
+    a stiffer shear or rolling spring).
     """
     mins = min(O.bodies[i].state.mass for i in ids)
     r = [O.bodies[i].shape.radius for i in ids]
     t = min(r) + max(r)   # bound on thickness for the range of radii present
-    return math.sqrt(mins / (coordination_bound * bond.Ec_Pa * t))
+    # the rotational mode's margin (slipcast.bond.rotational_cap): 1 for the validated set
+    cap = rotational_cap(bond, max(r) / min(r))
+    return cap * math.sqrt(mins / (coordination_bound * bond.Ec_Pa * t))
