@@ -7,7 +7,7 @@ PRESET  ?= quick
 OUT     ?= out
 TABLE   ?= sweeps/tension_sigma.table
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check pack calibration-tests signature ratecheck cut bench sweep calibrate clean timestep-study paper-cut paper-cut-save effect-library
+.PHONY: setup test test-fast validate demo example-campaign loop-check pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library
 
 setup: $(STAMP)
 $(STAMP):
@@ -47,12 +47,15 @@ loop-check: setup
 	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --campaigns $(LOOPCHECK_CAMPAIGNS) \
 	  --out cutting/loopchecks/tiny
 
-# the effect library of the tiny preset (paired arms x feeds x model seeds 1001...; about 9 min a cut
-# on one core here, cached by spec hash, extended rather than re-cut): docs/loop.md
+# the effect library of the tiny preset with its calibrated set (paired arms x feeds x model seeds
+# 1001...; 2-3 min a cut on one core here, cached by spec hash, extended rather than re-cut): docs/loop.md
+# The pilot with the shipped set (4 seeds) is kept in cutting/libraries/tiny_pilot.
 LIBRARY_ARMS ?= baseline,edge_radius=20,edge_radius=60,wear_land=40
-LIBRARY_SEEDS ?= 4
+LIBRARY_SEEDS ?= 8
+LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 effect-library: setup
-	$(PY) -m cutting library --preset tiny --seeds $(LIBRARY_SEEDS) --arms $(LIBRARY_ARMS) --out cutting/libraries/tiny
+	$(PY) -m cutting library --preset tiny --seeds $(LIBRARY_SEEDS) --arms $(LIBRARY_ARMS) --params $(LIBRARY_PARAMS) \
+	  --out cutting/libraries/tiny
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)
@@ -77,6 +80,11 @@ sweep: setup
 
 calibrate: setup
 	$(PY) -m calibration fit --card calibration/materials/scfs.json --preset quick --save-params calibration/params/fitted.json --out $(OUT)/fit-quick
+
+# the SCFS card fitted at the tiny preset (the demo's and the effect library's parameter set)
+calibrate-tiny: setup
+	$(PY) -m calibration fit --card calibration/materials/scfs.json --preset tiny --seeds 3 --max-evals 16 \
+	  --params calibration/params/scfs_quick_fit.json --save-params calibration/params/scfs_tiny_fit.json --out $(OUT)/fit-tiny
 
 clean:
 	rm -rf $(OUT) .pytest_cache
