@@ -155,11 +155,16 @@ class LibraryModel:
         t = (level - lv[k]) / (lv[k + 1] - lv[k])
         return (1 - t) * vals[k] + t * vals[k + 1]
 
+    @staticmethod
+    def per_cut(effect, tests):
+        """The divisor from a library level to the candidate's value: a wear land's level is
+        value x cut order, so per cut of the campaign's largest cut order; 1 otherwise."""
+        return max(float(t.get("cut_order", 1)) for t in tests) if effect == "wear_land" else 1.0
+
     def scan_range(self, effect, tests):
         """(lo, hi) of the candidate's value scan: to EXTRAPOLATE x the largest library level."""
         top = self.levels[effect][-1] - LEVEL_ORIGIN.get(effect, 0.0)
-        per = max(float(t.get("cut_order", 1)) for t in tests) if effect == "wear_land" else 1.0
-        hi = EXTRAPOLATE * top / per
+        hi = EXTRAPOLATE * top / self.per_cut(effect, tests)
         lo = -hi if effect == "friction" else 0.0
         return lo, hi
 
@@ -365,6 +370,13 @@ def calibrate(model, tests, max_splits=70):
     return NullCalibration(tuple(float(c) for c in chi), tuple(float(t) for t in T))
 
 
+def _noncentrality(d, Ci, g):
+    """sqrt of the chi2 a signal *d* keeps beside a strength change along *g* (metric Ci)."""
+    gCg = float(g @ Ci @ g)
+    r = d - (float(g @ Ci @ d) / gCg if gCg > 0 else 0.0) * g
+    return math.sqrt(max(float(r @ Ci @ r), 0.0))
+
+
 def detection_limit(fx: Fixed, effect, threshold, power_z=Z_POWER):
     """Smallest |value| whose expected evidence reaches the threshold with POWER:
     sqrt(noncentrality) >= sqrt(threshold) + z_power, the noncentrality being the signal's
@@ -375,11 +387,7 @@ def detection_limit(fx: Fixed, effect, threshold, power_z=Z_POWER):
     for x, m, (Ci, _) in zip(xs, mus, invs):
         if x == 0:
             continue
-        d = m - fx.mu0
-        gCg = float(fx.g @ Ci @ fx.g)
-        a = float(fx.g @ Ci @ d) / gCg if gCg > 0 else 0.0
-        r = d - a * fx.g
-        if math.sqrt(max(float(r @ Ci @ r), 0.0)) >= need:
+        if _noncentrality(m - fx.mu0, Ci, fx.g) >= need:
             best = min(best, abs(float(x)))
     return best
 
@@ -415,10 +423,7 @@ def design_detection_limit(model, tests, effect, packings, diagonal=False, point
         thr, _ = threshold_of(fx, null_draws=null_draws, rng=np.random.default_rng(0))
         mu, Cm = predict(model, tests, effect, x)
         Ci, _ = _inverse(C_meas + scale * Cm)
-        d = mu - fx.mu0
-        gCg = float(fx.g @ Ci @ fx.g)
-        r = d - (float(fx.g @ Ci @ d) / gCg if gCg > 0 else 0.0) * fx.g
-        if math.sqrt(max(float(r @ Ci @ r), 0.0)) >= math.sqrt(thr) + power_z:
+        if _noncentrality(mu - fx.mu0, Ci, fx.g) >= math.sqrt(thr) + power_z:
             return abs(float(x)), thr
     return math.inf, None
 

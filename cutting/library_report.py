@@ -124,8 +124,7 @@ def fmt_limit(model, tests, effect, value):
     line from zero, not a measured level."""
     if not math.isfinite(value):
         return "inf"
-    per = max(float(t.get("cut_order", 1)) for t in tests) if effect == "wear_land" else 1.0
-    return f"{value:.3g}" + ("*" if value < min(model.levels[effect]) / per else "")
+    return f"{value:.3g}" + ("*" if value < min(model.levels[effect]) / model.per_cut(effect, tests) else "")
 
 
 BELOW_LEVEL_NOTE = ("* below the library's smallest level of that effect: the signature there is interpolated "
