@@ -6,6 +6,8 @@ STAMP   := .setup.stamp
 PRESET  ?= quick
 OUT     ?= out
 TABLE   ?= sweeps/tension_sigma.table
+# the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
+LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
 .PHONY: setup test test-fast validate demo example-campaign loop-check pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library
 
@@ -33,11 +35,14 @@ validate: setup
 demo: setup
 	$(PY) -m cutting.demo --out $(OUT)/demo
 
-# the shipped synthetic example campaign (hidden: a 30 um edge radius; truth in the answer file)
-SYNTH_CUT := --preset tiny --duration-ms 0.1 --timestep-safety 1.0
+# the shipped synthetic example campaign: the effect library's cut and parameter set, each test's
+# record joined from EXAMPLE_PACKINGS packings of its own (seeds 501 on: no model seed, no
+# loop-check default); hidden: a 50 um edge radius (truth in the answer file only). ~1 h on 2 cores.
+EXAMPLE_PACKINGS ?= 4
+SYNTH_CUT := --preset tiny --duration-ms 0.15 --params $(LIBRARY_PARAMS) --packings $(EXAMPLE_PACKINGS) --first-seed 501
 example-campaign: setup
 	$(PY) -m cutting synth --campaign cutting/campaigns/synthetic_tiny.csv $(SYNTH_CUT) \
-	  --hidden edge_radius=30 --answer examples/synthetic_tiny.answer.json --out examples/synthetic_tiny
+	  --hidden edge_radius=50 --answer examples/synthetic_tiny.answer.json --out examples/synthetic_tiny
 
 # the noise-aware loop on LOOPCHECK_CAMPAIGNS generated DEM campaigns per case (clean, above and
 # below the library's detection limits): scores kept in cutting/loopchecks/tiny/results (commit
@@ -52,7 +57,6 @@ loop-check: setup
 # The pilot with the shipped set (4 seeds) is kept in cutting/libraries/tiny_pilot.
 LIBRARY_ARMS ?= baseline,edge_radius=20,edge_radius=60,wear_land=40
 LIBRARY_SEEDS ?= 8
-LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 effect-library: setup
 	$(PY) -m cutting library --preset tiny --seeds $(LIBRARY_SEEDS) --arms $(LIBRARY_ARMS) --params $(LIBRARY_PARAMS) \
 	  --out cutting/libraries/tiny

@@ -19,6 +19,7 @@ from slipcast.errors import SpecError
 from slipcast.packing import PRESETS
 from . import suite
 from .common import DEFAULT_MAX_STEPS, estimated_max_steps
+from .fit import DEFAULT_TOLERANCE
 
 #: a fit tolerance is a relative error: 1 (100 %) or more would call any result converged
 TOL_MAX = 1.0
@@ -65,7 +66,7 @@ def _parser():
         p.add_argument("--velocity-m-s", type=finite_float, default=None)
         p.add_argument("--force", action="store_true")
         p.add_argument("--seeds", type=count_at_least_one, default=1)
-        p.add_argument("--tol", type=finite_float, default=0.03)
+        p.add_argument("--tol", type=finite_float, default=DEFAULT_TOLERANCE)
         p.add_argument("--max-evals", type=count_at_least_one, default=20)
         p.add_argument("--max-steps", type=count_at_least_one, default=DEFAULT_MAX_STEPS,
                        help=f"refuse a test estimated to need more explicit steps (default {DEFAULT_MAX_STEPS:.0e})")

@@ -48,6 +48,10 @@ STALL_EVALS = 3
 SECANT_RANGE = 2.0
 TEST_FOR = {"E_GPa": "biaxial", "nu": "biaxial", "UCS_MPa": "ucs", "T_MPa": "tension", "MOR_MPa": "bending"}
 
+#: the relative error on every target at which a fit stops (3 %: a card's literature values are
+#: themselves known to a few per cent; every shipped fit used it). The demo reports against it.
+DEFAULT_TOLERANCE = 0.03
+
 
 def _bounds(name, bond):
     lo, hi = BOUNDS[name]
@@ -94,7 +98,7 @@ def _clamp(new, bond):
     return clamped
 
 
-def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=print, on_evaluation=None):
+def fit(targets: dict, evaluate, start: BondSpec, tol=None, max_evals=20, log=print, on_evaluation=None):
     """Fit *start* to *targets* ({E_GPa, nu, UCS_MPa, T_MPa, MOR_MPa} subset).
 
     *evaluate(bond) -> macro dict* runs the DEM tests; *on_evaluation(history)*,
@@ -104,6 +108,7 @@ def fit(targets: dict, evaluate, start: BondSpec, tol=0.03, max_evals=20, log=pr
     bounds, out-of-reach bookkeeping) reads top to bottom here; the arithmetic is in
     :func:`_secant_steps` and :func:`_clamp`.
     """
+    tol = DEFAULT_TOLERANCE if tol is None else tol
     t0 = time.time()
     bond = start
     history = []

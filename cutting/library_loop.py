@@ -86,9 +86,22 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
         k = int(np.argmin(np.abs(xs - found["value"])))
         a1, _, after = errors(y, mus[k], invs[k][0], fx.g, train, idx)
     source = FROM_LIBRARY
-    dem_cuts = 0
+    dem_cuts, runs, library_errors = 0, {}, None
+    pred1 = a1 * fx.g + (mus[k] if found else fx.mu0)
+    Cm = fx.C0 - fx.C_meas                       # the model's covariance at the baseline
+    per_test = [{"test_id": t["test_id"], "feed_mm": t["feed_mm"],
+                 **{f"{f}_N_measured": float(y[2 * i + j]) for j, f in enumerate(("Fc", "Ft"))},
+                 **{f"{f}_se_N_measured": float(math.sqrt(fx.C_meas[2 * i + j, 2 * i + j]))
+                    for j, f in enumerate(("Fc", "Ft"))},
+                 **{f"{f}_N_before": float(fx.mu0[2 * i + j] + a0 * fx.g[2 * i + j]) for j, f in enumerate(("Fc", "Ft"))},
+                 **{f"{f}_se_N_model": float(math.sqrt(max(Cm[2 * i + j, 2 * i + j], 0.0)))
+                    for j, f in enumerate(("Fc", "Ft"))},
+                 **{f"{f}_N_after": float(pred1[2 * i + j]) for j, f in enumerate(("Fc", "Ft"))}}
+                for i, t in enumerate(tests)]
     if found and confirm_seeds > 0:
-        before, after, dem_cuts = confirm(tests, means, found, a0, a1, design, confirm_seeds, train, log)
+        library_errors = {"baseline": before, "after": after}
+        before, after, dem_cuts, runs = confirm(tests, means, found, a0, a1, design, confirm_seeds, train, log,
+                                                rows=rows)
         source = FROM_DEM
     cands = res["candidates"]
     lead = cands[0] if cands else None
@@ -113,14 +126,19 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
             "detection_limit": {c["name"]: c["detection_limit"] for c in cands},
             "candidates": cands, "chi2_per_dof": res["chi2_per_dof"], "chi2_flag": res["chi2_flag"],
             "threshold": res["threshold"], "alpha": res["alpha"], "false_alarm_rate": res["false_alarm_rate"],
-            "null": res["null"], "dem_cuts": dem_cuts, "library": {"dir": str(library_dir),
+            "null": res["null"], "dem_cuts": dem_cuts, "per_test": per_test,
+            "library_errors": library_errors, "confirmation_runs": runs,
+            "library": {"dir": str(library_dir),
                                                                    "seeds": list(model.seeds),
                                                                    "design": design.to_json()}}
 
 
-def confirm(tests, means, found, a0, a1, design, n_seeds, train, log):
+def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, rows=()):
     """Errors before (updated baseline) and after (effect at its estimate) from DEM cuts of
-    every test on the first *n_seeds* model seeds (paired)."""
+    every test on the first *n_seeds* model seeds (paired), the number of new cuts and the
+    run directories cut ({arm: [dir]}).  A cut whose spec hash is a
+    library row's (the baseline at s = 1, an effect at a library level) is that row: the
+    library holds its result, so it is not cut again; tests at the same conditions share a cut."""
     from slipcast import launcher
     from slipcast.results import read_summary
     from .campaign import effect_spec
@@ -137,20 +155,62 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log):
                 for t in tests for s in seeds]
     arms = {"before": specs({}, a0), "after": specs({found["name"]: found["value"]}, a1)}
     y, _ = gls.measured_vector(tests, means)
-    out, n = {}, 0
+    held = {r["spec_hash"]: (r["Fc_N_per_mm"], r["Ft_N_per_mm"]) for r in rows}
+    out, n, runs = {}, 0, {}
     for arm, sps in arms.items():
-        fresh = sum(not launcher.is_complete(launcher.run_dir_for(sp), sp) for sp in sps)
-        log(f"[loop] confirmation in DEM, {arm}: {len(sps)} cuts ({fresh} new)")
-        dirs = launcher.run_many(sps, quiet=True)
+        todo = list({sp.hash: sp for sp in sps if sp.hash not in held}.values())
+        fresh = sum(not launcher.is_complete(launcher.run_dir_for(sp), sp) for sp in todo)
+        log(f"[loop] confirmation in DEM, {arm}: {len(sps)} cuts ({len(sps) - len(todo)} held by the library, "
+            f"{len(todo)} distinct others, {fresh} new)")
+        runs[arm] = []
+        for sp, d in zip(todo, launcher.run_many(todo, quiet=True)):
+            v = read_summary(d)
+            held[sp.hash] = (v[FC_MEAN], v[FT_MEAN])
+            runs[arm].append(str(d))
         n += fresh
         pred = []
         for i, t in enumerate(tests):
-            vals = [read_summary(d) for d in dirs[i * n_seeds:(i + 1) * n_seeds]]
-            pred += [float(np.mean([v[FC_MEAN] for v in vals])) * t["width_mm"],
-                     float(np.mean([v[FT_MEAN] for v in vals])) * t["width_mm"]]
+            vals = [held[sp.hash] for sp in sps[i * n_seeds:(i + 1) * n_seeds]]
+            pred += [float(np.mean([v[0] for v in vals])) * t["width_mm"],
+                     float(np.mean([v[1] for v in vals])) * t["width_mm"]]
         out[arm] = {**_mape(np.array(pred), y, range(len(tests))), "held_out": None,
                     "train": _mape(np.array(pred), y, train)}
-    return out["before"], out["after"], n
+    return out["before"], out["after"], n, runs
+
+
+def error_row(label, e):
+    """One Markdown row of an error table: | label | Fc MAPE | Ft MAPE | held-out Fc | Ft |."""
+    h = e.get("held_out") or {}             # none for DEM confirmation cuts: one strength for all tests
+    held = " | ".join(f"{h[k]:.1f}" if k in h else "-" for k in ("Fc_mape", "Ft_mape"))
+    return f"| {label} | {e['Fc_mape']:.1f} | {e['Ft_mape']:.1f} | {held} |"
+
+
+#: the residual figure of write_report
+RESIDUAL_FIGURE = "residual_vs_feed.png"
+
+
+def _residual_figure(rep, path, plt, save):
+    """Measured - model of every test against its feed, Fc and Ft, before (updated baseline)
+    and after (with the found effect); bars: measured and model standard errors combined."""
+    rows = rep["per_test"]
+    h = np.array([r["feed_mm"] for r in rows])
+    fig, axes = plt.subplots(1, 2, figsize=(8, 3.4), sharex=True)
+    for ax, f in zip(axes, ("Fc", "Ft")):
+        m = np.array([r[f"{f}_N_measured"] for r in rows])
+        se = np.hypot([r[f"{f}_se_N_measured"] for r in rows], [r[f"{f}_se_N_model"] for r in rows])
+        dx = 0.0006 * (1 if len(set(h)) < len(h) else 0)          # repeats at one feed side by side
+        ax.errorbar(h - dx, m - np.array([r[f"{f}_N_before"] for r in rows]), yerr=se, fmt="o", color="k",
+                    capsize=3, label="before")
+        if rep["effects_found"]:
+            ax.errorbar(h + dx, m - np.array([r[f"{f}_N_after"] for r in rows]), yerr=se, fmt="s", color="C1",
+                        capsize=3, label=f"after ({rep['effects_found'][0]['name']})")
+        ax.axhline(0.0, color="0.6", lw=0.8)
+        ax.set_xlabel("uncut chip thickness h (mm)")
+        ax.set_ylabel(f"{f} measured - model (N)")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    save(fig, path, dpi=110)
+    plt.close(fig)
 
 
 def write_report(rep, out, tests):
@@ -172,16 +232,18 @@ def write_report(rep, out, tests):
     fig.tight_layout()
     atomic_save_figure(fig, out / "evidence.png", dpi=110)
     plt.close(fig)
+    if rep.get("per_test"):
+        _residual_figure(rep, out / RESIDUAL_FIGURE, plt, atomic_save_figure)
 
-    def row(label, e):
-        h = e.get("held_out") or {}
-        return (f"| {label} | {e['Fc_mape']:.1f} | {e['Ft_mape']:.1f} | "
-                f"{h.get('Fc_mape', float('nan')):.1f} | {h.get('Ft_mape', float('nan')):.1f} |")
+    row = error_row
     lines = ["# Loop report (effect library)", "", f"**Verdict:** {rep['verdict']}", "",
              f"{rep['strength_update']}.", "",
              f"Errors from: {rep['errors_from']}.", "",
              "| | Fc MAPE % | Ft MAPE % | Fc held-out % | Ft held-out % |", "|---|---|---|---|---|",
-             row("before", rep["baseline"]), row("after", rep["after"]), "",
+             row("before", rep["baseline"]), row("after", rep["after"]),
+             *([row("before (library interpolation)", rep["library_errors"]["baseline"]),
+                row("after (library interpolation)", rep["library_errors"]["after"])]
+               if rep.get("library_errors") else []), "",
              f"Threshold {rep['threshold']:.2f} (measured false-alarm rate {rep['false_alarm_rate']:.3f} over "
              f"{rep['null'].get('splits', 0)} seed splits); chi2/dof {rep['chi2_per_dof']:.2f}"
              + (f" -- {rep['chi2_flag']}" if rep["chi2_flag"] else ""), "",
@@ -190,5 +252,15 @@ def write_report(rep, out, tests):
     for c in rep["candidates"]:
         lines.append(f"| {c['name']} | {c['value']:.3g} | {c['ci_low']:.3g} to {c['ci_high']:.3g} | "
                      f"{c['evidence']:.2f} | {c['p_value']:.3f} | {c['detection_limit']:.3g} | {c['call']} |")
+    if rep.get("per_test"):
+        lines += ["", "Per test (N; se: standard error of the measured mean from its record, and of the model's "
+                  "mean from the library's seeds):", "",
+                  "| test | h mm | Fc meas | +- | Fc before | Fc after | +- model | Ft meas | +- | Ft before | "
+                  "Ft after | +- model |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for r in rep["per_test"]:
+            lines.append(f"| {r['test_id']} | {r['feed_mm']:g} | " + " | ".join(
+                f"{r[f + '_N_measured']:.2f} | {r[f + '_se_N_measured']:.2f} | {r[f + '_N_before']:.2f} | "
+                f"{r[f + '_N_after']:.2f} | {r[f + '_se_N_model']:.2f}" for f in ("Fc", "Ft")) + " |")
+        lines += ["", f"![residuals]({RESIDUAL_FIGURE})"]
     lines += ["", "![evidence](evidence.png)", ""]
     atomic_write_text(out / "loop_report.md", "\n".join(lines) + "\n")

@@ -112,6 +112,49 @@ def _loop_cli_on(tmp_path, rows):
         assert key in rep, key
     assert set(rep["detection_limit"]) == {"edge_radius"} and rep["dem_cuts"] == 0
     assert (out / "loop_report.md").is_file() and (out / "evidence.png").is_file()
+    assert [r["test_id"] for r in rep["per_test"]] == ["A", "B"] and (out / "residual_vs_feed.png").is_file()
+    assert rep["per_test"][0]["Fc_se_N_measured"] == pytest.approx(sd / np.sqrt(1), rel=0.5)
+
+
+def test_confirmation_takes_the_cuts_the_library_holds_and_cuts_each_other_once(monkeypatch):
+    """The confirmation's cuts at s = 1 with no effect, or at a library level, are library
+    rows (same spec hash): not cut again; two tests at the same conditions share one cut."""
+    from cutting import library_loop
+    from slipcast import launcher
+    rows = _fake_rows(SMOKE_DESIGN)
+    for k, r in enumerate(rows):
+        r["Fc_N_per_mm"], r["Ft_N_per_mm"] = 1.0 + k, 0.5 + k
+    tests = [{"test_id": i, "feed_mm": 0.025, "speed_m_min": 120.0, "width_mm": 2.5, "rake_deg": 5.0,
+              "clearance_deg": 7.0, "cut_order": n} for n, i in enumerate(("A", "B"), 1)]
+    means = {t["test_id"]: {"Fc_N": 5.0, "Ft_N": 3.0, "cov_N2": [[0.1, 0.0], [0.0, 0.1]]} for t in tests}
+    asked = []
+
+    def run_many(specs, **kw):
+        asked.append([sp.hash for sp in specs])
+        if specs:
+            pytest.fail("a cut the library holds was asked for")
+        return []
+    monkeypatch.setattr(launcher, "run_many", run_many)
+    found = {"name": "edge_radius", "value": 40.0}
+    before, after, n, runs = library_loop.confirm(tests, means, found, 0.0, 0.0, SMOKE_DESIGN, 2, [0, 1], lambda m: None,
+                                            rows=rows)
+    assert n == 0 and asked == [[], []] and runs == {"before": [], "after": []}
+    held = {(r["arm"], r["seed"]): r for r in rows}
+    want = np.mean([held[("baseline", s)]["Fc_N_per_mm"] for s in SMOKE_DESIGN.seeds[:2]]) * 2.5
+    assert before["Fc_mape"] == pytest.approx(abs(want - 5.0) / 5.0 * 100)
+
+    asked.clear()
+
+    def stop_at_a_cut(specs, **kw):
+        asked.append(specs)
+        if specs:
+            raise KeyboardInterrupt          # stands for the cut: nothing is run here
+        return []
+    monkeypatch.setattr(launcher, "run_many", stop_at_a_cut)
+    with pytest.raises(KeyboardInterrupt):
+        library_loop.confirm(tests, means, {"name": "edge_radius", "value": 25.0}, 0.0, 0.0, SMOKE_DESIGN, 2,
+                             [0, 1], lambda m: None, rows=rows)
+    assert len(asked[-1]) == 2             # 'after' at 25 um: two seeds, tests A and B sharing each cut
 
 
 def test_the_library_report_gives_effects_record_lengths_and_detection_limits(tmp_path):
