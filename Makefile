@@ -55,7 +55,9 @@ loop-check: setup
 # the effect library of the tiny preset with its calibrated set (paired arms x feeds x model seeds
 # 1001...; 2-3 min a cut on one core here, cached by spec hash, extended rather than re-cut): docs/loop.md
 # The pilot with the shipped set (4 seeds) is kept in cutting/libraries/tiny_pilot.
-LIBRARY_ARMS ?= baseline,edge_radius=20,edge_radius=60,wear_land=40
+# strength_scale=1.5: the strength direction dF/d ln s measured in DEM (without that arm the loop
+# assumes F proportional to s; at tiny scale a stronger specimen is another fracture sequence).
+LIBRARY_ARMS ?= baseline,edge_radius=20,edge_radius=60,wear_land=40,strength_scale=1.5
 LIBRARY_SEEDS ?= 8
 effect-library: setup
 	$(PY) -m cutting library --preset tiny --seeds $(LIBRARY_SEEDS) --arms $(LIBRARY_ARMS) --params $(LIBRARY_PARAMS) \

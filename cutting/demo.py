@@ -32,9 +32,12 @@ LIBRARY = REPO / "cutting" / "libraries" / "tiny"
 #: the laboratory tests run on the calibration's own packing seeds 1..LAB_SEEDS (make
 #: calibrate-tiny fits the mean of 3), so the demo shows what the fit reached
 LAB_SEEDS = 3
-#: the found effect is re-cut on this many model seeds (every cut the library does not hold;
-#: two feeds x 2 seeds = 4 cuts, two at a time): the before/after errors come from DEM cuts
-CONFIRM_SEEDS = 2
+#: the found effect is re-cut on this many model seeds, paired with the updated baseline on the
+#: same seeds (every cut the library does not hold, tests at one condition sharing a cut: at
+#: most 2 feeds x 2 arms = 4 cuts a seed, ~200 s for two at a time here). One seed keeps
+#: `make demo` within 10 min on 2 cores; the report puts the library's all-seed interpolated
+#: errors beside them, and `cutting loop --confirm-seeds N` takes more
+CONFIRM_SEEDS = 1
 
 
 def _fig(src, figs, name):

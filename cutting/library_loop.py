@@ -160,8 +160,8 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, rows=()):
     for arm, sps in arms.items():
         todo = list({sp.hash: sp for sp in sps if sp.hash not in held}.values())
         fresh = sum(not launcher.is_complete(launcher.run_dir_for(sp), sp) for sp in todo)
-        log(f"[loop] confirmation in DEM, {arm}: {len(sps)} cuts ({len(sps) - len(todo)} held by the library, "
-            f"{len(todo)} distinct others, {fresh} new)")
+        log(f"[loop] confirmation in DEM, {arm}: {len(sps)} test x seed cuts ({sum(sp.hash in held for sp in sps)} "
+            f"held by the library; {len(todo)} distinct others, {fresh} of them new)")
         runs[arm] = []
         for sp, d in zip(todo, launcher.run_many(todo, quiet=True)):
             v = read_summary(d)
