@@ -112,7 +112,7 @@ def _lab_lines(design, lab, std, dirs, figs):
 
 
 def _loop_lines(rep, figs, out):
-    from .library_loop import error_row as row
+    from .library_loop import error_row as row, null_source
     lines = ["## Updating and the loop", "", f"**Verdict:** {rep['verdict']}", "", f"{rep['strength_update']}.", ""]
     for e in rep["effects_found"]:
         lines.append(f"**Effect found:** {e['name']}, {e['parameter']} = {e['value']:.3g} {e['unit']} "
@@ -134,8 +134,7 @@ def _loop_lines(rep, figs, out):
         lines.append(f"| {c['name']} | {c['value']:.3g} | {c['ci_low']:.3g} to {c['ci_high']:.3g} | "
                      f"{c['evidence']:.2f} | {c['p_value']:.3f} | {c['detection_limit']:.3g} | {c['call']} |")
     lines += ["", f"Threshold {rep['threshold']:.2f}: at most {rep['alpha']:g} false alarms per campaign over all "
-              f"candidates, set from {rep['null'].get('splits', 0)} splits of the library's own seeds (measured "
-              f"false-alarm rate {rep['false_alarm_rate']:.3f}); chi2/dof of the final model "
+              f"candidates ({null_source(rep)}); chi2/dof of the final model "
               f"{rep['chi2_per_dof']:.2f}" + (f" ({rep['chi2_flag']})" if rep["chi2_flag"] else "") + ".", "",
               f"![residuals]({_fig(out / 'loop' / 'residual_vs_feed.png', figs, 'residual_vs_feed.png')})",
               f"![evidence]({_fig(out / 'loop' / 'evidence.png', figs, 'evidence.png')})", ""]

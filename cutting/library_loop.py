@@ -178,6 +178,17 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, rows=()):
     return out["before"], out["after"], n, runs
 
 
+def null_source(rep):
+    """Where the report's threshold came from, in words."""
+    n = rep["null"].get("splits", 0)
+    if n:
+        return (f"measured false-alarm rate {rep['false_alarm_rate']:.3f} over {n} splits of the library's own "
+                "seeds into model and pseudo-measured halves")
+    return (f"from the Gaussian null of the library's covariance, false-alarm rate {rep['false_alarm_rate']:.3f} "
+            f"by construction: {len(rep['library']['seeds'])} model seeds are too few to split into halves of "
+            "2 or more")
+
+
 def error_row(label, e):
     """One Markdown row of an error table: | label | Fc MAPE | Ft MAPE | held-out Fc | Ft |."""
     h = e.get("held_out") or {}             # none for DEM confirmation cuts: one strength for all tests
@@ -244,8 +255,7 @@ def write_report(rep, out, tests):
              *([row("before (library interpolation)", rep["library_errors"]["baseline"]),
                 row("after (library interpolation)", rep["library_errors"]["after"])]
                if rep.get("library_errors") else []), "",
-             f"Threshold {rep['threshold']:.2f} (measured false-alarm rate {rep['false_alarm_rate']:.3f} over "
-             f"{rep['null'].get('splits', 0)} seed splits); chi2/dof {rep['chi2_per_dof']:.2f}"
+             f"Threshold {rep['threshold']:.2f} ({null_source(rep)}); chi2/dof {rep['chi2_per_dof']:.2f}"
              + (f" -- {rep['chi2_flag']}" if rep["chi2_flag"] else ""), "",
              "| candidate | value | 95 % interval | evidence | p | detection limit | call |",
              "|---|---|---|---|---|---|---|"]
