@@ -217,6 +217,12 @@ def test_the_loop_cli_runs_on_a_library_without_any_cut(tmp_path, monkeypatch):
         r["Ft_N_per_mm"] = 1.0 * (1 + 0.2 * rng.standard_normal()) + (2.0 if r["effect"] == "edge_radius" else 0)
     library.write(SMOKE_DESIGN, rows, tmp_path / "lib")
     _loop_cli_on(tmp_path, rows)
+    # the demo's section of the same report: every figure it names copied, the threshold's source said
+    from cutting import demo
+    rep = json.loads((tmp_path / "loop" / "loop_report.json").read_text())
+    lines = demo._loop_lines(rep, tmp_path / "figures", tmp_path)
+    assert (tmp_path / "figures" / "residual_vs_feed.png").is_file() and (tmp_path / "figures" / "evidence.png").is_file()
+    assert any("too few to split" in line for line in lines)          # 3 seeds: the Gaussian null, said so
 
 
 def test_a_library_cut_with_other_parameters_keeps_them(tmp_path):
