@@ -69,6 +69,9 @@ EXTRAPOLATE = 1.5
 CHI2_FLAG_PROB = 0.01
 #: the library arm that gives the strength direction
 STRENGTH_EFFECT = "strength_scale"
+#: a 2 x 2 (Fc, Ft) covariance estimated from fewer seeds than this is singular (2 seeds: rank
+#: 1); below it the Fc-Ft correlation is dropped and the two variances kept
+MIN_SEEDS_FOR_CORRELATION = 3
 #: reference value each effect's library level is counted from (friction: the tool's 0.2;
 #: the strength scale: 1, the baseline's)
 LEVEL_ORIGIN = {"edge_radius": 0.0, "wear_land": 0.0, "friction": 0.2, "strength_scale": 1.0}
@@ -313,8 +316,10 @@ def _pseudo_measured(model, tests, seeds):
         Q = contributions(sub.subset(share), [t])
         cuts = Q.sum(axis=0)                                   # [share, 2]
         Qall = contributions(sub, [t]).sum(axis=0)             # [seeds, 2]
-        out[t["test_id"]] = {"Fc_N": float(cuts[:, 0].mean()), "Ft_N": float(cuts[:, 1].mean()),
-                             "cov_N2": np.cov(Qall, rowvar=False) / k}
+        cov = np.cov(Qall, rowvar=False) / k
+        if len(seeds) < MIN_SEEDS_FOR_CORRELATION:             # 2 seeds: a rank-1 2 x 2 covariance
+            cov = np.diag(np.diag(cov))
+        out[t["test_id"]] = {"Fc_N": float(cuts[:, 0].mean()), "Ft_N": float(cuts[:, 1].mean()), "cov_N2": cov}
     return out
 
 

@@ -18,8 +18,7 @@ from . import gls, library
 
 #: the relative standard error a test mean should reach (the brief's 10 % error target)
 TARGET_RSE = 0.10
-#: seeds a sample covariance of (Fc, Ft) needs to be positive definite
-MIN_SEEDS_FOR_CORRELATION = 3
+MIN_SEEDS_FOR_CORRELATION = gls.MIN_SEEDS_FOR_CORRELATION
 
 
 def k_for_rse(rows, target=TARGET_RSE):

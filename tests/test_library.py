@@ -276,3 +276,19 @@ def test_an_interrupted_extension_keeps_every_earlier_row(tmp_path, monkeypatch)
         library.build(new, tmp_path, log=lambda *a, **k: None)
     rows = library.load(tmp_path, check=False)[1]
     assert len(rows) == 4 and {r["seed"] for r in rows if r["arm"] == "baseline"} == {1001, 1002, 1003}
+
+
+def test_the_seed_split_null_of_a_four_seed_library_has_splits_of_two(tmp_path):
+    """4 model seeds split 2 + 2: the pseudo-measured half's (Fc, Ft) covariance from 2 seeds
+    is rank 1, so its correlation is dropped (it was refused as 'not positive definite')."""
+    design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"), library.Arm("edge_radius", 40.0)),
+                                   seeds=tuple(library.MODEL_SEED_BASE + k for k in range(4)), duration_ms=0.06)
+    rng = np.random.default_rng(4)
+    rows = _fake_rows(design)
+    for r in rows:
+        r["Fc_N_per_mm"] = 2.0 + 0.4 * rng.standard_normal() + (1.0 if r["effect"] == "edge_radius" else 0.0)
+        r["Ft_N_per_mm"] = 1.0 + 0.3 * rng.standard_normal() + (2.0 if r["effect"] == "edge_radius" else 0.0)
+    from cutting import library_report
+    model = gls.LibraryModel.from_rows(rows)
+    cal = gls.calibrate(model, library_report.design_tests(model))
+    assert len(cal.max_evidence) == 6 and all(np.isfinite(cal.chi2_per_dof))
