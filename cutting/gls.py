@@ -411,21 +411,24 @@ def record_covariance(model, tests, packings, effect=None, value=0.0, diagonal=F
 
 
 def design_detection_limit(model, tests, effect, packings, diagonal=False, points=SCAN_POINTS // 2,
-                           null_draws=NULL_DRAWS, power_z=Z_POWER, model_seeds=None):
+                           null_draws=NULL_DRAWS, power_z=Z_POWER, model_seeds=None, calibration=None):
     """Smallest |value| of *effect* that a campaign of *tests* with K = *packings* joined cuts
     per record detects with POWER, the campaign made WITH the effect: its records scatter as
     the library's cuts at that value do (an edge that ploughs on some packings scatters more
     than a sharp tool), and its threshold is the one its own noise gives.  Scans *points*
     values of the candidate's range by |value|; (value, threshold), value inf when none.
     *model_seeds* S' projects the model's covariance from the library's S seeds to S' (the
-    same per-seed scatter, S / S' of the variance): what more model seeds would buy."""
+    same per-seed scatter, S / S' of the variance): what more model seeds would buy.
+    *calibration* (:func:`calibrate` of the library and *tests*): the threshold as the loop
+    sets it on a campaign (:func:`threshold_of`: the seed splits' inflation and quantile), so
+    that the design's limit and the loop's are one number."""
     scale = len(model.seeds) / model_seeds if model_seeds else 1.0
     lo, hi = model.scan_range(effect, tests)
     xs = [x for x in np.linspace(lo, hi, 2 * points + 1 if lo < 0 else points + 1) if x != 0]
     for x in sorted(xs, key=abs):
         C_meas = record_covariance(model, tests, packings, effect, x, diagonal)
         fx = Fixed.build(model, tests, C_meas, model_scale=scale)
-        thr, _ = threshold_of(fx, null_draws=null_draws, rng=np.random.default_rng(0))
+        thr, _ = threshold_of(fx, calibration=calibration, null_draws=null_draws, rng=np.random.default_rng(0))
         mu, Cm = predict(model, tests, effect, x)
         Ci, _ = _inverse(C_meas + scale * Cm)
         if _noncentrality(mu - fx.mu0, Ci, fx.g) >= math.sqrt(thr) + power_z:

@@ -62,8 +62,9 @@ def auto_cases(model, tests, packings, log=print):
     """[(label, hidden {name: value}, note)] from the design's detection limits (module doc)."""
     from . import gls
     cases, notes, limits = [("clean", {}, "")], [], {}
+    cal = gls.calibrate(model, tests)             # the loop's own threshold rule: its limit, not a laxer one
     for e in model.candidates:
-        lim = gls.design_detection_limit(model, tests, e, packings)[0]
+        lim = gls.design_detection_limit(model, tests, e, packings, calibration=cal)[0]
         limits[e] = lim
         hi = model.scan_range(e, tests)[1] / gls.EXTRAPOLATE     # the largest library level (per cut)
         if not math.isfinite(lim) or ABOVE * lim > hi:

@@ -60,10 +60,13 @@ def detection_limits(model, tests, packings, null_draws=2000, model_seeds=None):
     # a 2 x 2 covariance from fewer than MIN_SEEDS_FOR_CORRELATION seeds is singular: then
     # the variances alone (Fc and Ft errors taken as uncorrelated)
     diagonal = len(model.seeds) < MIN_SEEDS_FOR_CORRELATION
+    # measured rows: the threshold the loop would set (seed-split null); a projection to other
+    # seeds has no measured splits of its own: the Gaussian null
+    cal = gls.calibrate(model, tests) if model_seeds is None else None
     out = {}
     for K in packings:
         out[K] = {e: gls.design_detection_limit(model, tests, e, K, diagonal, null_draws=null_draws,
-                                                model_seeds=model_seeds)[0]
+                                                model_seeds=model_seeds, calibration=cal)[0]
                   for e in model.candidates}
     return out
 
@@ -101,8 +104,12 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None):
     lim = detection_limits(model, tests, packings)
     if projected_seeds is None:
         projected_seeds = [f * len(model.seeds) for f in PROJECTED_SEED_FACTORS]
-    lines += ["", f"Detection limits (80 % power, alpha {gls.ALPHA:g} per campaign over all candidates; Gaussian "
-              f"null from the library's covariance; the campaign's records made with the effect, so "
+    cal = gls.calibrate(model, tests)
+    null = (f"the threshold the loop sets: the larger of the Gaussian null x the inflation {cal.inflation:.2f} and "
+            f"the quantile of {len(cal.max_evidence)} seed splits" if cal.max_evidence else
+            "Gaussian null from the library's covariance (too few seeds to split)")
+    lines += ["", f"Detection limits (80 % power, alpha {gls.ALPHA:g} per campaign over all candidates; {null}; "
+              f"the campaign's records made with the effect, so "
               f"they scatter as the library's cuts at that value do"
               + ("; Fc and Ft errors uncorrelated, too few seeds for their correlation" if len(model.seeds)
                  < MIN_SEEDS_FOR_CORRELATION else "") + f") of a campaign of {len(tests)} tests, "
@@ -138,7 +145,8 @@ def design_projection(model, tests, packings, seeds):
     costs: S' x arms x feeds for the library, tests x K per campaign."""
     n_arms = 1 + sum(len(v) for v in model.levels.values())          # baseline + every arm
     lines = ["", f"Projection (not measured: the model's covariance scaled from {len(model.seeds)} seeds to S', "
-             "per-seed scatter as measured here; library cuts = S' x arms x feeds, campaign cuts = tests x K):", "",
+             "per-seed scatter as measured here; Gaussian null, no seed splits of its own, so these limits are "
+             "optimistic beside the measured rows; library cuts = S' x arms x feeds, campaign cuts = tests x K):", "",
              "| model seeds S' | library cuts | K | campaign cuts | " + " | ".join(model.candidates) + " |",
              "|---|---|---|---|" + "---|" * len(model.candidates)]
     for S in seeds:

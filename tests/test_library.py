@@ -292,3 +292,26 @@ def test_the_seed_split_null_of_a_four_seed_library_has_splits_of_two(tmp_path):
     model = gls.LibraryModel.from_rows(rows)
     cal = gls.calibrate(model, library_report.design_tests(model))
     assert len(cal.max_evidence) == 6 and all(np.isfinite(cal.chi2_per_dof))
+
+
+def test_the_design_limit_is_the_loops_own_with_the_seed_split_threshold(tmp_path):
+    """A library of 4 seeds: the design table's limit uses the threshold the loop sets on a
+    campaign (seed-split quantile, inflation), never a laxer one than the Gaussian null alone."""
+    from cutting import library_check, library_report
+    design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"), library.Arm("edge_radius", 40.0)),
+                                   seeds=tuple(library.MODEL_SEED_BASE + k for k in range(4)), duration_ms=0.06)
+    rng = np.random.default_rng(11)
+    rows = _fake_rows(design)
+    for r in rows:
+        r["Fc_N_per_mm"] = 2.0 + 0.5 * rng.standard_normal() + (1.5 if r["effect"] == "edge_radius" else 0.0)
+        r["Ft_N_per_mm"] = 1.0 + 0.4 * rng.standard_normal() + (3.0 if r["effect"] == "edge_radius" else 0.0)
+    model = gls.LibraryModel.from_rows(rows)
+    tests = library_report.design_tests(model)
+    cal = gls.calibrate(model, tests)
+    plain, thr_plain = gls.design_detection_limit(model, tests, "edge_radius", 4, null_draws=300)
+    loops, thr_loop = gls.design_detection_limit(model, tests, "edge_radius", 4, null_draws=300, calibration=cal)
+    assert thr_loop >= thr_plain and loops >= plain
+    assert library_report.detection_limits(model, tests, (4,), null_draws=300)[4]["edge_radius"] == loops
+    _, _, limits = library_check.auto_cases(model, [dict(t, speed_m_min=120.0, rake_deg=5.0, clearance_deg=7.0)
+                                                    for t in tests], 4, log=lambda *a: None)
+    assert limits["edge_radius"] == gls.design_detection_limit(model, tests, "edge_radius", 4, calibration=cal)[0]
