@@ -37,7 +37,8 @@ demo: setup
 
 # the shipped synthetic example campaign: the effect library's cut and parameter set, each test's
 # record joined from EXAMPLE_PACKINGS packings of its own (seeds 501 on: no model seed, no
-# loop-check default); hidden: a 50 um edge radius (truth in the answer file only). ~1 h on 2 cores.
+# loop-check default); hidden: a 50 um edge radius (truth in the answer file only). 16 cuts: 42 min
+# measured here two at a time beside one other YADE job.
 EXAMPLE_PACKINGS ?= 4
 SYNTH_CUT := --preset tiny --duration-ms 0.15 --params $(LIBRARY_PARAMS) --packings $(EXAMPLE_PACKINGS) --first-seed 501
 example-campaign: setup
