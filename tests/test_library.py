@@ -278,18 +278,25 @@ def test_an_interrupted_extension_keeps_every_earlier_row(tmp_path, monkeypatch)
     assert len(rows) == 4 and {r["seed"] for r in rows if r["arm"] == "baseline"} == {1001, 1002, 1003}
 
 
+def _four_seed_model(rng_seed, sd, edge):
+    """A made-up 4-seed library model at h 0.03 / 0.06 mm: Fc 2, Ft 1 N/mm with seed scatter *sd*,
+    an edge_radius=40 arm adding *edge* (Fc, Ft)."""
+    design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"), library.Arm("edge_radius", 40.0)),
+                                   seeds=tuple(library.MODEL_SEED_BASE + k for k in range(4)), duration_ms=0.06)
+    rng = np.random.default_rng(rng_seed)
+    rows = _fake_rows(design)
+    for r in rows:
+        on = r["effect"] == "edge_radius"
+        r["Fc_N_per_mm"] = 2.0 + sd[0] * rng.standard_normal() + (edge[0] if on else 0.0)
+        r["Ft_N_per_mm"] = 1.0 + sd[1] * rng.standard_normal() + (edge[1] if on else 0.0)
+    return gls.LibraryModel.from_rows(rows)
+
+
 def test_the_seed_split_null_of_a_four_seed_library_has_splits_of_two(tmp_path):
     """4 model seeds split 2 + 2: the pseudo-measured half's (Fc, Ft) covariance from 2 seeds
     is rank 1, so its correlation is dropped (it was refused as 'not positive definite')."""
-    design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"), library.Arm("edge_radius", 40.0)),
-                                   seeds=tuple(library.MODEL_SEED_BASE + k for k in range(4)), duration_ms=0.06)
-    rng = np.random.default_rng(4)
-    rows = _fake_rows(design)
-    for r in rows:
-        r["Fc_N_per_mm"] = 2.0 + 0.4 * rng.standard_normal() + (1.0 if r["effect"] == "edge_radius" else 0.0)
-        r["Ft_N_per_mm"] = 1.0 + 0.3 * rng.standard_normal() + (2.0 if r["effect"] == "edge_radius" else 0.0)
     from cutting import library_report
-    model = gls.LibraryModel.from_rows(rows)
+    model = _four_seed_model(4, sd=(0.4, 0.3), edge=(1.0, 2.0))
     cal = gls.calibrate(model, library_report.design_tests(model))
     assert len(cal.max_evidence) == 6 and all(np.isfinite(cal.chi2_per_dof))
 
@@ -298,14 +305,7 @@ def test_the_design_limit_is_the_loops_own_with_the_seed_split_threshold(tmp_pat
     """A library of 4 seeds: the design table's limit uses the threshold the loop sets on a
     campaign (seed-split quantile, inflation), never a laxer one than the Gaussian null alone."""
     from cutting import library_check, library_report
-    design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"), library.Arm("edge_radius", 40.0)),
-                                   seeds=tuple(library.MODEL_SEED_BASE + k for k in range(4)), duration_ms=0.06)
-    rng = np.random.default_rng(11)
-    rows = _fake_rows(design)
-    for r in rows:
-        r["Fc_N_per_mm"] = 2.0 + 0.5 * rng.standard_normal() + (1.5 if r["effect"] == "edge_radius" else 0.0)
-        r["Ft_N_per_mm"] = 1.0 + 0.4 * rng.standard_normal() + (3.0 if r["effect"] == "edge_radius" else 0.0)
-    model = gls.LibraryModel.from_rows(rows)
+    model = _four_seed_model(11, sd=(0.5, 0.4), edge=(1.5, 3.0))
     tests = library_report.design_tests(model)
     cal = gls.calibrate(model, tests)
     plain, thr_plain = gls.design_detection_limit(model, tests, "edge_radius", 4, null_draws=300)
