@@ -89,15 +89,17 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
     dem_cuts, runs, library_errors = 0, {}, None
     pred1 = a1 * fx.g + (mus[k] if found else fx.mu0)
     Cm = fx.C0 - fx.C_meas                       # the model's covariance at the baseline
-    per_test = [{"test_id": t["test_id"], "feed_mm": t["feed_mm"],
-                 **{f"{f}_N_measured": float(y[2 * i + j]) for j, f in enumerate(("Fc", "Ft"))},
-                 **{f"{f}_se_N_measured": float(math.sqrt(fx.C_meas[2 * i + j, 2 * i + j]))
-                    for j, f in enumerate(("Fc", "Ft"))},
-                 **{f"{f}_N_before": float(fx.mu0[2 * i + j] + a0 * fx.g[2 * i + j]) for j, f in enumerate(("Fc", "Ft"))},
-                 **{f"{f}_se_N_model": float(math.sqrt(max(Cm[2 * i + j, 2 * i + j], 0.0)))
-                    for j, f in enumerate(("Fc", "Ft"))},
-                 **{f"{f}_N_after": float(pred1[2 * i + j]) for j, f in enumerate(("Fc", "Ft"))}}
-                for i, t in enumerate(tests)]
+    before_pred = fx.mu0 + a0 * fx.g
+    se_meas, se_model = np.sqrt(np.diag(fx.C_meas)), np.sqrt(np.clip(np.diag(Cm), 0.0, None))
+    per_test = []
+    for i, t in enumerate(tests):
+        r = {"test_id": t["test_id"], "feed_mm": t["feed_mm"]}
+        for j, f in enumerate(("Fc", "Ft")):
+            k2 = 2 * i + j
+            r.update({f"{f}_N_measured": float(y[k2]), f"{f}_se_N_measured": float(se_meas[k2]),
+                      f"{f}_N_before": float(before_pred[k2]), f"{f}_se_N_model": float(se_model[k2]),
+                      f"{f}_N_after": float(pred1[k2])})
+        per_test.append(r)
     if found and confirm_seeds > 0:
         library_errors = {"baseline": before, "after": after}
         before, after, dem_cuts, runs = confirm(tests, means, found, a0, a1, design, confirm_seeds, train, log,

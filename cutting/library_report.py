@@ -52,7 +52,7 @@ def design_tests(model, tests_per_feed=2, width_mm=2.5):
             for k, (f, o) in enumerate(zip(feeds, orders))]
 
 
-def detection_limits(model, tests, packings, null_draws=2000, model_seeds=None):
+def detection_limits(model, tests, packings, null_draws=2000, model_seeds=None, calibration=None):
     """{K: {candidate: limit}} for a campaign of *tests* whose records each join K packings,
     the campaign made with the candidate at the limit (gls.design_detection_limit: its records
     scatter as the library's cuts at that value; Fc-Ft correlation dropped below
@@ -62,7 +62,7 @@ def detection_limits(model, tests, packings, null_draws=2000, model_seeds=None):
     diagonal = len(model.seeds) < MIN_SEEDS_FOR_CORRELATION
     # measured rows: the threshold the loop would set (seed-split null); a projection to other
     # seeds has no measured splits of its own: the Gaussian null
-    cal = gls.calibrate(model, tests) if model_seeds is None else None
+    cal = (calibration or gls.calibrate(model, tests)) if model_seeds is None else None
     out = {}
     for K in packings:
         out[K] = {e: gls.design_detection_limit(model, tests, e, K, diagonal, null_draws=null_draws,
@@ -101,10 +101,10 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None):
         lines += ["", f"No detection limits yet: {exc}."]
         return "\n".join(lines) + "\n"
     tests = design_tests(model, width_mm=width_mm)
-    lim = detection_limits(model, tests, packings)
+    cal = gls.calibrate(model, tests)
+    lim = detection_limits(model, tests, packings, calibration=cal)
     if projected_seeds is None:
         projected_seeds = [f * len(model.seeds) for f in PROJECTED_SEED_FACTORS]
-    cal = gls.calibrate(model, tests)
     null = (f"the threshold the loop sets: the larger of the Gaussian null x the inflation {cal.inflation:.2f} and "
             f"the quantile of {len(cal.max_evidence)} seed splits" if cal.max_evidence else
             "Gaussian null from the library's covariance (too few seeds to split)")
