@@ -5,9 +5,11 @@
 
 A case is clean or one hidden effect.  ``auto`` makes them from the library's own design
 detection limits at K packings (:func:`cutting.gls.design_detection_limit`, the 80 % power
-point): clean; every candidate at ABOVE x its limit; the candidate with the smallest limit
-at BELOW x it.  A candidate whose limit is infinite (or ABOVE x it outside the library's
-levels) has no "above" case, and the table says so.
+point): clean; every candidate at the value the same rule gives ABOVE_POWER power (its
+"above" case: named in at least that share of campaigns if the limit is right); the
+candidate with the smallest limit at BELOW x it.  A candidate whose limit is infinite (or
+whose ABOVE_POWER point lies outside the library's levels) has no "above" case, and the table
+says so.
 
 Campaign c of every case is the design's tests (:func:`cutting.library_report.design_tests`:
 two per library feed, cut order a fixed permutation) made by :mod:`cutting.synthetic` on
@@ -36,10 +38,12 @@ import numpy as np
 
 from slipcast.errors import SpecError
 
-#: an "above" case sits at this multiple of its 80 %-power detection limit: the evidence's
-#: noncentrality grows with the square of the value, so at 2.5 x the limit the power is
-#: far above 80 % if the limit is right (a miss rate above ~20 % says it is not)
-ABOVE = 2.5
+#: an "above" case sits where the design's own power rule (gls.design_detection_limit) gives
+#: this power: a fixed multiple of the 80 % limit would test nothing near it (2.5 x gives
+#: ~100 % power for any threshold) and often fall beyond the library's levels
+ABOVE_POWER = 0.99
+#: one-sided standard normal quantile of ABOVE_POWER (scipy-free: Phi^-1(0.99))
+Z_ABOVE = 2.3263478740408408
 #: a "below" case at this fraction of the limit: its expected evidence is ~0.1 x the
 #: threshold's, so "below the detection limit" (or not significant) is the right call
 BELOW = 0.3
@@ -67,12 +71,14 @@ def auto_cases(model, tests, packings, log=print):
         lim = gls.design_detection_limit(model, tests, e, packings, calibration=cal)[0]
         limits[e] = lim
         hi = model.scan_range(e, tests)[1] / gls.EXTRAPOLATE     # the largest library level (per cut)
-        if not math.isfinite(lim) or ABOVE * lim > hi:
-            notes.append(f"{e}: no 'above' case (detection limit {lim:.3g} at K = {packings}; "
-                         f"{ABOVE:g} x it is beyond the library's largest level {hi:.3g})")
+        top = (gls.design_detection_limit(model, tests, e, packings, calibration=cal, power_z=Z_ABOVE)[0]
+               if math.isfinite(lim) else math.inf)
+        if not math.isfinite(top) or top > hi:
+            notes.append(f"{e}: no 'above' case (detection limit {lim:.3g} at K = {packings}; its "
+                         f"{ABOVE_POWER:.0%}-power point {top:.3g} is beyond the library's largest level {hi:.3g})")
             continue
-        v = float(f"{ABOVE * lim:.3g}")
-        cases.append((f"{e}={v:g}", {e: v}, f"{ABOVE:g} x its detection limit {lim:.3g}"))
+        v = float(f"{top:.3g}")
+        cases.append((f"{e}={v:g}", {e: v}, f"its {ABOVE_POWER:.0%}-power point (detection limit {lim:.3g})"))
     finite = {e: v for e, v in limits.items() if math.isfinite(v)}
     if finite:
         e = min(finite, key=finite.get)
