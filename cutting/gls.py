@@ -72,6 +72,10 @@ STRENGTH_EFFECT = "strength_scale"
 #: a 2 x 2 (Fc, Ft) covariance estimated from fewer seeds than this is singular (2 seeds: rank
 #: 1); below it the Fc-Ft correlation is dropped and the two variances kept
 MIN_SEEDS_FOR_CORRELATION = 3
+#: the call of a candidate over the threshold beside a stronger one that was found: the test
+#: fits one candidate at a time, so its evidence may be the found effect's signature seen
+#: through its own (a shared Ft rise), not a second effect
+OVERLAP_CALL = "over the threshold alone; not tested beside {best}"
 #: reference value each effect's library level is counted from (friction: the tool's 0.2;
 #: the strength scale: 1, the baseline's)
 LEVEL_ORIGIN = {"edge_radius": 0.0, "wear_land": 0.0, "friction": 0.2, "strength_scale": 1.0}
@@ -484,6 +488,10 @@ def test_campaign(model: LibraryModel, tests, measured, alpha=ALPHA, calibration
                     "detection_limit": limit, "call": call})
     out.sort(key=lambda d: -d["evidence"])
     best = out[0] if out and out[0]["call"] == "found" else None
+    for c in out[1:]:
+        if best and c["call"] == "found":      # each candidate is tested alone, beside a strength change:
+            c["call"] = OVERLAP_CALL.format(best=best["name"])   # a second one over the threshold may
+                                                                 # be the first's signature, projected
     if best:
         xs, mus, Cs, invs = fx.grids[best["name"]]
         k = int(np.argmin(np.abs(xs - best["value"])))

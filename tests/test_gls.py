@@ -137,6 +137,23 @@ def test_an_edge_twice_its_detection_limit_is_found_named_and_measured(lib):
     assert rel <= 0.25, rel
 
 
+def test_a_second_candidate_over_the_threshold_is_not_called_found_beside_the_first(lib):
+    """A strong edge lifts Ft so far that the wear land's signature, fitted alone, passes the
+    threshold too (on this toy at 4 x the edge's limit, every time): only the strongest is found,
+    the other is said to be over the threshold alone, not tested beside it.  Its own library:
+    the module's toy draws packing deviations lazily, so what it gives depends on test order."""
+    toy = Toy(np.random.default_rng(11))
+    model, tests = toy_library(toy), toy_tests()
+    own = (toy, model, tests, gls.calibrate(model, tests))
+    lim = _limit(own, "edge_radius")
+    for k in range(4):
+        r = run(own, 41 + k, edge=4 * lim)
+        assert r["effect_found"]["name"] == "edge_radius"
+        wear = next(c for c in r["candidates"] if c["name"] == "wear_land")
+        assert wear["evidence"] > r["threshold"], wear      # the situation this test is about
+        assert wear["call"] == gls.OVERLAP_CALL.format(best="edge_radius")
+
+
 def test_a_wear_land_well_above_its_limit_is_named_wear_not_edge(lib):
     lim = _limit(lib, "wear_land")
     assert math.isfinite(lim)
@@ -153,7 +170,8 @@ def test_an_effect_well_below_its_limit_is_called_below_the_limit(lib):
     reps = [run(lib, 76 + k, edge=0.3 * lim) for k in range(n)]
     calls = [next(c["call"] for c in r["candidates"] if c["name"] == "edge_radius") for r in reps]
     # at 0.3 x the limit the power is far below POWER: findings stay rare
-    assert calls.count("found") / n <= 1 - gls.POWER + binomial_slack(1 - gls.POWER, n), calls
+    over = [c for c in calls if c == "found" or c.startswith("over the threshold")]
+    assert len(over) / n <= 1 - gls.POWER + binomial_slack(1 - gls.POWER, n), calls
     assert calls.count("below the detection limit") > n / 2, calls
 
 
