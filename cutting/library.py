@@ -114,14 +114,19 @@ def parse_arms(text, option="--arms"):
     return tuple(arms)
 
 
+def params_path(design: LibraryDesign):
+    """The design's bond parameter file as an absolute path (None: the default set)."""
+    if design.params is None:
+        return None
+    path = Path(design.params)
+    return path if path.is_absolute() else REPO / path
+
+
 def bond_of(design: LibraryDesign):
     """The BondSpec of the design's parameter file (the default set without one)."""
     from slipcast.bond import load_params
     from .spec_build import default_params
-    if design.params is None:
-        return load_params(default_params())
-    path = Path(design.params)
-    return load_params(path if path.is_absolute() else REPO / path)
+    return load_params(params_path(design) or default_params())
 
 
 def params_field(params):

@@ -106,7 +106,7 @@ def check_seeds(first_seed, campaigns, n_tests, packings):
 def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design):
     return {"library_rows": rows_hash, "case": label, "hidden": hidden, "first_seed": seed,
             "packings": packings, "confirm_seeds": confirm_seeds, "duration_ms": design.duration_ms,
-            "timestep_safety": design.timestep_safety, "preset": design.preset}
+            "timestep_safety": design.timestep_safety, "preset": design.preset, "params": design.params}
 
 
 def rows_hash(rows):
@@ -142,13 +142,14 @@ def score(hidden, rep):
 def run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log):
     """Generate campaign *c* of a case, run the library loop on it, return its score."""
     from . import pipeline, synthetic
+    from .library import params_path
     tag = f"c{c}"
     case = label.replace("=", "_")
     camp, answer = out / "campaigns" / case / tag, out / "answers" / case / f"{tag}.json"
     seed = ident["first_seed"]
     synthetic.generate(rows, design.preset, hidden, camp, answer, seed=seed, packings=args.packings,
                        duration_ms=design.duration_ms, timestep_safety=design.timestep_safety, rng_seed=c,
-                       quiet=True, log=log)
+                       params=params_path(design), quiet=True, log=log)      # the library's own material
     plan = pipeline.plan(camp, design.preset, duration_ms=design.duration_ms, timestep_safety=design.timestep_safety,
                          library=str(lib_dir), confirm_seeds=args.confirm_seeds, log=log)
     rep = pipeline.execute(plan, out / "loops" / case / tag)["report"]

@@ -93,3 +93,26 @@ def test_auto_cases_campaign_seeds_and_a_rerun_that_keeps_the_scored(tmp_path, m
     assert calls == []                                             # every campaign kept
     library_check.main(_args(lib, tmp_path / "chk", packings=2), log=lambda m: None)
     assert len(calls) == 6                                         # another K: all scored again
+
+
+def test_the_campaigns_are_cut_with_the_librarys_own_bond_set(tmp_path, monkeypatch):
+    """A campaign cut with another material than the model's is not clean: run_campaign hands
+    synthetic.generate the library design's parameter file (it once cut the default set)."""
+    from cutting import synthetic
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake_generate(*a, **kw):
+        seen.update(kw)
+        raise Stop
+    monkeypatch.setattr(synthetic, "generate", fake_generate)
+    design = library.LibraryDesign(params="calibration/params/scfs_tiny_fit.json")
+    args = argparse.Namespace(packings=1, confirm_seeds=1)
+    with pytest.raises(Stop):
+        library_check.run_campaign(tmp_path, design, [], "clean", {}, 0, args, {"first_seed": 1}, tmp_path, print)
+    assert seen["params"] == library.REPO / "calibration/params/scfs_tiny_fit.json"
+    assert seen["params"].is_file()
+    ident = library_check.identity("h", "clean", {}, 1, 1, 1, design)
+    assert ident["params"] == design.params            # results cut with another set are not kept
