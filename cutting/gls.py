@@ -488,10 +488,9 @@ def test_campaign(model: LibraryModel, tests, measured, alpha=ALPHA, calibration
                     "detection_limit": limit, "call": call})
     out.sort(key=lambda d: -d["evidence"])
     best = out[0] if out and out[0]["call"] == "found" else None
-    for c in out[1:]:
-        if best and c["call"] == "found":      # each candidate is tested alone, beside a strength change:
-            c["call"] = OVERLAP_CALL.format(best=best["name"])   # a second one over the threshold may
-                                                                 # be the first's signature, projected
+    for c in out[1:]:                  # each candidate was fitted alone: see OVERLAP_CALL
+        if best and c["call"] == "found":
+            c["call"] = OVERLAP_CALL.format(best=best["name"])
     if best:
         xs, mus, Cs, invs = fx.grids[best["name"]]
         k = int(np.argmin(np.abs(xs - best["value"])))
