@@ -170,7 +170,8 @@ def test_an_effect_well_below_its_limit_is_called_below_the_limit(lib):
     reps = [run(lib, 76 + k, edge=0.3 * lim) for k in range(n)]
     calls = [next(c["call"] for c in r["candidates"] if c["name"] == "edge_radius") for r in reps]
     # at 0.3 x the limit the power is far below POWER: findings stay rare
-    over = [c for c in calls if c == "found" or c.startswith("over the threshold")]
+    overlap = gls.OVERLAP_CALL.format(best="wear_land")           # the only other candidate
+    over = [c for c in calls if c in ("found", overlap)]
     assert len(over) / n <= 1 - gls.POWER + binomial_slack(1 - gls.POWER, n), calls
     assert calls.count("below the detection limit") > n / 2, calls
 

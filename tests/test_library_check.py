@@ -77,9 +77,9 @@ def test_auto_cases_campaign_seeds_and_a_rerun_that_keeps_the_scored(tmp_path, m
     assert labels[0] == "clean" and len(set(labels)) == 3          # clean, above, below
     model = gls.LibraryModel.from_rows(library.load(lib)[1])
     rows = library_check.design_rows(DESIGN, model)
-    limit = gls.design_detection_limit(model, rows, "edge_radius", 1, calibration=gls.calibrate(model, rows))[0]
-    top = gls.design_detection_limit(model, rows, "edge_radius", 1, calibration=gls.calibrate(model, rows),
-                                     power_z=library_check.Z_ABOVE)[0]
+    cal = gls.calibrate(model, rows)
+    limit = gls.design_detection_limit(model, rows, "edge_radius", 1, calibration=cal)[0]
+    top = gls.design_detection_limit(model, rows, "edge_radius", 1, calibration=cal, power_z=library_check.Z_ABOVE)[0]
     above, below = (float(lab.split("=")[1]) for lab in labels[1:3])
     assert limit < top                                             # more power needs a larger value
     assert above == pytest.approx(top, rel=1e-2)
