@@ -426,18 +426,33 @@ def design_detection_limit(model, tests, effect, packings, diagonal=False, point
     *calibration* (:func:`calibrate` of the library and *tests*): the threshold as the loop
     sets it on a campaign (:func:`threshold_of`: the seed splits' inflation and quantile), so
     that the design's limit and the loop's are one number."""
+    return design_power_points(model, tests, effect, packings, (power_z,), diagonal, points, null_draws,
+                               model_seeds, calibration)[0]
+
+
+def design_power_points(model, tests, effect, packings, powers_z, diagonal=False, points=SCAN_POINTS // 2,
+                        null_draws=NULL_DRAWS, model_seeds=None, calibration=None):
+    """:func:`design_detection_limit` at several powers in one scan: [(value, threshold)] in the
+    order of *powers_z* (one-sided normal quantiles of the powers), each the first scanned value
+    whose noncentrality reaches sqrt(threshold) + z.  The covariance and Gaussian null of every
+    scanned value are built once, however many powers are asked for."""
     scale = len(model.seeds) / model_seeds if model_seeds else 1.0
     lo, hi = model.scan_range(effect, tests)
     xs = [x for x in np.linspace(lo, hi, 2 * points + 1 if lo < 0 else points + 1) if x != 0]
+    out = [None] * len(powers_z)
     for x in sorted(xs, key=abs):
         C_meas = record_covariance(model, tests, packings, effect, x, diagonal)
         fx = Fixed.build(model, tests, C_meas, model_scale=scale)
         thr, _ = threshold_of(fx, calibration=calibration, null_draws=null_draws, rng=np.random.default_rng(0))
         mu, Cm = predict(model, tests, effect, x)
         Ci, _ = _inverse(C_meas + scale * Cm)
-        if _noncentrality(mu - fx.mu0, Ci, fx.g) >= math.sqrt(thr) + power_z:
-            return abs(float(x)), thr
-    return math.inf, None
+        lam = _noncentrality(mu - fx.mu0, Ci, fx.g)
+        for i, z in enumerate(powers_z):
+            if out[i] is None and lam >= math.sqrt(thr) + z:
+                out[i] = (abs(float(x)), thr)
+        if all(o is not None for o in out):
+            break
+    return [o if o is not None else (math.inf, None) for o in out]
 
 
 def _chi2_quantiles(dof, p):

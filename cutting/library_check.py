@@ -68,11 +68,10 @@ def auto_cases(model, tests, packings, log=print):
     cases, notes, limits = [("clean", {}, "")], [], {}
     cal = gls.calibrate(model, tests)             # the loop's own threshold rule: its limit, not a laxer one
     for e in model.candidates:
-        lim = gls.design_detection_limit(model, tests, e, packings, calibration=cal)[0]
+        (lim, _), (top, _) = gls.design_power_points(model, tests, e, packings, (gls.Z_POWER, Z_ABOVE),
+                                                     calibration=cal)     # one scan for both powers
         limits[e] = lim
         hi = model.scan_range(e, tests)[1] / gls.EXTRAPOLATE     # the largest library level (per cut)
-        top = (gls.design_detection_limit(model, tests, e, packings, calibration=cal, power_z=Z_ABOVE)[0]
-               if math.isfinite(lim) else math.inf)
         if not math.isfinite(top) or top > hi:
             notes.append(f"{e}: no 'above' case (detection limit {lim:.3g} at K = {packings}; its "
                          f"{ABOVE_POWER:.0%}-power point {top:.3g} is beyond the library's largest level {hi:.3g})")
