@@ -386,19 +386,43 @@ def _noncentrality(d, Ci, g):
     return math.sqrt(max(float(r @ Ci @ r), 0.0))
 
 
-def detection_limit(fx: Fixed, effect, threshold, power_z=Z_POWER):
-    """Smallest |value| whose expected evidence reaches the threshold with POWER:
-    sqrt(noncentrality) >= sqrt(threshold) + z_power, the noncentrality being the signal's
-    chi2 beside a strength change.  inf when no value in the scan range reaches it."""
-    xs, mus, Cs, invs = fx.grids[effect]
-    need = math.sqrt(threshold) + power_z
+def band_limit(margins, top, power_z=Z_POWER):
+    """The detection limit from a scan: [(value, margin)], margin = sqrt(noncentrality) -
+    sqrt(threshold), and *top* the largest library level.  The smallest |value| from which every
+    scanned value of its sign up to *top* has margin >= *power_z*; when the value at *top* falls
+    short, the first value of the extrapolated stretch beyond it that passes (a promise for
+    itself only: nothing larger was measured); inf when none.
+
+    The first passing value alone would do if power grew with the value.  On DEM data it need
+    not: an edge whose cuts scatter more as it ploughs more loses power past some size, and the
+    stretch interpolated below the library's first level can pass where the measured level after
+    it does not (tiny library at K = 4: power 0.93 at an interpolated 6 um, 0.69-0.73 at 15-21
+    um, >= 0.84 from 24 um to the 60 um level; README).  A limit promises every larger value."""
     best = math.inf
-    for x, m, (Ci, _) in zip(xs, mus, invs):
-        if x == 0:
-            continue
-        if _noncentrality(m - fx.mu0, Ci, fx.g) >= need:
-            best = min(best, abs(float(x)))
-    return best
+    for sign in (1, -1):
+        pts = sorted((abs(x), m) for x, m in margins if x * sign > 0)
+        inside = [p for p in pts if p[0] <= top * (1 + 1e-9)]
+        lim = math.inf
+        for v, m in reversed(inside):
+            if m < power_z:
+                break
+            lim = v
+        if not math.isfinite(lim):
+            lim = min((v for v, m in pts[len(inside):] if m >= power_z), default=math.inf)
+        best = min(best, lim)
+    return float(best)
+
+
+def detection_limit(fx: Fixed, effect, threshold, power_z=Z_POWER):
+    """The campaign's detection limit of *effect* (:func:`band_limit` of its scan): expected
+    evidence sqrt(noncentrality) >= sqrt(threshold) + z_power, the noncentrality being the
+    signal's chi2 beside a strength change, for every value from the limit to the largest
+    library level.  inf when the largest level falls short."""
+    xs, mus, Cs, invs = fx.grids[effect]
+    root = math.sqrt(threshold)
+    margins = [(float(x), _noncentrality(m - fx.mu0, Ci, fx.g) - root)
+               for x, m, (Ci, _) in zip(xs, mus, invs) if x != 0]
+    return band_limit(margins, max(abs(float(x)) for x in xs) / EXTRAPOLATE, power_z)
 
 
 def record_covariance(model, tests, packings, effect=None, value=0.0, diagonal=False):
@@ -416,43 +440,53 @@ def record_covariance(model, tests, packings, effect=None, value=0.0, diagonal=F
 
 def design_detection_limit(model, tests, effect, packings, diagonal=False, points=SCAN_POINTS // 2,
                            null_draws=NULL_DRAWS, power_z=Z_POWER, model_seeds=None, calibration=None):
-    """Smallest |value| of *effect* that a campaign of *tests* with K = *packings* joined cuts
-    per record detects with POWER, the campaign made WITH the effect: its records scatter as
-    the library's cuts at that value do (an edge that ploughs on some packings scatters more
-    than a sharp tool), and its threshold is the one its own noise gives.  Scans *points*
-    values of the candidate's range by |value|; (value, threshold), value inf when none.
+    """Smallest |value| of *effect* from which a campaign of *tests* with K = *packings* joined
+    cuts per record detects every value up to the library's largest level with POWER
+    (:func:`band_limit`), the campaign made WITH the effect: its records scatter as the
+    library's cuts at that value do (an edge that ploughs on some packings scatters more than a
+    sharp tool), and its threshold is the one its own noise gives.  Scans *points* values of
+    the candidate's range; (value, threshold at it), value inf when none.
     *model_seeds* S' projects the model's covariance from the library's S seeds to S' (the
     same per-seed scatter, S / S' of the variance): what more model seeds would buy.
     *calibration* (:func:`calibrate` of the library and *tests*): the threshold as the loop
     sets it on a campaign (:func:`threshold_of`: the seed splits' inflation and quantile), so
     that the design's limit and the loop's are one number."""
-    return design_power_points(model, tests, effect, packings, (power_z,), diagonal, points, null_draws,
-                               model_seeds, calibration)[0]
+    curve = design_power_curve(model, tests, effect, packings, diagonal, points, null_draws, model_seeds,
+                               calibration)
+    return design_limit_of(curve, model.scan_range(effect, tests)[1] / EXTRAPOLATE, power_z)
 
 
-def design_power_points(model, tests, effect, packings, powers_z, diagonal=False, points=SCAN_POINTS // 2,
-                        null_draws=NULL_DRAWS, model_seeds=None, calibration=None):
-    """:func:`design_detection_limit` at several powers in one scan: [(value, threshold)] in the
-    order of *powers_z* (one-sided normal quantiles of the powers), each the first scanned value
-    whose noncentrality reaches sqrt(threshold) + z.  The covariance and Gaussian null of every
-    scanned value are built once, however many powers are asked for."""
+def design_limit_of(curve, top, power_z=Z_POWER):
+    """(limit, threshold at it) of a :func:`design_power_curve` (:func:`band_limit`)."""
+    lim = band_limit([(x, m) for x, m, _ in curve], top, power_z)
+    thr = next((t for x, _, t in curve if abs(x) == lim), None)
+    return lim, thr
+
+
+def design_power(margin):
+    """The power a design margin (sqrt(noncentrality) - sqrt(threshold)) gives: the evidence's
+    square root ~ normal with that mean shift and unit SD (the rule of the limits)."""
+    from statistics import NormalDist
+    return NormalDist().cdf(margin)
+
+
+def design_power_curve(model, tests, effect, packings, diagonal=False, points=SCAN_POINTS // 2,
+                       null_draws=NULL_DRAWS, model_seeds=None, calibration=None):
+    """[(value, margin, threshold)] over the candidate's scan (to EXTRAPOLATE x its largest level):
+    margin = sqrt(noncentrality) - sqrt(threshold) of a campaign made with the effect at that
+    value (:func:`design_detection_limit`); :func:`design_power` turns a margin into a power."""
     scale = len(model.seeds) / model_seeds if model_seeds else 1.0
     lo, hi = model.scan_range(effect, tests)
     xs = [x for x in np.linspace(lo, hi, 2 * points + 1 if lo < 0 else points + 1) if x != 0]
-    out = [None] * len(powers_z)
+    curve = []
     for x in sorted(xs, key=abs):
         C_meas = record_covariance(model, tests, packings, effect, x, diagonal)
         fx = Fixed.build(model, tests, C_meas, model_scale=scale)
         thr, _ = threshold_of(fx, calibration=calibration, null_draws=null_draws, rng=np.random.default_rng(0))
         mu, Cm = predict(model, tests, effect, x)
         Ci, _ = _inverse(C_meas + scale * Cm)
-        lam = _noncentrality(mu - fx.mu0, Ci, fx.g)
-        for i, z in enumerate(powers_z):
-            if out[i] is None and lam >= math.sqrt(thr) + z:
-                out[i] = (abs(float(x)), thr)
-        if all(o is not None for o in out):
-            break
-    return [o if o is not None else (math.inf, None) for o in out]
+        curve.append((float(x), _noncentrality(mu - fx.mu0, Ci, fx.g) - math.sqrt(thr), thr))
+    return curve
 
 
 def _chi2_quantiles(dof, p):

@@ -3,13 +3,14 @@
     python3 -m cutting.loopcheck --library cutting/libraries/tiny --campaigns 10 [--packings 1]
         [--first-seed 1] [--cases auto | clean edge_radius=30 ...] [--confirm-seeds 2] --out DIR
 
-A case is clean or one hidden effect.  ``auto`` makes them from the library's own design
-detection limits at K packings (:func:`cutting.gls.design_detection_limit`, the 80 % power
-point): clean; every candidate at the value the same rule gives ABOVE_POWER power (its
-"above" case: named in at least that share of campaigns if the limit is right); the
-candidate with the smallest limit at BELOW x it.  A candidate whose limit is infinite (or
-whose ABOVE_POWER point lies outside the library's levels) has no "above" case, and the table
-says so.
+A case is clean or one hidden effect.  ``auto`` makes them from the library design's power
+curves at K packings (:func:`cutting.gls.design_power_curve`; the detection limit is where
+the power stays >= 80 % up to the library's largest level, :func:`cutting.gls.band_limit`):
+clean; every candidate with a finite limit at its most powerful value above the limit (its
+"above" case: named in about that share of campaigns if the power calculation is right); the
+candidate with the smallest limit at BELOW x it.  Every case states the design power the
+table's rates are to be read against; a candidate whose limit is infinite has no "above"
+case, and the table says so with its highest power and where.
 
 Campaign c of every case is the design's tests (:func:`cutting.library_report.design_tests`:
 two per library feed, cut order a fixed permutation) made by :mod:`cutting.synthetic` on
@@ -38,12 +39,6 @@ import numpy as np
 
 from slipcast.errors import SpecError
 
-#: an "above" case sits where the design's own power rule (gls.design_detection_limit) gives
-#: this power: a fixed multiple of the 80 % limit would test nothing near it (2.5 x gives
-#: ~100 % power for any threshold) and often fall beyond the library's levels
-ABOVE_POWER = 0.99
-#: one-sided standard normal quantile of ABOVE_POWER (scipy-free: Phi^-1(0.99))
-Z_ABOVE = 2.3263478740408408
 #: a "below" case at this fraction of the limit: its expected evidence is ~0.1 x the
 #: threshold's, so "below the detection limit" (or not significant) is the right call
 BELOW = 0.3
@@ -63,26 +58,35 @@ def design_rows(design, model):
 
 
 def auto_cases(model, tests, packings, log=print):
-    """[(label, hidden {name: value}, note)] from the design's detection limits (module doc)."""
+    """[(label, hidden {name: value}, note, design power)], notes, limits from the design's
+    power curves at K packings (module doc); the clean case's power is None (its false-alarm
+    rate is the threshold's, ALPHA)."""
     from . import gls
-    cases, notes, limits = [("clean", {}, "")], [], {}
+    cases, notes, limits = [("clean", {}, "", None)], [], {}
     cal = gls.calibrate(model, tests)             # the loop's own threshold rule: its limit, not a laxer one
+    curves = {}
     for e in model.candidates:
-        (lim, _), (top, _) = gls.design_power_points(model, tests, e, packings, (gls.Z_POWER, Z_ABOVE),
-                                                     calibration=cal)     # one scan for both powers
-        limits[e] = lim
-        hi = model.scan_range(e, tests)[1] / gls.EXTRAPOLATE     # the largest library level (per cut)
-        if not math.isfinite(top) or top > hi:
-            notes.append(f"{e}: no 'above' case (detection limit {lim:.3g} at K = {packings}; its "
-                         f"{ABOVE_POWER:.0%}-power point {top:.3g} is beyond the library's largest level {hi:.3g})")
+        top = model.scan_range(e, tests)[1] / gls.EXTRAPOLATE     # the largest library level (per cut)
+        curves[e] = curve = gls.design_power_curve(model, tests, e, packings, calibration=cal)
+        lim = limits[e] = gls.design_limit_of(curve, top)[0]
+        if not math.isfinite(lim):
+            best = max(curve, key=lambda c: c[1]) if curve else None
+            notes.append(f"{e}: no 'above' case (detection limit inf at K = {packings}: the design's power "
+                         f"falls short of {gls.POWER:.0%} at the library's largest level {top:.3g}"
+                         + (f"; its highest, {gls.design_power(best[1]):.2f}, is at {abs(best[0]):.3g})" if best
+                            else ")"))
             continue
-        v = float(f"{top:.3g}")
-        cases.append((f"{e}={v:g}", {e: v}, f"its {ABOVE_POWER:.0%}-power point (detection limit {lim:.3g})"))
+        x, m, _ = max((c for c in curve if abs(c[0]) >= lim), key=lambda c: c[1])
+        v = float(f"{x:.3g}")
+        cases.append((f"{e}={v:g}", {e: v}, f"the design's most powerful value above its detection limit "
+                      f"{lim:.3g}", gls.design_power(m)))
     finite = {e: v for e, v in limits.items() if math.isfinite(v)}
     if finite:
         e = min(finite, key=finite.get)
         v = float(f"{BELOW * finite[e]:.3g}")
-        cases.append((f"{e}={v:g}", {e: v}, f"{BELOW:g} x its detection limit {finite[e]:.3g} (below)"))
+        near = min(curves[e], key=lambda c: abs(abs(c[0]) - v))    # the scanned value nearest to it
+        cases.append((f"{e}={v:g}", {e: v}, f"{BELOW:g} x its detection limit {finite[e]:.3g} (below)",
+                      gls.design_power(near[1])))
     for n in notes:
         log(f"[loopcheck] {n}")
     return cases, notes, limits
@@ -168,11 +172,11 @@ def table(cases, results, notes, packings, limits):
              f"Campaigns of the library design's tests, each record joining K = {packings} packing(s) "
              "of its own (measured seeds disjoint from the model's and from every other campaign's). "
              "k / n (binomial SE).", "",
-             "| case | why | campaigns | named correctly | value within 25 % | error after <= half | "
+             "| case | why | design power | campaigns | named correctly | value within 25 % | error after <= half | "
              "false alarms | below-limit calls | median value / truth | mean MAPE before -> after |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     rows = []
-    for label, hidden, why in cases:
+    for label, hidden, why, power in cases:
         rs = results.get(label, [])
         if not rs:
             continue
@@ -180,7 +184,7 @@ def table(cases, results, notes, packings, limits):
         def cell(key):
             k, n, p, se = _rate([r.get(key) for r in rs])
             return f"{k}/{n} ({se:.2f})", {"k": k, "n": n, "rate": p, "se": se}
-        d = {"case": label, "hidden": hidden, "why": why, "campaigns": len(rs)}
+        d = {"case": label, "hidden": hidden, "why": why, "design_power": power, "campaigns": len(rs)}
         if hidden:
             cols = {k: cell(k) for k in ("named", "within_tol", "error_halved", "wrong_name", "below_call")}
             vals = [r["value"] / r["truth"] for r in rs if r.get("named")]
@@ -194,7 +198,8 @@ def table(cases, results, notes, packings, limits):
         d.update(before_mape=before, after_mape=after)
         rows.append(d)
         get = lambda k: cols[k][0] if k in cols else "-"         # noqa: E731
-        lines.append(f"| {label} | {why or 'no effect'} | {len(rs)} | {get('named')} | {get('within_tol')} | "
+        pw = "-" if power is None else f"{power:.2f}"
+        lines.append(f"| {label} | {why or 'no effect'} | {pw} | {len(rs)} | {get('named')} | {get('within_tol')} | "
                      f"{get('error_halved')} | {get('false_alarm') if not hidden else get('wrong_name')} | "
                      f"{get('below_call')} | {med} | {before:.1f} -> {after:.1f} |")
     lines += ["", "Design detection limits at this K: " + ", ".join(f"{e} {v:.3g}" for e, v in limits.items())]
@@ -223,7 +228,7 @@ def main(args, log=print):
         from .synthetic import parse_hidden
         if len(set(args.cases)) != len(args.cases):
             raise SpecError(f"--cases names a case twice ({' '.join(args.cases)})")
-        cases = [(c, {} if c == "clean" else parse_hidden([c], "--cases"), "given") for c in args.cases]
+        cases = [(c, {} if c == "clean" else parse_hidden([c], "--cases"), "given", None) for c in args.cases]
         notes, limits = [], {}
     out = Path(args.out)
     check_outputs(out)
@@ -231,7 +236,7 @@ def main(args, log=print):
     results = {}
     for c in range(args.campaigns):          # campaign-major: a stopped check holds paired cases
         seed = campaign_seed(args.first_seed, c, len(rows), args.packings)
-        for label, hidden, _ in cases:
+        for label, hidden, _, _ in cases:
             ident = identity(h, label, hidden, seed, args.packings, args.confirm_seeds, design)
             path = out / "results" / label.replace("=", "_") / f"c{c}.json"
             old = json.loads(path.read_text()) if path.is_file() else None

@@ -260,6 +260,9 @@ PARALLEL_RUNS = 2
 #: "local" (YADE processes on this machine) or "dask" (one task per run on a dask cluster:
 #: a LocalCluster on 127.0.0.1, or the scheduler at SLIPCAST_SCHEDULER)
 ENV_BACKEND = "SLIPCAST_BACKEND"
+#: how many YADE processes a run_many called without *workers* runs side by side (default
+#: PARALLEL_RUNS): 1 leaves a core to another long run (the paper cut beside a loop-check)
+ENV_WORKERS = "SLIPCAST_WORKERS"
 ENV_SCHEDULER = "SLIPCAST_SCHEDULER"
 BACKENDS = ("local", "dask")
 
@@ -304,14 +307,31 @@ def _run_on_dask(specs, workers, force, scheduler):
             cluster.close()
 
 
-def run_many(specs, workers=PARALLEL_RUNS, quiet=True, force=False, backend=None, scheduler=None):
-    """Run *specs* (in their order, *workers* YADE processes at a time; cached by spec hash);
+def default_workers():
+    """SLIPCAST_WORKERS if set (an integer >= 1), else PARALLEL_RUNS."""
+    from .errors import SpecError
+    text = os.environ.get(ENV_WORKERS)
+    if text is None:
+        return PARALLEL_RUNS
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise SpecError(f"{ENV_WORKERS}: must be an integer >= 1 (got {text!r})")
+    return n
+
+
+def run_many(specs, workers=None, quiet=True, force=False, backend=None, scheduler=None):
+    """Run *specs* (in their order, *workers* YADE processes at a time, default
+    :func:`default_workers`; cached by spec hash);
     return their run dirs.  The runs they require (their packings) are made first, one
     each, so that processes running side by side never wait on the same packing's lock.  *backend* / *scheduler* default to SLIPCAST_BACKEND /
     SLIPCAST_SCHEDULER (:func:`use_backend`); on dask the run directories must be on a
     file system the workers share (SLIPCAST_RUNS)."""
     from concurrent.futures import ThreadPoolExecutor
     specs = list(specs)
+    workers = default_workers() if workers is None else workers
     backend = backend or os.environ.get(ENV_BACKEND, "local")
     scheduler = scheduler or os.environ.get(ENV_SCHEDULER) or None
     for dep in {d.hash: d for sp in specs for d in sp.requires()}.values():

@@ -14,6 +14,17 @@ def test_backend_options_are_checked(monkeypatch):
         launcher.use_backend("local", "tcp://127.0.0.1:8786")
 
 
+def test_the_workers_control_is_checked(monkeypatch):
+    monkeypatch.delenv(launcher.ENV_WORKERS, raising=False)
+    assert launcher.default_workers() == launcher.PARALLEL_RUNS
+    monkeypatch.setenv(launcher.ENV_WORKERS, "1")
+    assert launcher.default_workers() == 1
+    for bad in ("0", "two", "-3"):
+        monkeypatch.setenv(launcher.ENV_WORKERS, bad)
+        with pytest.raises(SpecError, match="SLIPCAST_WORKERS"):
+            launcher.run_many([])
+
+
 @pytest.mark.smoke
 def test_cuts_on_a_local_dask_cluster_match_local_runs(tmp_path):
     """Two smoke cuts (seeds 2, 3) as dask tasks on a LocalCluster (127.0.0.1, launcher.run_many),

@@ -220,3 +220,20 @@ def test_over_fresh_libraries_the_false_alarm_rate_holds_too():
         thresholds.append(r["threshold"])
     print(f"thresholds {min(thresholds):.1f}-{max(thresholds):.1f}, {alarms} false alarms in {n}")
     assert alarms / n <= gls.ALPHA + binomial_slack(gls.ALPHA, n), alarms
+
+
+def test_the_detection_limit_is_where_the_power_stays_up_to_the_largest_level():
+    """A limit promises every larger value: a power curve that passes at a small value, dips and
+    passes again (an interpolated stretch below the first level; an edge that ploughs) gives the
+    start of the band that reaches the largest level; when that level falls short, the first
+    passing value of the extrapolated stretch beyond it; inf when there is none."""
+    z = gls.Z_POWER
+    dip = [(3, z - 1), (6, z + 1), (9, z - 0.2), (12, z + 0.1), (15, z + 2), (20, z + 0.5), (25, z - 3)]
+    assert gls.band_limit(dip, top=20) == 12
+    assert gls.band_limit(dip, top=25) == math.inf                   # the largest level falls short
+    assert gls.band_limit(dip[:3], top=9) == math.inf
+    beyond = [(5, z - 1), (10, z - 0.5), (12, z - 0.1), (14, z + 0.3), (16, z - 0.2)]
+    assert gls.band_limit(beyond, top=10) == 14                     # extrapolated: the first that passes
+    signed = [(-x, m) for x, m in dip] + [(30, z + 1)]
+    assert gls.band_limit(signed, top=20) == 12                      # each sign on its own
+    assert gls.band_limit([(5, z + 1)], top=5, power_z=z + 2) == math.inf

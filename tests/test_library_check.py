@@ -3,6 +3,7 @@ derives from the detection limits, its seeds, its scores, and that a re-run keep
 campaigns already scored (the campaigns themselves are replaced by a stub here; `make
 loop-check` runs them in DEM)."""
 import argparse
+import json
 
 import numpy as np
 import pytest
@@ -79,11 +80,14 @@ def test_auto_cases_campaign_seeds_and_a_rerun_that_keeps_the_scored(tmp_path, m
     rows = library_check.design_rows(DESIGN, model)
     cal = gls.calibrate(model, rows)
     limit = gls.design_detection_limit(model, rows, "edge_radius", 1, calibration=cal)[0]
-    top = gls.design_detection_limit(model, rows, "edge_radius", 1, calibration=cal, power_z=library_check.Z_ABOVE)[0]
+    curve = gls.design_power_curve(model, rows, "edge_radius", 1, calibration=cal)
+    peak = max((c for c in curve if c[0] >= limit), key=lambda c: c[1])
     above, below = (float(lab.split("=")[1]) for lab in labels[1:3])
-    assert limit < top                                             # more power needs a larger value
-    assert above == pytest.approx(top, rel=1e-2)
+    assert above == pytest.approx(peak[0], rel=1e-2) and above >= limit    # the most powerful value
     assert below == pytest.approx(library_check.BELOW * limit, rel=1e-2)
+    js = json.loads((tmp_path / "chk" / "loopcheck.json").read_text())
+    powers = {c["case"]: c["design_power"] for c in js["cases"]}
+    assert powers["clean"] is None and powers[labels[1]] >= gls.POWER  # stated beside the rates
     seeds = {c: s for _, c, s in calls}
     assert seeds == {0: 1, 1: 1 + len(rows)}                       # disjoint campaigns, paired cases
     text = (tmp_path / "chk" / "loopcheck.md").read_text()
