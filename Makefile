@@ -48,10 +48,14 @@ example-campaign: setup
 # the noise-aware loop on LOOPCHECK_CAMPAIGNS generated DEM campaigns per case (clean, above and
 # below the library's detection limits): scores kept in cutting/loopchecks/tiny/results (commit
 # them: a re-run carries on where it stopped). docs/loop.md
+# LOOPCHECK_PACKINGS=4: records of 4 joined packings (the shipped example's design), where the
+# edge radius has a finite limit and an "above" case; its own folder, cutting/loopchecks/tiny_k4
 LOOPCHECK_CAMPAIGNS ?= 10
+LOOPCHECK_PACKINGS ?= 1
+LOOPCHECK_OUT ?= cutting/loopchecks/tiny$(if $(filter-out 1,$(LOOPCHECK_PACKINGS)),_k$(LOOPCHECK_PACKINGS))
 loop-check: setup
 	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --campaigns $(LOOPCHECK_CAMPAIGNS) \
-	  --out cutting/loopchecks/tiny
+	  --packings $(LOOPCHECK_PACKINGS) --out $(LOOPCHECK_OUT)
 
 # the effect library of the tiny preset with its calibrated set (paired arms x feeds x model seeds
 # 1001...; 2-3 min a cut on one core here, cached by spec hash, extended rather than re-cut): docs/loop.md

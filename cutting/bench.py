@@ -121,6 +121,14 @@ def _main(argv=None):
         summary["paper_threads2_over_threads1"] = j2["particle_steps_per_s"] / t["particle_steps_per_s"]
         print(f"paper -j2: toolkit {j2['particle_steps_per_s']:.3g} particle-steps/s "
               f"({summary['paper_threads2_over_threads1']:.3f} x -j1, {j2['threads']} threads)", flush=True)
+    from .paper_cut import measured_wall
+    wall = measured_wall()
+    if wall:                  # the complete paper cut, timed over the sittings that ran it
+        summary["paper_cut_wall_s_measured"] = wall["wall_s_measured"]
+        summary["paper_cut_wall_s_measured_is"] = (
+            f"sum of the recorded segments of the paper cut ({wall['steps_measured']} of {wall['steps_total']} "
+            "steps; examples/paper_cut/wall_time.json), each beside other jobs as recorded there")
+        summary["paper_cut_wall"] = wall
     atomic_write_json(out / "bench.json", summary)
     print(json.dumps({k: v for k, v in summary.items() if not isinstance(v, dict)}, indent=1))
 

@@ -66,6 +66,33 @@ def study_spec():
                     **STUDY_CUT).replace(checkpoint_every_steps=PAPER_CHECKPOINT_EVERY_STEPS)
 
 
+#: the cut's wall time, segment by segment over the sittings that ran it (written by hand from
+#: each sitting's record, the last segment from the run's provenance; read by cutting.bench)
+WALL_TIME_FILE = EXAMPLE / "wall_time.json"
+
+
+def measured_wall(path=WALL_TIME_FILE):
+    """{wall_s_measured, steps_measured, steps_total, wall_s_all_steps_at_measured_rate} from the
+    segments of *path* whose wall time was recorded; None when the file is absent."""
+    from slipcast.errors import SpecError
+    if not Path(path).is_file():
+        return None
+    try:
+        d = json.loads(Path(path).read_text())
+        segs = [(int(g["from_step"]), int(g["to_step"]), g["wall_s"]) for g in d["segments"]]
+    except (ValueError, KeyError, TypeError) as exc:
+        raise SpecError(f"{path}: segments: not a list of from_step, to_step, wall_s ({exc})") from None
+    for (a, b, _), (c, _, _) in zip(segs, segs[1:]):
+        if c != b:
+            raise SpecError(f"{path}: segments: step {b} is followed by a segment from step {c}")
+    done = [(b - a, float(w)) for a, b, w in segs if w is not None]
+    steps = sum(n for n, _ in done)
+    wall = sum(w for _, w in done)
+    total = segs[-1][1] - segs[0][0]
+    return {"wall_s_measured": wall, "steps_measured": steps, "steps_total": total,
+            "wall_s_all_steps_at_measured_rate": wall * total / steps if steps else None}
+
+
 def _packed_meta():
     try:
         return json.loads((PACKED / checkpoint.META_FILE).read_text())

@@ -64,3 +64,20 @@ def test_the_committed_paper_cut_is_of_the_study_spec():
         assert meta["hash"] == paper_cut.study_spec().hash
     else:
         assert (paper_cut.EXAMPLE / "summary.json").is_file()
+
+
+def test_the_measured_wall_time_sums_the_recorded_segments_only(tmp_path):
+    import pytest
+    from slipcast.errors import SpecError
+    f = tmp_path / "wall_time.json"
+    segs = [{"from_step": 1, "to_step": 101, "wall_s": 10.0}, {"from_step": 101, "to_step": 201, "wall_s": None},
+            {"from_step": 201, "to_step": 401, "wall_s": 30.0}]
+    f.write_text(json.dumps({"segments": segs}))
+    w = paper_cut.measured_wall(f)
+    assert (w["wall_s_measured"], w["steps_measured"], w["steps_total"]) == (40.0, 300, 400)
+    assert w["wall_s_all_steps_at_measured_rate"] == pytest.approx(40.0 * 400 / 300)
+    segs[2]["from_step"] = 202                                     # a hole between two segments
+    f.write_text(json.dumps({"segments": segs}))
+    with pytest.raises(SpecError, match="wall_time.json: segments: step 201"):
+        paper_cut.measured_wall(f)
+    assert paper_cut.measured_wall(tmp_path / "absent.json") is None
