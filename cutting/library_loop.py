@@ -11,7 +11,12 @@ report what was found, what is below the detection limit, and the error before a
    candidate's value, interval, evidence, p-value, detection limit and call.
 4. Confirmation in DEM (``confirm_seeds`` > 0): every test cut at the estimated value on
    the model seeds, beside the updated baseline on the same seeds; the errors before and
-   after then come from those cuts, not from the library's interpolation.
+   after then come from those cuts, not from the library's interpolation.  The effect is
+   kept by the rule the strength update obeys: only if its DEM cuts lower the training
+   error of Fc and Ft together; otherwise it is reported as NOT_CONFIRMED, nothing is kept,
+   and the errors after are those before.  (Added after a clean loop-check campaign at
+   K = 1 "found" a wear land whose DEM cuts raised the Fc error 60 -> 84 %: that campaign's
+   score stands as scored; the rule holds for every campaign scored after it.)
 """
 from __future__ import annotations
 
@@ -25,6 +30,14 @@ from .library import MODEL_SEED_BASE, load as load_library
 #: what the report calls each source of the before/after errors
 FROM_LIBRARY = "library interpolation (paired model, not re-cut)"
 FROM_DEM = "DEM cuts at the estimated value on the model seeds"
+#: the call of a candidate over the threshold whose DEM confirmation did not lower the
+#: training error of Fc and Ft together
+NOT_CONFIRMED = "not confirmed in DEM"
+
+
+def lowers_both(after, before):
+    """Whether *after* ({Fc_mape, Ft_mape}) is no worse than *before* in Fc and in Ft."""
+    return after["Fc_mape"] <= before["Fc_mape"] + 1e-12 and after["Ft_mape"] <= before["Ft_mape"] + 1e-12
 
 
 def _mape(pred, y, idx):
@@ -73,7 +86,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
     Ci0 = fx.inv0[0]
     a0, pred0, before = errors(y, fx.mu0, Ci0, fx.g, train, idx)
     raw = _mape(fx.mu0, y, train)
-    kept = before["Fc_mape"] <= raw["Fc_mape"] + 1e-12 and before["Ft_mape"] <= raw["Ft_mape"] + 1e-12
+    kept = lowers_both(before, raw)
     if not kept:
         before = {**_mape(fx.mu0, y, idx), "held_out": _mape(fx.mu0, y, idx)}
         a0 = 0.0
@@ -106,8 +119,24 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
                                                 rows=rows)
         source = FROM_DEM
     cands = res["candidates"]
+    rejected = None
+    if found and confirm_seeds > 0 and not lowers_both(after["train"], before["train"]):
+        rejected = (f"{found['name']} {found['value']:.3g} over the threshold (evidence {found['evidence']:.3g}) "
+                    f"but {NOT_CONFIRMED}: its cuts raised the training error (Fc {before['train']['Fc_mape']:.1f} "
+                    f"-> {after['train']['Fc_mape']:.1f} %, Ft {before['train']['Ft_mape']:.1f} -> "
+                    f"{after['train']['Ft_mape']:.1f} %); nothing kept")
+        for c in cands:
+            if c["name"] == found["name"]:
+                c["call"] = NOT_CONFIRMED
+        log(f"[loop] {rejected}")
+        dem_after, after, a1, found = after, before, a0, None
+        for r in per_test:
+            for f in ("Fc", "Ft"):
+                r[f"{f}_N_after"] = r[f"{f}_N_before"]
     lead = cands[0] if cands else None
-    if found:
+    if rejected:
+        verdict = f"no missing effect kept ({rejected})"
+    elif found:
         verdict = f"missing effect found: {found['name']}"
     elif any(c["call"] == "below the detection limit" for c in cands) and res["chi2_flag"] == "":
         verdict = "no significant missing effect (" + ", ".join(
@@ -130,6 +159,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
             "threshold": res["threshold"], "alpha": res["alpha"], "false_alarm_rate": res["false_alarm_rate"],
             "null": res["null"], "dem_cuts": dem_cuts, "per_test": per_test,
             "library_errors": library_errors, "confirmation_runs": runs,
+            "not_confirmed": ({"errors_after": dem_after, "verdict": rejected} if rejected else None),
             "library": {"dir": str(library_dir),
                                                                    "seeds": list(model.seeds),
                                                                    "design": design.to_json()}}

@@ -315,3 +315,36 @@ def test_the_design_limit_is_the_loops_own_with_the_seed_split_threshold(tmp_pat
     _, _, limits = library_check.auto_cases(model, [dict(t, speed_m_min=120.0, rake_deg=5.0, clearance_deg=7.0)
                                                     for t in tests], 4, log=lambda *a: None)
     assert limits["edge_radius"] == gls.design_detection_limit(model, tests, "edge_radius", 4, calibration=cal)[0]
+
+
+def test_an_effect_its_dem_cuts_do_not_confirm_is_not_kept(tmp_path, monkeypatch):
+    """The rule the strength update obeys holds for a found effect: kept only if its DEM
+    confirmation lowers the training error of Fc and Ft together; otherwise the call is
+    NOT_CONFIRMED, nothing is found, and the errors after are those before."""
+    from cutting import library_loop
+    rng = np.random.default_rng(4)
+    rows = _fake_rows(SMOKE_DESIGN)
+    for r in rows:
+        edge = r["effect"] == "edge_radius"
+        r["Fc_N_per_mm"] = 2.0 * (1 + 0.05 * rng.standard_normal()) + (1.0 if edge else 0.0)
+        r["Ft_N_per_mm"] = 1.0 * (1 + 0.05 * rng.standard_normal()) + (2.0 if edge else 0.0)
+    library.write(SMOKE_DESIGN, rows, tmp_path / "lib")
+    tests = [{"test_id": i, "feed_mm": 0.025, "speed_m_min": 120.0, "width_mm": 2.5, "rake_deg": 5.0,
+              "clearance_deg": 7.0, "cut_order": n} for n, i in enumerate(("A", "B", "C"), 1)]
+    means = {t["test_id"]: {"Fc_N": 3.0 * 2.5, "Ft_N": 3.0 * 2.5, "cov_N2": [[0.01, 0.0], [0.0, 0.01]]}
+             for t in tests}                                       # an edge's forces, measured closely
+    before = {"Fc_mape": 40.0, "Ft_mape": 60.0}
+
+    def dem(after):
+        def confirm(*a, **k):
+            return ({**before, "held_out": None, "train": before}, {**after, "held_out": None, "train": after}, 4, {})
+        return confirm
+    monkeypatch.setattr(library_loop, "confirm", dem({"Fc_mape": 50.0, "Ft_mape": 10.0}))   # Fc worse
+    rep = library_loop.run(tests, means, tmp_path / "lib", confirm_seeds=1, log=lambda m: None)
+    assert rep["effects_found"] == [] and rep["verdict"].startswith("no missing effect kept")
+    assert {c["name"]: c["call"] for c in rep["candidates"]}["edge_radius"] == library_loop.NOT_CONFIRMED
+    assert rep["after"]["Fc_mape"] == before["Fc_mape"] and rep["not_confirmed"]["errors_after"]["Fc_mape"] == 50.0
+    assert all(r["Fc_N_after"] == r["Fc_N_before"] for r in rep["per_test"])
+    monkeypatch.setattr(library_loop, "confirm", dem({"Fc_mape": 20.0, "Ft_mape": 10.0}))   # both lower
+    rep = library_loop.run(tests, means, tmp_path / "lib", confirm_seeds=1, log=lambda m: None)
+    assert [f["name"] for f in rep["effects_found"]] == ["edge_radius"] and rep["not_confirmed"] is None
