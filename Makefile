@@ -104,8 +104,9 @@ clean:
 timestep-study: setup
 	$(PY) -m validation.timestep --out $(OUT)/timestep
 
-# the reference study's paper-scale cut (hours): checkpoints every 20 000 steps, resumes from
-# runs/ or from the committed examples/paper_cut/checkpoint.tar.xz; THREADS=2 for one cut alone
+# the reference study's paper-scale cut (~12 h here; its results are shipped in examples/paper_cut/):
+# checkpoints every 20 000 steps, resumes from runs/ or from a checkpoint packed into
+# examples/paper_cut/checkpoint/ by paper-cut-save; THREADS=2 for one cut alone
 THREADS ?= 1
 paper-cut: setup
 	$(PY) -m cutting.paper_cut run --threads $(THREADS)
