@@ -417,7 +417,7 @@ def detection_limit(fx: Fixed, effect, threshold, power_z=Z_POWER):
     """The campaign's detection limit of *effect* (:func:`band_limit` of its scan): expected
     evidence sqrt(noncentrality) >= sqrt(threshold) + z_power, the noncentrality being the
     signal's chi2 beside a strength change, for every value from the limit to the largest
-    library level.  inf when the largest level falls short."""
+    library level (past it, the first extrapolated value that passes); inf when none."""
     xs, mus, Cs, invs = fx.grids[effect]
     root = math.sqrt(threshold)
     margins = [(float(x), _noncentrality(m - fx.mu0, Ci, fx.g) - root)
