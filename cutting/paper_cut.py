@@ -79,13 +79,14 @@ def measured_wall(path=WALL_TIME_FILE):
         return None
     try:
         d = json.loads(Path(path).read_text())
-        segs = [(int(g["from_step"]), int(g["to_step"]), g["wall_s"]) for g in d["segments"]]
+        segs = [(int(g["from_step"]), int(g["to_step"]), None if g["wall_s"] is None else float(g["wall_s"]))
+                for g in d["segments"]]
     except (ValueError, KeyError, TypeError) as exc:
         raise SpecError(f"{path}: segments: not a list of from_step, to_step, wall_s ({exc})") from None
     for (a, b, _), (c, _, _) in zip(segs, segs[1:]):
         if c != b:
             raise SpecError(f"{path}: segments: step {b} is followed by a segment from step {c}")
-    done = [(b - a, float(w)) for a, b, w in segs if w is not None]
+    done = [(b - a, w) for a, b, w in segs if w is not None]
     steps = sum(n for n, _ in done)
     wall = sum(w for _, w in done)
     total = segs[-1][1] - segs[0][0]
