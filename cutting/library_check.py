@@ -23,9 +23,11 @@ through :mod:`cutting.pipeline`) never sees the answer.
 Each campaign's score is written to ``results/<case>/c<k>.json`` when it is known; a re-run
 keeps every result whose identity (the library's rows, the case, seeds, K, settings) is
 unchanged, so the check can be carried on over sessions (commit ``results/``).  The table
-(``loopcheck.md`` / ``loopcheck.json``) counts per case: named correctly, value within
-PARAM_TOL, error after <= ERROR_RATIO x before, false alarms, "below the detection limit"
-calls, each with its binomial standard error.
+(``loopcheck.md`` / ``loopcheck.json``) counts per case: over the threshold (the hidden
+effect's evidence, or on clean any candidate's, passed the threshold, kept or not: the rate
+the design power and ALPHA predict), named correctly, value within PARAM_TOL, error after <=
+ERROR_RATIO x before, false alarms, "below the detection limit" calls, each with its binomial
+standard error.
 """
 from __future__ import annotations
 
@@ -39,6 +41,8 @@ import numpy as np
 
 from slipcast.errors import SpecError
 
+from .library_loop import NOT_CONFIRMED
+
 #: a "below" case at this fraction of the limit: its expected evidence is ~0.1 x the
 #: threshold's, so "below the detection limit" (or not significant) is the right call
 BELOW = 0.3
@@ -48,6 +52,10 @@ PARAM_TOL = 0.25
 ERROR_RATIO = 0.5
 #: the cases that "auto" expands to
 AUTO = "auto"
+#: the calls of a candidate whose evidence passed the threshold first (before the DEM
+#: confirmation decides whether it is kept): what the design power predicts for an effect
+#: case, and what ALPHA bounds for the clean one
+OVER_CALLS = ("found", NOT_CONFIRMED)
 
 
 def design_rows(design, model):
@@ -142,6 +150,16 @@ def score(hidden, rep):
             "below_call": not found and out["calls"].get(name) == "below the detection limit"}
 
 
+def over_threshold(result, hidden):
+    """Did the hidden effect (clean: any candidate) pass the threshold first, kept or not?
+    From the stored calls, so results scored before this column existed count too."""
+    calls = result.get("calls", {})
+    if not hidden:
+        return any(c in OVER_CALLS for c in calls.values())
+    (name, _), = hidden.items()
+    return calls.get(name) in OVER_CALLS
+
+
 def run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log):
     """Generate campaign *c* of a case, run the library loop on it, return its score."""
     from . import pipeline, synthetic
@@ -172,9 +190,13 @@ def table(cases, results, notes, packings, limits):
              f"Campaigns of the library design's tests, each record joining K = {packings} packing(s) "
              "of its own (measured seeds disjoint from the model's and from every other campaign's). "
              "k / n (binomial SE).", "",
-             "| case | why | design power | campaigns | named correctly | value within 25 % | error after <= half | "
-             "false alarms | below-limit calls | median value / truth | mean MAPE before -> after |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "\"over the threshold\": the hidden effect's evidence (clean: any candidate's) passed the "
+             "threshold first, before the DEM confirmation; compare it with the design power (clean: with "
+             "the design's false-alarm rate). \"named correctly\" and \"false alarms\" count what was kept.", "",
+             "| case | why | design power | campaigns | over the threshold | named correctly | value within 25 % | "
+             "error after <= half | false alarms | below-limit calls | median value / truth | "
+             "mean MAPE before -> after |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     rows = []
     for label, hidden, why, power in cases:
         rs = results.get(label, [])
@@ -182,9 +204,11 @@ def table(cases, results, notes, packings, limits):
             continue
 
         def cell(key):
-            k, n, p, se = _rate([r.get(key) for r in rs])
+            flags = [over_threshold(r, hidden) for r in rs] if key == "over_threshold" else [r.get(key) for r in rs]
+            k, n, p, se = _rate(flags)
             return f"{k}/{n} ({se:.2f})", {"k": k, "n": n, "rate": p, "se": se}
-        d = {"case": label, "hidden": hidden, "why": why, "design_power": power, "campaigns": len(rs)}
+        d = {"case": label, "hidden": hidden, "why": why, "design_power": power, "campaigns": len(rs),
+             "over_threshold": cell("over_threshold")[1]}
         if hidden:
             cols = {k: cell(k) for k in ("named", "within_tol", "error_halved", "wrong_name", "below_call")}
             vals = [r["value"] / r["truth"] for r in rs if r.get("named")]
@@ -199,7 +223,8 @@ def table(cases, results, notes, packings, limits):
         rows.append(d)
         get = lambda k: cols[k][0] if k in cols else "-"         # noqa: E731
         pw = "-" if power is None else f"{power:.2f}"
-        lines.append(f"| {label} | {why or 'no effect'} | {pw} | {len(rs)} | {get('named')} | {get('within_tol')} | "
+        lines.append(f"| {label} | {why or 'no effect'} | {pw} | {len(rs)} | {cell('over_threshold')[0]} | "
+                     f"{get('named')} | {get('within_tol')} | "
                      f"{get('error_halved')} | {get('false_alarm') if not hidden else get('wrong_name')} | "
                      f"{get('below_call')} | {med} | {before:.1f} -> {after:.1f} |")
     lines += ["", "Design detection limits at this K: " + ", ".join(f"{e} {v:.3g}" for e, v in limits.items())]

@@ -52,6 +52,22 @@ def test_scores_name_value_error_and_calls():
     assert s["below_call"] and not s["named"]
 
 
+def test_over_the_threshold_counts_an_effect_refuted_in_dem_apart_from_what_was_kept():
+    from cutting.library_loop import NOT_CONFIRMED
+    hid = {"edge_radius": 39.0}
+    refuted = {"calls": {"edge_radius": NOT_CONFIRMED, "wear_land": gls.OVERLAP_CALL.format(best="edge_radius")}}
+    assert library_check.over_threshold(refuted, hid)            # detected, then not kept
+    assert library_check.over_threshold(refuted, {})             # on clean: a detection the DEM refuted
+    assert not library_check.over_threshold({"calls": {"edge_radius": "below the detection limit"}}, hid)
+    wrong = {"calls": {"wear_land": "found", "edge_radius": "not significant"}}
+    assert not library_check.over_threshold(wrong, hid) and library_check.over_threshold(wrong, {})
+    rs = [dict(refuted, named=False, before_mape=50.0, after_mape=50.0), dict(wrong, named=False, before_mape=50.0,
+                                                                            after_mape=50.0)]
+    lines, rows = library_check.table([("edge_radius=39", hid, "given", 0.99)], {"edge_radius=39": rs}, [], 3, {})
+    assert rows[0]["over_threshold"]["k"] == 1 and rows[0]["named"]["k"] == 0
+    assert "| edge_radius=39 | given | 0.99 | 2 | 1/2 (0.35) | 0/2 (0.00) |" in "\n".join(lines)
+
+
 def test_measured_seeds_never_reach_the_model_seeds():
     library_check.check_seeds(1, 10, 4, 2)                         # seeds 1 ... 80
     with pytest.raises(SpecError, match="--first-seed 990"):
