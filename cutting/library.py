@@ -213,25 +213,27 @@ def _existing_rows(out, todo):
         return {r["spec_hash"]: r for r in csv.DictReader(fh) if r.get("spec_hash") in wanted}
 
 
-def build(design: LibraryDesign, out, log=print, bond=None):
-    """Cut the design seed-major (cached by spec hash) and rewrite the library after every cut,
-    so an interrupted build keeps what it cut; rows already in *out* for the same spec are kept."""
+def build(design: LibraryDesign, out, log=print, bond=None, workers=None):
+    """Cut the design seed-major (cached by spec hash), *workers* cuts side by side (default
+    :func:`slipcast.launcher.default_workers`), and rewrite the library after every batch, so
+    an interrupted build keeps what it cut; rows already in *out* for the same spec are kept."""
     from slipcast import launcher
     todo = cells(design, bond)                        # every spec validated before the first cut
     have = _existing_rows(out, todo)
     done = {sp.hash: _typed(have[sp.hash]) for _, _, _, sp in todo if sp.hash in have}
+    workers = launcher.default_workers() if workers is None else workers
 
     def in_order():                                   # every row known so far, cut or kept, in cell order
         return [done[sp.hash] for _, _, _, sp in todo if sp.hash in done]
-    for k, (a, f, s, sp) in enumerate(todo, start=1):
-        if sp.hash in done:
-            continue
-        d = launcher.run_many([sp], workers=1, quiet=True)[0]
-        done[sp.hash] = row_of(a, f, s, sp, d)
-        rows = in_order()
-        write(design, rows, out)                      # an interrupted extension keeps every earlier row
-        log(f"[library] {k}/{len(todo)}: {a.name} h={f:g} mm seed {s}: Fc {done[sp.hash]['Fc_N_per_mm']:.3g}, "
-            f"Ft {done[sp.hash]['Ft_N_per_mm']:.3g} N/mm ({sp.hash})", flush=True)
+    left = [(k, c) for k, c in enumerate(todo, start=1) if c[3].hash not in done]
+    for i in range(0, len(left), workers):
+        batch = left[i:i + workers]
+        dirs = launcher.run_many([c[3] for _, c in batch], workers=len(batch), quiet=True)
+        for (k, (a, f, s, sp)), d in zip(batch, dirs):
+            done[sp.hash] = row_of(a, f, s, sp, d)
+            log(f"[library] {k}/{len(todo)}: {a.name} h={f:g} mm seed {s}: Fc {done[sp.hash]['Fc_N_per_mm']:.3g}, "
+                f"Ft {done[sp.hash]['Ft_N_per_mm']:.3g} N/mm ({sp.hash})", flush=True)
+        write(design, in_order(), out)                # an interrupted extension keeps every earlier row
     rows = in_order()
     write(design, rows, out)
     return rows

@@ -265,17 +265,18 @@ def test_an_interrupted_extension_keeps_every_earlier_row(tmp_path, monkeypatch)
                                 seeds=old.seeds)
     cuts = []
 
-    def one_cut_then_stop(specs, **kw):
+    def one_batch_then_stop(specs, **kw):
         if cuts:
             raise KeyboardInterrupt
-        cuts.append(specs[0])
-        return [tmp_path]
-    monkeypatch.setattr(launcher, "run_many", one_cut_then_stop)
+        cuts.append(list(specs))
+        return [tmp_path] * len(specs)
+    monkeypatch.setattr(launcher, "run_many", one_batch_then_stop)
     monkeypatch.setattr(library, "row_of", lambda a, f, s, sp, d: {**_fake_rows(new)[1], "spec_hash": sp.hash})
     with pytest.raises(KeyboardInterrupt):
-        library.build(new, tmp_path, log=lambda *a, **k: None)
+        library.build(new, tmp_path, log=lambda *a, **k: None, workers=2)
     rows = library.load(tmp_path, check=False)[1]
-    assert len(rows) == 4 and {r["seed"] for r in rows if r["arm"] == "baseline"} == {1001, 1002, 1003}
+    assert len(cuts[0]) == 2                                   # two new cells side by side, seed-major
+    assert len(rows) == 5 and {r["seed"] for r in rows if r["arm"] == "baseline"} == {1001, 1002, 1003}
 
 
 def _four_seed_model(rng_seed, sd, edge):
