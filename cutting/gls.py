@@ -475,18 +475,23 @@ def design_power_curve(model, tests, effect, packings, diagonal=False, points=SC
     """[(value, margin, threshold)] over the candidate's scan (to EXTRAPOLATE x its largest level):
     margin = sqrt(noncentrality) - sqrt(threshold) of a campaign made with the effect at that
     value (:func:`design_detection_limit`); :func:`design_power` turns a margin into a power."""
-    scale = len(model.seeds) / model_seeds if model_seeds else 1.0
     lo, hi = model.scan_range(effect, tests)
     xs = [x for x in np.linspace(lo, hi, 2 * points + 1 if lo < 0 else points + 1) if x != 0]
-    curve = []
-    for x in sorted(xs, key=abs):
-        C_meas = record_covariance(model, tests, packings, effect, x, diagonal)
-        fx = Fixed.build(model, tests, C_meas, model_scale=scale)
-        thr, _ = threshold_of(fx, calibration=calibration, null_draws=null_draws, rng=np.random.default_rng(0))
-        mu, Cm = predict(model, tests, effect, x)
-        Ci, _ = _inverse(C_meas + scale * Cm)
-        curve.append((float(x), _noncentrality(mu - fx.mu0, Ci, fx.g) - math.sqrt(thr), thr))
-    return curve
+    return [design_margin(model, tests, effect, float(x), packings, diagonal, null_draws, model_seeds, calibration)
+            for x in sorted(xs, key=abs)]
+
+
+def design_margin(model, tests, effect, value, packings, diagonal=False, null_draws=NULL_DRAWS, model_seeds=None,
+                  calibration=None):
+    """(value, margin, threshold) of one point of :func:`design_power_curve`: a campaign of
+    *tests* with K = *packings* joined cuts per record, made with *effect* at *value*."""
+    scale = len(model.seeds) / model_seeds if model_seeds else 1.0
+    C_meas = record_covariance(model, tests, packings, effect, value, diagonal)
+    fx = Fixed.build(model, tests, C_meas, model_scale=scale)
+    thr, _ = threshold_of(fx, calibration=calibration, null_draws=null_draws, rng=np.random.default_rng(0))
+    mu, Cm = predict(model, tests, effect, value)
+    Ci, _ = _inverse(C_meas + scale * Cm)
+    return float(value), _noncentrality(mu - fx.mu0, Ci, fx.g) - math.sqrt(thr), thr
 
 
 def _chi2_quantiles(dof, p):

@@ -100,6 +100,35 @@ def auto_cases(model, tests, packings, log=print):
     return cases, notes, limits
 
 
+def given_cases(model, tests, packings, labels):
+    """(cases, notes, limits) of cases named on the command line: each effect case with its design
+    power at exactly its value and its candidate's design limit at K packings (the numbers an
+    auto case carries), so a given case's rates are read against the same prediction."""
+    from . import gls
+    from .synthetic import parse_hidden
+    cal = gls.calibrate(model, tests)
+    cases, limits = [], {}
+    for c in labels:
+        if c == "clean":
+            cases.append((c, {}, "given", None))
+            continue
+        hidden = parse_hidden([c], "--cases")
+        if len(hidden) != 1:
+            raise SpecError(f"--cases {c}: one effect per case")
+        (e, v), = hidden.items()
+        if e not in model.candidates:         # an effect the loop cannot name: no power to state
+            cases.append((c, hidden, "given; not a candidate of the library", None))
+            continue
+        if e not in limits:
+            top = model.scan_range(e, tests)[1] / gls.EXTRAPOLATE
+            curve = gls.design_power_curve(model, tests, e, packings, calibration=cal)
+            limits[e] = gls.design_limit_of(curve, top)[0]
+        m = gls.design_margin(model, tests, e, v, packings, calibration=cal)[1]
+        side = "above" if v >= limits[e] else "below"
+        cases.append((c, hidden, f"given; {side} its design limit {limits[e]:.3g}", gls.design_power(m)))
+    return cases, [], limits
+
+
 def campaign_seed(first_seed, campaign, n_tests, packings):
     """First measured packing seed of campaign *campaign* (its tests take n_tests x K from it)."""
     return first_seed + campaign * n_tests * packings
@@ -253,8 +282,7 @@ def main(args, log=print):
         from .synthetic import parse_hidden
         if len(set(args.cases)) != len(args.cases):
             raise SpecError(f"--cases names a case twice ({' '.join(args.cases)})")
-        cases = [(c, {} if c == "clean" else parse_hidden([c], "--cases"), "given", None) for c in args.cases]
-        notes, limits = [], {}
+        cases, notes, limits = given_cases(model, rows, args.packings, args.cases)
     out = Path(args.out)
     check_outputs(out)
     h = rows_hash(lib_rows)

@@ -68,6 +68,23 @@ def test_over_the_threshold_counts_an_effect_refuted_in_dem_apart_from_what_was_
     assert "| edge_radius=39 | given | 0.99 | 2 | 1/2 (0.35) | 0/2 (0.00) |" in "\n".join(lines)
 
 
+def test_given_cases_carry_the_design_power_at_their_value_and_the_limit(tmp_path):
+    model = gls.LibraryModel.from_rows(library.load(_library(tmp_path))[1])
+    rows = library_check.design_rows(DESIGN, model)
+    cases, _, limits = library_check.given_cases(model, rows, 1, ["clean", "edge_radius=50", "edge_radius=2",
+                                                                  "friction=0.1"])
+    got = {c[0]: c for c in cases}
+    assert got["clean"][3] is None and got["friction=0.1"][3] is None   # nothing to predict
+    cal = gls.calibrate(model, rows)
+    curve = gls.design_power_curve(model, rows, "edge_radius", 1, calibration=cal)
+    near = min(curve, key=lambda c: abs(c[0] - 50.0))                   # a scanned value next to 50 um
+    assert got["edge_radius=50"][3] == pytest.approx(gls.design_power(near[1]), abs=0.1)
+    assert got["edge_radius=2"][3] < got["edge_radius=50"][3]            # a 2 um edge: less power
+    assert limits["edge_radius"] == gls.design_limit_of(curve, model.scan_range("edge_radius", rows)[1]
+                                                          / gls.EXTRAPOLATE)[0]
+    assert ("below" in got["edge_radius=2"][2]) and ("limit" in got["edge_radius=50"][2])
+
+
 def test_measured_seeds_never_reach_the_model_seeds():
     library_check.check_seeds(1, 10, 4, 2)                         # seeds 1 ... 80
     with pytest.raises(SpecError, match="--first-seed 990"):
