@@ -189,6 +189,26 @@ def over_threshold(result, hidden):
     return calls.get(name) in OVER_CALLS
 
 
+def campaign_is_current(rows, preset, hidden, camp, answer, made):
+    """Is the campaign folder *camp* (with its *answer*) what :func:`cutting.synthetic.generate`
+    would write now for these settings *made*?  Its answer must name the same hidden effects,
+    noise draw and the cut spec hashes the current code plans (so the same DEM cuts), and every
+    file the loop reads must be there.  A loop-check re-scored under a new library then re-runs
+    its loops, not its measured cuts (the campaign folders are committed; the run cache is not)."""
+    from . import synthetic
+    from slipcast.results import run_dir_for
+    try:
+        ans = json.loads(Path(answer).read_text())
+    except (OSError, ValueError):
+        return False
+    planned, specs = synthetic.plan(rows, preset, hidden, **made)
+    want = {r["test_id"]: [run_dir_for(sp).name for sp in cuts] for r, cuts in zip(planned, specs)}
+    files = [camp / "campaign.json", camp / "tests.csv"] + [camp / "forces" / f"{t}.csv" for t in want]
+    return (ans.get("hidden_effects") == hidden and ans.get("rng_seed") == made["rng_seed"]
+            and ans.get("noise") == synthetic.DEFAULT_NOISE and ans.get("run_dirs") == want
+            and all(f.is_file() for f in files))
+
+
 def run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log):
     """Generate campaign *c* of a case, run the library loop on it, return its score."""
     from . import pipeline, synthetic
@@ -196,10 +216,13 @@ def run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log)
     tag = f"c{c}"
     case = label.replace("=", "_")
     camp, answer = out / "campaigns" / case / tag, out / "answers" / case / f"{tag}.json"
-    seed = ident["first_seed"]
-    synthetic.generate(rows, design.preset, hidden, camp, answer, seed=seed, packings=args.packings,
-                       duration_ms=design.duration_ms, timestep_safety=design.timestep_safety, rng_seed=c,
-                       params=params_path(design), quiet=True, log=log)      # the library's own material
+    made = {"seed": ident["first_seed"], "packings": args.packings, "duration_ms": design.duration_ms,
+            "timestep_safety": design.timestep_safety, "rng_seed": c,
+            "params": params_path(design)}                                   # the library's own material
+    if campaign_is_current(rows, design.preset, hidden, camp, answer, made):
+        log(f"[loopcheck] {case} {tag}: the campaign folder is the one its cuts make; re-used, not re-cut")
+    else:
+        synthetic.generate(rows, design.preset, hidden, camp, answer, quiet=True, log=log, **made)
     plan = pipeline.plan(camp, design.preset, duration_ms=design.duration_ms, timestep_safety=design.timestep_safety,
                          library=str(lib_dir), confirm_seeds=args.confirm_seeds, log=log)
     rep = pipeline.execute(plan, out / "loops" / case / tag)["report"]

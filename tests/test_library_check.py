@@ -153,3 +153,46 @@ def test_the_campaigns_are_cut_with_the_librarys_own_bond_set(tmp_path, monkeypa
     assert seen["params"].is_file()
     ident = library_check.identity("h", "clean", {}, 1, 1, 1, design)
     assert ident["params"] == design.params            # results cut with another set are not kept
+
+
+def test_a_campaign_folder_its_cuts_would_make_again_is_re_used_not_re_cut(tmp_path, monkeypatch):
+    """Re-scoring under a new library re-runs the loops only: run_campaign skips
+    synthetic.generate when the answer names the cuts (spec hashes), hidden effects and noise
+    draw the current code would use and the folder holds every file; anything else regenerates."""
+    from cutting import pipeline, synthetic
+    from slipcast.results import run_dir_for
+    lib = _library(tmp_path)
+    model = gls.LibraryModel.from_rows(library.load(lib)[1])
+    rows = library_check.design_rows(DESIGN, model)
+    hidden, c = {"edge_radius": 30.0}, 3
+    made = {"seed": 1, "packings": 2, "duration_ms": DESIGN.duration_ms, "timestep_safety": DESIGN.timestep_safety,
+            "rng_seed": c, "params": library.params_path(DESIGN)}
+    camp, answer = tmp_path / "chk" / "campaigns" / "edge_radius_30" / f"c{c}", tmp_path / "chk" / "answers" / \
+        "edge_radius_30" / f"c{c}.json"
+    planned, specs = synthetic.plan(rows, DESIGN.preset, hidden, **made)
+    (camp / "forces").mkdir(parents=True)
+    for f in ["campaign.json", "tests.csv"] + [f"forces/{r['test_id']}.csv" for r in planned]:
+        (camp / f).write_text("x\n")
+    answer.parent.mkdir(parents=True)
+    ans = {"hidden_effects": hidden, "rng_seed": c, "noise": synthetic.DEFAULT_NOISE,
+           "run_dirs": {r["test_id"]: [run_dir_for(sp).name for sp in cuts] for r, cuts in zip(planned, specs)}}
+    answer.write_text(json.dumps(ans))
+    assert library_check.campaign_is_current(rows, DESIGN.preset, hidden, camp, answer, made)
+    assert not library_check.campaign_is_current(rows, DESIGN.preset, {"edge_radius": 31.0}, camp, answer, made)
+    assert not library_check.campaign_is_current(rows, DESIGN.preset, hidden, camp, answer, dict(made, seed=2))
+    assert not library_check.campaign_is_current(rows, DESIGN.preset, hidden, camp, answer, dict(made, rng_seed=4))
+    generated = []
+    monkeypatch.setattr(synthetic, "generate", lambda *a, **kw: generated.append(kw))
+    monkeypatch.setattr(pipeline, "plan", lambda *a, **kw: None)
+    monkeypatch.setattr(pipeline, "execute", lambda *a, **kw: {"report": {
+        "effects_found": [], "baseline": {"Fc_mape": 1.0, "Ft_mape": 1.0}, "after": {"Fc_mape": 1.0, "Ft_mape": 1.0},
+        "verdict": "v", "chi2_per_dof": 1.0, "dem_cuts": 0, "candidates": [], "detection_limit": {}, "wall_s": 0.0}})
+    args = argparse.Namespace(packings=2, confirm_seeds=1)
+    ident = {"first_seed": 1}
+    library_check.run_campaign(lib, DESIGN, rows, "edge_radius=30", hidden, c, args, ident, tmp_path / "chk",
+                               lambda m: None)
+    assert generated == []                                         # re-used
+    (camp / "forces" / f"{planned[0]['test_id']}.csv").unlink()
+    library_check.run_campaign(lib, DESIGN, rows, "edge_radius=30", hidden, c, args, ident, tmp_path / "chk",
+                               lambda m: None)
+    assert len(generated) == 1 and generated[0]["rng_seed"] == c   # a file missing: made again
