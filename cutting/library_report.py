@@ -2,6 +2,7 @@
 scatter, the record length a test needs, and the detection limit of a campaign design.
 
     python3 -m cutting.library_report LIBRARY_DIR [--packings 1,4,16] [--width-mm 2.5]
+        [--power-at edge_radius=10,20,39,60 ...] [--no-projection]
 
 Every figure comes from the library's rows (``library.csv``): nothing is assumed.
 """
@@ -63,16 +64,60 @@ def detection_limits(model, tests, packings, null_draws=2000, model_seeds=None, 
     # measured rows: the threshold the loop would set (seed-split null); a projection to other
     # seeds has no measured splits of its own: the Gaussian null
     cal = (calibration or gls.calibrate(model, tests)) if model_seeds is None else None
+    return {K: {e: lim for e, (lim, _) in d.items()}
+            for K, d in design_curves(model, tests, packings, null_draws, model_seeds, cal, diagonal).items()}
+
+
+def design_curves(model, tests, packings, null_draws=2000, model_seeds=None, calibration=None, diagonal=None):
+    """{K: {candidate: (limit, power curve)}} (:func:`cutting.gls.design_power_curve` and the
+    band rule's limit of it), each curve scanned once."""
+    if diagonal is None:
+        diagonal = len(model.seeds) < MIN_SEEDS_FOR_CORRELATION
     out = {}
     for K in packings:
-        out[K] = {e: gls.design_detection_limit(model, tests, e, K, diagonal, null_draws=null_draws,
-                                                model_seeds=model_seeds, calibration=cal)[0]
-                  for e in model.candidates}
+        out[K] = {}
+        for e in model.candidates:
+            curve = gls.design_power_curve(model, tests, e, K, diagonal, null_draws=null_draws,
+                                           model_seeds=model_seeds, calibration=calibration)
+            top = model.scan_range(e, tests)[1] / gls.EXTRAPOLATE
+            out[K][e] = (gls.design_limit_of(curve, top)[0], curve)
     return out
 
 
-def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None):
+def power_table(model, tests, packings, power_at, calibration, null_draws=2000, curves=None):
+    """Markdown lines: per K, each candidate's design limit, its highest power on the scan and
+    where, and its power at the values *power_at* {candidate: [value, ...]} names (exactly there:
+    :func:`cutting.gls.design_margin`)."""
+    diagonal = len(model.seeds) < MIN_SEEDS_FOR_CORRELATION
+    curves = curves or design_curves(model, tests, packings, null_draws, None, calibration, diagonal)
+    head, rule = ["K"], ["---"]
+    for e in model.candidates:
+        vals = power_at.get(e, [])
+        head += [f"{e} limit ({library.ARM_UNIT.get(e, '')}{'/cut' if e == 'wear_land' else ''})",
+                 "highest power (at)"] + ([f"power at {' / '.join(f'{v:g}' for v in vals)}"] if vals else [])
+        rule += ["---"] * (2 + bool(vals))
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join(rule) + "|"]
+    for K, d in curves.items():
+        cells = [str(K)]
+        for e in model.candidates:
+            lim, curve = d[e]
+            best = max(curve, key=lambda c: c[1]) if curve else None
+            cells += [fmt_limit(model, tests, e, lim),
+                      f"{gls.design_power(best[1]):.2f} ({abs(best[0]):.3g})" if best else "-"]
+            vals = power_at.get(e, [])
+            if vals:
+                cells.append(" / ".join(f"{gls.design_power(gls.design_margin(model, tests, e, v, K, diagonal, null_draws, None, calibration)[1]):.2f}"
+                                        for v in vals))
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, power_at=None, projection=True):
     design, rows = library.load(folder)
+    candidates = sorted({a.effect for a in design.arms} - {library.BASELINE, gls.STRENGTH_EFFECT})
+    bad = sorted(set(power_at or {}) - set(candidates))
+    if bad:
+        raise SpecError(f"--power-at: '{bad[0]}' is not a candidate of {folder} ({', '.join(candidates)})")
     lines = [f"# Effect library {folder}", "",
              f"{len(rows)} cuts: preset {design.preset}, feeds {list(design.feeds_mm)} mm, "
              f"{design.speed_m_min:g} m/min, {design.duration_ms:g} ms, seeds {list(design.seeds)}.", "",
@@ -102,7 +147,8 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None):
         return "\n".join(lines) + "\n"
     tests = design_tests(model, width_mm=width_mm)
     cal = gls.calibrate(model, tests)
-    lim = detection_limits(model, tests, packings, calibration=cal)
+    curves = design_curves(model, tests, packings, calibration=cal)
+    lim = {K: {e: v[0] for e, v in d.items()} for K, d in curves.items()}
     if projected_seeds is None:
         projected_seeds = [f * len(model.seeds) for f in PROJECTED_SEED_FACTORS]
     null = (f"the threshold the loop sets: the larger of the Gaussian null x the inflation {cal.inflation:.2f} and "
@@ -120,8 +166,32 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None):
               "|---|" + "---|" * len(model.candidates)]
     for K, d in lim.items():
         lines.append(f"| {K} | " + " | ".join(fmt_limit(model, tests, e, d[e]) for e in model.candidates) + " |")
-    lines += design_projection(model, tests, packings, projected_seeds)
+    if power_at:
+        lines += ["", "Design power (the same campaigns; the limit is where the power stays >= 80 % up to the "
+                  "library's largest level, cutting.gls.band_limit):", ""]
+        lines += power_table(model, tests, packings, power_at, cal, curves=curves)
+    if projection:
+        lines += design_projection(model, tests, packings, projected_seeds)
+    else:
+        lines += ["", BELOW_LEVEL_NOTE]
     return "\n".join(lines) + "\n"
+
+
+def parse_power_at(items, candidates=None):
+    """['edge_radius=10,20,39'] -> {'edge_radius': [10.0, 20.0, 39.0]} (one line naming the bad item)."""
+    out = {}
+    for it in items or []:
+        name, sep, vals = it.partition("=")
+        name = name.strip()
+        try:
+            values = [float(v) for v in vals.split(",") if v.strip()]
+        except ValueError:
+            values = []
+        if not sep or not values or (candidates is not None and name not in candidates):
+            known = f" with NAME a candidate of the library ({', '.join(candidates)})" if candidates else ""
+            raise SpecError(f"--power-at: '{it}' must be NAME=V1,V2,...{known}")
+        out[name] = values
+    return out
 
 
 def fmt_limit(model, tests, effect, value):
@@ -163,6 +233,10 @@ def _main(argv=None):
     ap.add_argument("library")
     ap.add_argument("--packings", default="1,4,16", help="comma-separated K values for the detection limits")
     ap.add_argument("--width-mm", type=float, default=2.5)
+    ap.add_argument("--power-at", action="append", metavar="NAME=V1,V2,...",
+                    help="the design power at these values of a candidate (may be given more than once)")
+    ap.add_argument("--no-projection", dest="projection", action="store_false",
+                    help="leave out the projection to more model seeds (its curves are most of the run time)")
     args = ap.parse_args(argv)
     try:
         ks = [int(k) for k in args.packings.split(",") if k.strip()]
@@ -170,7 +244,8 @@ def _main(argv=None):
         raise SpecError(f"--packings: not a comma-separated list of integers ({args.packings!r})") from None
     if not ks or min(ks) < 1:
         raise SpecError(f"--packings: every K must be >= 1 (got {args.packings!r})")
-    sys.stdout.write(markdown(args.library, ks, args.width_mm))
+    power_at = parse_power_at(args.power_at)
+    sys.stdout.write(markdown(args.library, ks, args.width_mm, power_at=power_at, projection=args.projection))
     return 0
 
 

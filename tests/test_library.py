@@ -349,3 +349,30 @@ def test_an_effect_its_dem_cuts_do_not_confirm_is_not_kept(tmp_path, monkeypatch
     monkeypatch.setattr(library_loop, "confirm", dem({"Fc_mape": 20.0, "Ft_mape": 10.0}))   # both lower
     rep = library_loop.run(tests, means, tmp_path / "lib", confirm_seeds=1, log=lambda m: None)
     assert [f["name"] for f in rep["effects_found"]] == ["edge_radius"] and rep["not_confirmed"] is None
+
+
+def test_the_library_report_states_the_design_power_at_named_values(tmp_path):
+    """--power-at: per K, the candidate's limit, its highest power and where, and its power at
+    the named values; the power grows with K at a fixed value (made-up rows: a 60 um edge adds
+    Fc 1, Ft 2 N/mm over a scatter of 0.3)."""
+    from cutting import library_report
+    design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"),
+                                   library.Arm("edge_radius", 60.0)), seeds=tuple(range(1001, 1007)))
+    rng = np.random.default_rng(8)
+    rows = _fake_rows(design)
+    for r in rows:
+        bump = 1.0 if r["effect"] == "edge_radius" else 0.0
+        r["Fc_N_per_mm"] = 2.0 + 0.3 * rng.standard_normal() + bump
+        r["Ft_N_per_mm"] = 1.0 + 0.3 * rng.standard_normal() + 2 * bump
+    library.write(design, rows, tmp_path)
+    text = library_report.markdown(tmp_path, packings=(1, 8), power_at={"edge_radius": [30.0, 60.0]},
+                                   projection=False)
+    table = [ln for ln in text.splitlines() if ln.startswith("| 1 |") or ln.startswith("| 8 |")][-2:]
+    powers = [[float(x) for x in ln.split("|")[-2].split("/")] for ln in table]
+    assert "power at 30 / 60" in text and "Projection" not in text
+    assert powers[1][0] >= powers[0][0] and powers[1][1] >= powers[0][1]       # more packings: more power
+    assert all(0.0 <= p <= 1.0 for row in powers for p in row)
+    with pytest.raises(SpecError, match="--power-at: 'wear_land'"):
+        library_report.markdown(tmp_path, packings=(1,), power_at={"wear_land": [5.0]}, projection=False)
+    with pytest.raises(SpecError, match="--power-at: 'edge_radius=x'"):
+        library_report.parse_power_at(["edge_radius=x"])
