@@ -62,7 +62,11 @@ loop-check: setup
 # The pilot with the shipped set (4 seeds) is kept in cutting/libraries/tiny_pilot.
 # strength_scale=1.5: the strength direction dF/d ln s measured in DEM (without that arm the loop
 # assumes F proportional to s; at tiny scale a stronger specimen is another fracture sequence).
-LIBRARY_ARMS ?= baseline,edge_radius=20,edge_radius=60,wear_land=40,strength_scale=1.5
+# edge_radius=10 and wear_land=120 (session 13): the 20 um edge already gave most of the 60 um
+# edge's signature, so the stretch below 20 um (where the "below" case and small-K limits
+# fall) was an interpolation from zero; the 40 um wear land moved nothing beyond its scatter
+# (no finite wear limit at any K), so a land three times as long tests whether wear can be seen.
+LIBRARY_ARMS ?= baseline,edge_radius=10,edge_radius=20,edge_radius=60,wear_land=40,wear_land=120,strength_scale=1.5
 LIBRARY_SEEDS ?= 8
 effect-library: setup
 	$(PY) -m cutting library --preset tiny --seeds $(LIBRARY_SEEDS) --arms $(LIBRARY_ARMS) --params $(LIBRARY_PARAMS) \
