@@ -162,6 +162,18 @@ class LibraryModel:
         t = (level - lv[k]) / (lv[k + 1] - lv[k])
         return (1 - t) * vals[k] + t * vals[k + 1]
 
+    def bracket(self, effect, level):
+        """[(weight, level)] of the two library levels (the origin counted) either side of
+        *level*, weights in [0, 1] (beyond the last level: that level's, all of it).  What a
+        cut's SCATTER at an interpolated level is taken as: the bracketing levels' variances
+        interpolated, not the variance of the interpolated per-seed values, which mixes two
+        weakly correlated cuts and so halves the scatter half-way between levels."""
+        origin = LEVEL_ORIGIN.get(effect, 0.0)
+        lv = np.concatenate([[origin], self.levels[effect]])
+        k = int(np.clip(np.searchsorted(lv, level, side="right") - 1, 0, len(lv) - 2))
+        t = float(np.clip((level - lv[k]) / (lv[k + 1] - lv[k]), 0.0, 1.0))
+        return [(1.0 - t, float(lv[k])), (t, float(lv[k + 1]))]
+
     @staticmethod
     def per_cut(effect, tests):
         """The divisor from a library level to the candidate's value: a wear land's level is
@@ -176,13 +188,15 @@ class LibraryModel:
         return lo, hi
 
 
-def contributions(model: LibraryModel, tests, effect=None, value=0.0):
-    """Q[f, s, j]: feed f's share of seed s's prediction of force j (Fc, Ft of each test, N)."""
+def contributions(model: LibraryModel, tests, effect=None, value=0.0, level=None):
+    """Q[f, s, j]: feed f's share of seed s's prediction of force j (Fc, Ft of each test, N);
+    *level* (instead of *value*) puts that library level of *effect* on every test."""
     S, F = len(model.seeds), len(model.feeds)
     Q = np.zeros((F, S, 2 * len(tests)))
     for i, t in enumerate(tests):
         w = model.feed_weights(t)
-        V = model.values_at(effect, level_of(effect, value, t)) if effect else model.base
+        lev = level if level is not None else level_of(effect, value, t) if effect else None
+        V = model.values_at(effect, lev) if effect else model.base
         Q[:, :, 2 * i:2 * i + 2] = float(t["width_mm"]) * w[:, None, None] * np.transpose(V, (1, 0, 2))
     return Q
 
@@ -393,11 +407,12 @@ def band_limit(margins, top, power_z=Z_POWER):
     short, the first value of the extrapolated stretch beyond it that passes (a promise for
     itself only: nothing larger was measured); inf when none.
 
-    The first passing value alone would do if power grew with the value.  On DEM data it need
-    not: an edge whose cuts scatter more as it ploughs more loses power past some size, and the
-    stretch interpolated below the library's first level can pass where the measured level after
-    it does not (tiny library at K = 4: power 0.93 at an interpolated 6 um, 0.69-0.73 at 15-21
-    um, >= 0.84 from 24 um to the 60 um level; README).  A limit promises every larger value."""
+    The first passing value alone would do if power grew with the value, and it need not: the
+    scatter of an edge's cuts grows with the edge (an edge that ploughs on some packings), and a
+    scan can cross the line more than once.  (The tiny library's power once looked sharply
+    non-monotone -- 0.93 at an interpolated 6 um, 0.69-0.73 at 15-21 um at K = 4 -- but that
+    was mostly an artefact, the records' scatter between levels taken from the per-seed
+    average of the two levels, since fixed in :func:`record_covariance`.)  A limit promises every larger value."""
     best = math.inf
     for sign in (1, -1):
         pts = sorted((abs(x), m) for x, m in margins if x * sign > 0)
@@ -429,11 +444,23 @@ def record_covariance(model, tests, packings, effect=None, value=0.0, diagonal=F
     """The measured covariance [2n, 2n] of a campaign whose every record joins *packings* cuts
     made with *effect* at *value* (None: baseline): the library's per-cut covariance of each
     test at that value (its seeds' scatter) over K, one 2 x 2 block per test; *diagonal*
-    drops the Fc-Ft correlation (too few seeds to estimate it)."""
+    drops the Fc-Ft correlation (too few seeds to estimate it).  Between library levels the
+    cuts' covariance is the bracketing levels' interpolated (:meth:`LibraryModel.bracket`): a
+    cut at 15 um scatters as the 10 and 20 um cuts do, not as their per-seed average, whose
+    scatter is up to half theirs (that once gave the tiny library a power spike of 0.90 at
+    15 um for K = 1, between 0.06 at 10 um and 0.25 at 21 um)."""
     S = len(model.seeds)
     C = np.zeros((2 * len(tests), 2 * len(tests)))
     for i, t in enumerate(tests):
-        c = predict(model, [t], effect, value)[1] * S / packings
+        if effect is None:
+            c = predict(model, [t])[1]
+        else:
+            c = 0.0
+            for wgt, lev in model.bracket(effect, level_of(effect, value, t)):
+                if wgt > 0:
+                    Q = contributions(model, [t], effect, level=lev)
+                    c = c + wgt * sum(_feed_block(Q[f]) for f in range(Q.shape[0])) / S
+        c = c * S / packings
         C[2 * i:2 * i + 2, 2 * i:2 * i + 2] = np.diag(np.diag(c)) if diagonal else c
     return C
 

@@ -6,8 +6,9 @@
 A case is clean or one hidden effect.  ``auto`` makes them from the library design's power
 curves at K packings (:func:`cutting.gls.design_power_curve`; the detection limit is where
 the power stays >= 80 % up to the library's largest level, :func:`cutting.gls.band_limit`):
-clean; every candidate with a finite limit at its most powerful value above the limit (its
-"above" case: named in about that share of campaigns if the power calculation is right); the
+clean; every candidate with a finite limit at its most powerful value above the limit and
+within the library's levels (its "above" case: over the threshold in about that share of
+campaigns if the power calculation is right); the
 candidate with the smallest limit at BELOW x it.  Every case states the design power the
 table's rates are to be read against; a candidate whose limit is infinite has no "above"
 case, and the table says so with its highest power and where.
@@ -84,7 +85,9 @@ def auto_cases(model, tests, packings, log=print):
                          + (f"; its highest, {gls.design_power(best[1]):.2f}, is at {abs(best[0]):.3g})" if best
                             else ")"))
             continue
-        x, m, _ = max((c for c in curve if abs(c[0]) >= lim), key=lambda c: c[1])
+        # within the library's levels: past the largest one the signature is a straight-line guess
+        above = [c for c in curve if lim <= abs(c[0]) <= top * (1 + 1e-9)] or [c for c in curve if abs(c[0]) >= lim]
+        x, m, _ = max(above, key=lambda c: c[1])
         v = float(f"{x:.3g}")
         cases.append((f"{e}={v:g}", {e: v}, f"the design's most powerful value above its detection limit "
                       f"{lim:.3g}", gls.design_power(m)))

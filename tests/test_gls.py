@@ -237,3 +237,27 @@ def test_the_detection_limit_is_where_the_power_stays_up_to_the_largest_level():
     signed = [(-x, m) for x, m in dip] + [(30, z + 1)]
     assert gls.band_limit(signed, top=20) == 12                      # each sign on its own
     assert gls.band_limit([(5, z + 1)], top=5, power_z=z + 2) == math.inf
+
+
+def test_a_record_between_two_levels_scatters_as_they_do_not_as_their_average():
+    """Two arms whose cuts scatter independently (SD 1 N/mm each, uncorrelated across seeds):
+    a record half-way between them must be given their variance, not the quarter-plus-quarter
+    of the per-seed average (the artefact that once made a power spike between levels)."""
+    from cutting import library
+    rng = np.random.default_rng(21)
+    S = 40
+    design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"), library.Arm("edge_radius", 10.0),
+                                   library.Arm("edge_radius", 20.0)), seeds=tuple(range(1001, 1001 + S)))
+    rows = []
+    for a, f, s, sp in library.cells(design):
+        rows.append({"arm": a.name, "effect": a.effect, "level": a.level, "feed_mm": f, "seed": s,
+                     "spec_hash": sp.hash, "Fc_N_per_mm": 2.0 + a.level / 10 + rng.standard_normal(),
+                     "Ft_N_per_mm": 1.0 + a.level / 10 + rng.standard_normal()})
+    model = gls.LibraryModel.from_rows(rows)
+    assert model.bracket("edge_radius", 15.0) == [(0.5, 10.0), (0.5, 20.0)]
+    assert model.bracket("edge_radius", 30.0) == [(0.0, 10.0), (1.0, 20.0)]        # past the last level: its own
+    tests = [{"test_id": "A", "feed_mm": 0.03, "width_mm": 1.0, "cut_order": 1}]
+    var = [gls.record_covariance(model, tests, 1, "edge_radius", x)[0, 0] for x in (10.0, 15.0, 20.0)]
+    assert var[1] == pytest.approx(0.5 * (var[0] + var[2]))
+    mixed = np.var(model.values_at("edge_radius", 15.0)[:, 0, 0], ddof=1)        # the per-seed average's
+    assert mixed < 0.7 * var[1]                                                     # about half of it

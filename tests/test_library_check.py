@@ -114,7 +114,7 @@ def test_auto_cases_campaign_seeds_and_a_rerun_that_keeps_the_scored(tmp_path, m
     cal = gls.calibrate(model, rows)
     limit = gls.design_detection_limit(model, rows, "edge_radius", 1, calibration=cal)[0]
     curve = gls.design_power_curve(model, rows, "edge_radius", 1, calibration=cal)
-    peak = max((c for c in curve if c[0] >= limit), key=lambda c: c[1])
+    peak = max((c for c in curve if limit <= c[0] <= 60.0), key=lambda c: c[1])   # within the library's levels
     above, below = (float(lab.split("=")[1]) for lab in labels[1:3])
     assert above == pytest.approx(peak[0], rel=1e-2) and above >= limit    # the most powerful value
     assert below == pytest.approx(library_check.BELOW * limit, rel=1e-2)
