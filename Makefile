@@ -46,10 +46,12 @@ example-campaign: setup
 	  --hidden edge_radius=50 --answer examples/synthetic_tiny.answer.json --out examples/synthetic_tiny
 
 # the noise-aware loop on LOOPCHECK_CAMPAIGNS generated DEM campaigns per case (clean, above and
-# below the library's detection limits): scores kept in cutting/loopchecks/tiny/results (commit
-# them: a re-run carries on where it stopped). docs/loop.md
-# LOOPCHECK_PACKINGS=4: records of 4 joined packings (the shipped example's design), where the
-# edge radius has a finite limit and an "above" case; its own folder, cutting/loopchecks/tiny_k4
+# below the library's detection limits): scores, campaign folders and answers kept in
+# cutting/loopchecks/tiny/ (commit them: a re-run carries on where it stopped, and a re-score
+# under a new library re-uses the campaigns). docs/loop.md
+# LOOPCHECK_PACKINGS=K >= 3: records of K joined packings, where the edge radius has a finite
+# limit and an "above" case (K = 3: 39 um; K = 4, the shipped example's design: 30 um); its own
+# folder, cutting/loopchecks/tiny_kK
 LOOPCHECK_CAMPAIGNS ?= 10
 LOOPCHECK_PACKINGS ?= 1
 LOOPCHECK_OUT ?= cutting/loopchecks/tiny$(if $(filter-out 1,$(LOOPCHECK_PACKINGS)),_k$(LOOPCHECK_PACKINGS))
