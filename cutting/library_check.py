@@ -44,8 +44,10 @@ from slipcast.errors import SpecError
 
 from .library_loop import NOT_CONFIRMED
 
-#: a "below" case at this fraction of the limit: its expected evidence is ~0.1 x the
-#: threshold's, so "below the detection limit" (or not significant) is the right call
+#: a "below" case at this fraction of the limit: "below the detection limit" (or not
+#: significant) is the call the limit promises.  Its own design power is stated beside it
+#: and need not be small when the signature is not linear in the value (tiny library, K = 3:
+#: 0.34 at 11.7 um, the measured 10 um level pushing two thirds of the 20 um one)
 BELOW = 0.3
 #: a recovered value within 25 % of the truth (the issue's criterion)
 PARAM_TOL = 0.25
