@@ -153,13 +153,17 @@ class LibraryModel:
         w[k], w[k + 1] = 1 - t, t
         return w
 
+    def _segment(self, effect, level):
+        """(levels with the origin first, k, t): *level* lies a fraction t of the way from
+        levels[k] to levels[k + 1] (t outside [0, 1] past either end)."""
+        lv = np.concatenate([[LEVEL_ORIGIN.get(effect, 0.0)], self.levels[effect]])
+        k = int(np.clip(np.searchsorted(lv, level, side="right") - 1, 0, len(lv) - 2))
+        return lv, k, (level - lv[k]) / (lv[k + 1] - lv[k])
+
     def values_at(self, effect, level):
         """V[s, f, k] of the library interpolated to *level* of *effect* (per seed, paired)."""
-        origin = LEVEL_ORIGIN.get(effect, 0.0)
-        lv = np.concatenate([[origin], self.levels[effect]])
+        _, k, t = self._segment(effect, level)
         vals = np.concatenate([self.base[None], self.arms[effect]])
-        k = int(np.clip(np.searchsorted(lv, level, side="right") - 1, 0, len(lv) - 2))
-        t = (level - lv[k]) / (lv[k + 1] - lv[k])
         return (1 - t) * vals[k] + t * vals[k + 1]
 
     def bracket(self, effect, level):
@@ -168,10 +172,8 @@ class LibraryModel:
         cut's SCATTER at an interpolated level is taken as: the bracketing levels' variances
         interpolated, not the variance of the interpolated per-seed values, which mixes two
         weakly correlated cuts and so halves the scatter half-way between levels."""
-        origin = LEVEL_ORIGIN.get(effect, 0.0)
-        lv = np.concatenate([[origin], self.levels[effect]])
-        k = int(np.clip(np.searchsorted(lv, level, side="right") - 1, 0, len(lv) - 2))
-        t = float(np.clip((level - lv[k]) / (lv[k + 1] - lv[k]), 0.0, 1.0))
+        lv, k, t = self._segment(effect, level)
+        t = float(np.clip(t, 0.0, 1.0))
         return [(1.0 - t, float(lv[k])), (t, float(lv[k + 1]))]
 
     @staticmethod
@@ -481,6 +483,15 @@ def design_detection_limit(model, tests, effect, packings, diagonal=False, point
     curve = design_power_curve(model, tests, effect, packings, diagonal, points, null_draws, model_seeds,
                                calibration)
     return design_limit_of(curve, model.scan_range(effect, tests)[1] / EXTRAPOLATE, power_z)
+
+
+def design_limit_and_curve(model, tests, effect, packings, diagonal=False, null_draws=NULL_DRAWS, model_seeds=None,
+                           calibration=None):
+    """(limit, curve): the :func:`design_power_curve` of *effect* and the band rule's limit of
+    it (:func:`design_detection_limit`), the curve scanned once for both."""
+    curve = design_power_curve(model, tests, effect, packings, diagonal, null_draws=null_draws,
+                               model_seeds=model_seeds, calibration=calibration)
+    return design_limit_of(curve, model.scan_range(effect, tests)[1] / EXTRAPOLATE)[0], curve
 
 
 def design_limit_of(curve, top, power_z=Z_POWER):

@@ -78,8 +78,8 @@ def auto_cases(model, tests, packings, log=print):
     curves = {}
     for e in model.candidates:
         top = model.scan_range(e, tests)[1] / gls.EXTRAPOLATE     # the largest library level (per cut)
-        curves[e] = curve = gls.design_power_curve(model, tests, e, packings, calibration=cal)
-        lim = limits[e] = gls.design_limit_of(curve, top)[0]
+        lim, curve = gls.design_limit_and_curve(model, tests, e, packings, calibration=cal)
+        limits[e], curves[e] = lim, curve
         if not math.isfinite(lim):
             best = max(curve, key=lambda c: c[1]) if curve else None
             notes.append(f"{e}: no 'above' case (detection limit inf at K = {packings}: the design's power "
@@ -125,9 +125,7 @@ def given_cases(model, tests, packings, labels):
             cases.append((c, hidden, "given; not a candidate of the library", None))
             continue
         if e not in limits:
-            top = model.scan_range(e, tests)[1] / gls.EXTRAPOLATE
-            curve = gls.design_power_curve(model, tests, e, packings, calibration=cal)
-            limits[e] = gls.design_limit_of(curve, top)[0]
+            limits[e] = gls.design_limit_and_curve(model, tests, e, packings, calibration=cal)[0]
         m = gls.design_margin(model, tests, e, v, packings, calibration=cal)[1]
         side = "above" if v >= limits[e] else "below"
         cases.append((c, hidden, f"given; {side} its design limit {limits[e]:.3g}", gls.design_power(m)))

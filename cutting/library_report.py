@@ -77,10 +77,7 @@ def design_curves(model, tests, packings, null_draws=2000, model_seeds=None, cal
     for K in packings:
         out[K] = {}
         for e in model.candidates:
-            curve = gls.design_power_curve(model, tests, e, K, diagonal, null_draws=null_draws,
-                                           model_seeds=model_seeds, calibration=calibration)
-            top = model.scan_range(e, tests)[1] / gls.EXTRAPOLATE
-            out[K][e] = (gls.design_limit_of(curve, top)[0], curve)
+            out[K][e] = gls.design_limit_and_curve(model, tests, e, K, diagonal, null_draws, model_seeds, calibration)
     return out
 
 
@@ -177,8 +174,9 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
     return "\n".join(lines) + "\n"
 
 
-def parse_power_at(items, candidates=None):
-    """['edge_radius=10,20,39'] -> {'edge_radius': [10.0, 20.0, 39.0]} (one line naming the bad item)."""
+def parse_power_at(items):
+    """['edge_radius=10,20,39'] -> {'edge_radius': [10.0, 20.0, 39.0]} (one line naming the bad
+    item; the names are checked against the library in :func:`markdown`)."""
     out = {}
     for it in items or []:
         name, sep, vals = it.partition("=")
@@ -187,9 +185,8 @@ def parse_power_at(items, candidates=None):
             values = [float(v) for v in vals.split(",") if v.strip()]
         except ValueError:
             values = []
-        if not sep or not values or (candidates is not None and name not in candidates):
-            known = f" with NAME a candidate of the library ({', '.join(candidates)})" if candidates else ""
-            raise SpecError(f"--power-at: '{it}' must be NAME=V1,V2,...{known}")
+        if not sep or not values:
+            raise SpecError(f"--power-at: '{it}' must be NAME=V1,V2,...")
         out[name] = values
     return out
 
