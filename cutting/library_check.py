@@ -262,8 +262,7 @@ def table(cases, results, notes, packings, limits):
             flags = [over_threshold(r, hidden) for r in rs] if key == "over_threshold" else [r.get(key) for r in rs]
             k, n, p, se = _rate(flags)
             return f"{k}/{n} ({se:.2f})", {"k": k, "n": n, "rate": p, "se": se}
-        d = {"case": label, "hidden": hidden, "why": why, "design_power": power, "campaigns": len(rs),
-             "over_threshold": cell("over_threshold")[1]}
+        d = {"case": label, "hidden": hidden, "why": why, "design_power": power, "campaigns": len(rs)}
         if hidden:
             cols = {k: cell(k) for k in ("named", "within_tol", "error_halved", "wrong_name", "below_call")}
             vals = [r["value"] / r["truth"] for r in rs if r.get("named")]
@@ -271,6 +270,7 @@ def table(cases, results, notes, packings, limits):
         else:
             cols = {"false_alarm": cell("false_alarm")}
             med = "-"
+        cols["over_threshold"] = cell("over_threshold")
         d.update({k: v[1] for k, v in cols.items()})
         before = float(np.mean([r["before_mape"] for r in rs]))
         after = float(np.mean([r["after_mape"] for r in rs]))
@@ -278,7 +278,7 @@ def table(cases, results, notes, packings, limits):
         rows.append(d)
         get = lambda k: cols[k][0] if k in cols else "-"         # noqa: E731
         pw = "-" if power is None else f"{power:.2f}"
-        lines.append(f"| {label} | {why or 'no effect'} | {pw} | {len(rs)} | {cell('over_threshold')[0]} | "
+        lines.append(f"| {label} | {why or 'no effect'} | {pw} | {len(rs)} | {get('over_threshold')} | "
                      f"{get('named')} | {get('within_tol')} | "
                      f"{get('error_halved')} | {get('false_alarm') if not hidden else get('wrong_name')} | "
                      f"{get('below_call')} | {med} | {before:.1f} -> {after:.1f} |")
