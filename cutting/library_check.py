@@ -239,6 +239,25 @@ def _rate(flags):
     return k, n, p, math.sqrt(p * (1 - p) / n) if n else math.nan
 
 
+def keep_notes(model, tests, packings, confirm_seeds, cases):
+    """One note per effect case: the DEM-confirmation gate's keep rate, resampled from the
+    library (:func:`cutting.library_report.keep_rate`), at the library levels either side of
+    the case's value: "named correctly" is to be read against over the threshold x that."""
+    from .library_report import keep_rate
+    out = []
+    for label, hidden, _, _ in cases:
+        for e, v in hidden.items():
+            levels = sorted({lv for w, lv in model.bracket(e, v * model.per_cut(e, tests))
+                             if w > 0 and lv in model.levels[e]})
+            rates = [keep_rate(model, tests, e, lv, packings, confirm_seeds)[0] for lv in levels]
+            if rates:
+                out.append(f"{label}: the DEM confirmation ({confirm_seeds} model seeds) keeps the effect true at "
+                           f"the library level(s) {' / '.join(f'{lv:g}' for lv in levels)} in "
+                           f"{' / '.join(f'{r:.2f}' for r in rates)} of resampled campaigns (at best: "
+                           "cutting.library_report.keep_rate): named correctly ~ over the threshold x that")
+    return out
+
+
 def table(cases, results, notes, packings, limits):
     """(markdown lines, json rows) of the scored cases."""
     lines = ["# Loop-check on the effect library", "",
@@ -309,6 +328,8 @@ def main(args, log=print):
         if len(set(args.cases)) != len(args.cases):
             raise SpecError(f"--cases names a case twice ({' '.join(args.cases)})")
         cases, notes, limits = given_cases(model, rows, args.packings, args.cases)
+    if args.confirm_seeds > 0:
+        notes = notes + keep_notes(model, rows, args.packings, args.confirm_seeds, cases)
     out = Path(args.out)
     check_outputs(out)
     h = rows_hash(lib_rows)

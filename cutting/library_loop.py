@@ -40,7 +40,8 @@ def lowers_both(after, before):
     return after["Fc_mape"] <= before["Fc_mape"] + 1e-12 and after["Ft_mape"] <= before["Ft_mape"] + 1e-12
 
 
-def _mape(pred, y, idx):
+def mape(pred, y, idx):
+    """{Fc_mape, Ft_mape} (%) of the predicted forces *pred* [2n] against *y* over tests *idx*."""
     fc = [abs(pred[2 * i] - y[2 * i]) / abs(y[2 * i]) * 100 for i in idx]
     ft = [abs(pred[2 * i + 1] - y[2 * i + 1]) / abs(y[2 * i + 1]) * 100 for i in idx]
     return {"Fc_mape": float(np.mean(fc)) if fc else math.nan, "Ft_mape": float(np.mean(ft)) if ft else math.nan}
@@ -65,7 +66,7 @@ def errors(y, mu, Ci, g, train_idx, all_idx):
         ai = _strength_fit(y, mu, Ci, g, others)
         held.append((mu + ai * g)[2 * i:2 * i + 2])
     held = np.concatenate(held) if held else np.array([])
-    return a, pred, {**_mape(pred, y, all_idx), "held_out": _mape(held, y, range(len(all_idx)))}
+    return a, pred, {**mape(pred, y, all_idx), "held_out": mape(held, y, range(len(all_idx)))}
 
 
 def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
@@ -85,10 +86,10 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
     train = [i for i, t in enumerate(tests) if train_ids is None or t["test_id"] in train_ids]
     Ci0 = fx.inv0[0]
     a0, pred0, before = errors(y, fx.mu0, Ci0, fx.g, train, idx)
-    raw = _mape(fx.mu0, y, train)
+    raw = mape(fx.mu0, y, train)
     kept = lowers_both(before, raw)
     if not kept:
-        before = {**_mape(fx.mu0, y, idx), "held_out": _mape(fx.mu0, y, idx)}
+        before = {**mape(fx.mu0, y, idx), "held_out": mape(fx.mu0, y, idx)}
         a0 = 0.0
     strength_note = (f"strength scale {math.exp(a0):.3f} kept: it lowers the training error of Fc and Ft" if kept
                      else "strength update rejected (it did not lower the training error of Fc and Ft together): s = 1")
@@ -205,8 +206,8 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, rows=()):
             vals = [held[sp.hash] for sp in sps[i * n_seeds:(i + 1) * n_seeds]]
             pred += [float(np.mean([v[0] for v in vals])) * t["width_mm"],
                      float(np.mean([v[1] for v in vals])) * t["width_mm"]]
-        out[arm] = {**_mape(np.array(pred), y, range(len(tests))), "held_out": None,
-                    "train": _mape(np.array(pred), y, train)}
+        out[arm] = {**mape(np.array(pred), y, range(len(tests))), "held_out": None,
+                    "train": mape(np.array(pred), y, train)}
     return out["before"], out["after"], n, runs
 
 

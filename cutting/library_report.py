@@ -2,7 +2,7 @@
 scatter, the record length a test needs, and the detection limit of a campaign design.
 
     python3 -m cutting.library_report LIBRARY_DIR [--packings 1,4,16] [--width-mm 2.5]
-        [--power-at edge_radius=10,20,39,60 ...] [--no-projection]
+        [--power-at edge_radius=10,20,39,60 ...] [--no-projection] [--confirm-seeds N]
 
 Every figure comes from the library's rows (``library.csv``): nothing is assumed.
 """
@@ -109,7 +109,8 @@ def power_table(model, tests, packings, power_at, calibration, null_draws=2000, 
     return lines
 
 
-def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, power_at=None, projection=True):
+def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, power_at=None, projection=True,
+             confirm_seeds=None):
     design, rows = library.load(folder)
     candidates = sorted({a.effect for a in design.arms} - {library.BASELINE, gls.STRENGTH_EFFECT})
     bad = sorted(set(power_at or {}) - set(candidates))
@@ -167,11 +168,80 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
         lines += ["", "Design power (the same campaigns; the limit is where the power stays >= 80 % up to the "
                   "library's largest level, cutting.gls.band_limit):", ""]
         lines += power_table(model, tests, packings, power_at, cal, curves=curves)
+    if confirm_seeds:
+        lines += keep_table(model, tests, packings, confirm_seeds)
     if projection:
         lines += design_projection(model, tests, packings, projected_seeds)
     else:
         lines += ["", BELOW_LEVEL_NOTE]
     return "\n".join(lines) + "\n"
+
+
+#: resampled campaigns per keep-rate figure (binomial SE <= 0.011 at 2000)
+KEEP_DRAWS = 2000
+
+
+def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False, draws=KEEP_DRAWS, rng_seed=0):
+    """(rate, binomial SE, note): how often the loop's DEM-confirmation gate
+    (:func:`cutting.library_loop.lowers_both` on the training MAPE of Fc and Ft, all tests
+    training) keeps an effect confirmed exactly at library *level* of *effect* on every test,
+    resampled from the library's own cuts: per draw, *confirm_seeds* seeds are the model's
+    (baseline and effect arm, paired, as the confirmation cuts them); every test's measured
+    record is the mean of *packings* other seeds of the effect arm (*clean*: of the baseline,
+    the rate at which a wrong effect at that level passes the gate).  Tests at one feed take
+    disjoint seeds while the library has enough, otherwise they share some (the note says so).
+    Not modelled: the strength update (s = 1 in both arms) and the estimate's own error (the
+    gate sees the effect at its true level), so for a true effect this is the gate's rate at
+    best; a wear land is put on every test at the level, not grown with the cut order."""
+    from .library_loop import lowers_both, mape
+    P0 = gls.contributions(model, tests).sum(axis=0)                   # [seeds, 2n] N
+    P1 = gls.contributions(model, tests, effect, level=level).sum(axis=0)
+    meas = P0 if clean else P1
+    S, n = P0.shape[0], len(tests)
+    if confirm_seeds < 1 or confirm_seeds + packings > S:
+        raise SpecError(f"--confirm-seeds: {confirm_seeds} model seeds + {packings} packings per record must fit "
+                        f"the library's {S} seeds (and confirm_seeds >= 1)")
+    by_feed = {}
+    for i, t in enumerate(tests):
+        by_feed.setdefault(float(t["feed_mm"]), []).append(i)
+    shared = any(len(ix) * packings > S - confirm_seeds for ix in by_feed.values())
+    rng = np.random.default_rng(rng_seed)
+    idx, kept = range(n), 0
+    for _ in range(draws):
+        perm = rng.permutation(S)
+        ms, rest = perm[:confirm_seeds], perm[confirm_seeds:]
+        y = np.empty(2 * n)
+        for ix in by_feed.values():
+            pool = rng.permutation(rest)
+            for j, i in enumerate(ix):
+                pick = (rng.choice(rest, packings, replace=False) if shared
+                        else pool[j * packings:(j + 1) * packings])
+                y[2 * i:2 * i + 2] = meas[pick, 2 * i:2 * i + 2].mean(axis=0)
+        kept += lowers_both(mape(P1[ms].mean(axis=0), y, idx), mape(P0[ms].mean(axis=0), y, idx))
+    rate = kept / draws
+    note = "tests of one feed share packings (too few library seeds for disjoint records)" if shared else ""
+    return rate, math.sqrt(rate * (1 - rate) / draws), note
+
+
+def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS):
+    """Markdown lines: the confirmation gate's keep rate (:func:`keep_rate`) at every library
+    level of every candidate, per K: the effect true, and a clean record (a wrong effect)."""
+    lines = ["", f"DEM confirmation gate (an effect over the threshold is kept only if its cuts on "
+             f"{confirm_seeds} model seed(s) lower the training MAPE of Fc and Ft together): keep rate "
+             f"resampled from the library's cuts, the effect confirmed at its true level on every test, "
+             f"{draws} draws (SE <= {0.5 / math.sqrt(draws):.3f}); not modelled: the strength update and the "
+             "estimate's error, so for a true effect the rate at best. Over the threshold x this rate is "
+             "about the share of campaigns that name the effect:", "",
+             "| K | effect level | kept, effect true | kept, clean record |", "|---|---|---|---|"]
+    notes = set()
+    for K in packings:
+        for e in model.candidates:
+            for lv in model.levels[e]:
+                (t, _, n1), (c, _, n2) = (keep_rate(model, tests, e, lv, K, confirm_seeds, clean=cl, draws=draws)
+                                          for cl in (False, True))
+                notes |= {f"K = {K}: {n}" for n in (n1, n2) if n}
+                lines.append(f"| {K} | {e}={lv:g} {library.ARM_UNIT.get(e, '')} | {t:.2f} | {c:.2f} |")
+    return lines + [f"({n})" for n in sorted(notes)]
 
 
 def parse_power_at(items):
@@ -234,6 +304,8 @@ def _main(argv=None):
                     help="the design power at these values of a candidate (may be given more than once)")
     ap.add_argument("--no-projection", dest="projection", action="store_false",
                     help="leave out the projection to more model seeds (its curves are most of the run time)")
+    ap.add_argument("--confirm-seeds", type=int, default=None, metavar="N",
+                    help="the keep rate of the loop's DEM-confirmation gate with N model seeds (resampled)")
     args = ap.parse_args(argv)
     try:
         ks = [int(k) for k in args.packings.split(",") if k.strip()]
@@ -242,7 +314,8 @@ def _main(argv=None):
     if not ks or min(ks) < 1:
         raise SpecError(f"--packings: every K must be >= 1 (got {args.packings!r})")
     power_at = parse_power_at(args.power_at)
-    sys.stdout.write(markdown(args.library, ks, args.width_mm, power_at=power_at, projection=args.projection))
+    sys.stdout.write(markdown(args.library, ks, args.width_mm, power_at=power_at, projection=args.projection,
+                                      confirm_seeds=args.confirm_seeds))
     return 0
 
 

@@ -376,3 +376,31 @@ def test_the_library_report_states_the_design_power_at_named_values(tmp_path):
         library_report.markdown(tmp_path, packings=(1,), power_at={"wear_land": [5.0]}, projection=False)
     with pytest.raises(SpecError, match="--power-at: 'edge_radius=x'"):
         library_report.parse_power_at(["edge_radius=x"])
+
+
+def test_the_confirmation_gate_keep_rate_grows_with_the_effect_over_its_scatter():
+    """library_report.keep_rate resamples the library's own cuts: an edge that adds a lot over
+    a small scatter is kept by the loop's gate in nearly every draw and a clean record almost
+    never lets it through; the same edge over a scatter three times larger is kept less often.
+    The seeds must hold the model's and one record's packings (one line naming the option)."""
+    from cutting import library_report
+    design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"),
+                                   library.Arm("edge_radius", 40.0)), seeds=tuple(range(1001, 1009)))
+
+    def model_of(sd, rng_seed):
+        rng = np.random.default_rng(rng_seed)
+        rows = _fake_rows(design)
+        for r in rows:
+            on = r["effect"] == "edge_radius"
+            r["Fc_N_per_mm"] = 2.0 * (1 + sd * rng.standard_normal()) + (0.3 if on else 0.0)
+            r["Ft_N_per_mm"] = 1.0 * (1 + sd * rng.standard_normal()) + (0.45 if on else 0.0)
+        return gls.LibraryModel.from_rows(rows)
+    steady, noisy = model_of(0.03, 1), model_of(0.3, 1)
+    tests = library_report.design_tests(steady)
+    rate, se, note = library_report.keep_rate(steady, tests, "edge_radius", 40.0, 3, 2, draws=400)
+    clean, _, _ = library_report.keep_rate(steady, tests, "edge_radius", 40.0, 3, 2, clean=True, draws=400)
+    weak, _, _ = library_report.keep_rate(noisy, tests, "edge_radius", 40.0, 3, 2, draws=400)
+    assert rate > 0.9 and clean < 0.1 and weak < rate - 0.2 and se < 0.05 and note == ""
+    assert "share packings" in library_report.keep_rate(steady, tests, "edge_radius", 40.0, 4, 2, draws=20)[2]
+    with pytest.raises(SpecError, match="--confirm-seeds"):
+        library_report.keep_rate(steady, tests, "edge_radius", 40.0, 7, 2, draws=10)
