@@ -1,7 +1,7 @@
 """What an effect library says before any campaign: effect sizes, their paired and unpaired
 scatter, the record length a test needs, and the detection limit of a campaign design.
 
-    python3 -m cutting.library_report LIBRARY_DIR [--packings 1,4,16] [--width-mm 2.5]
+    python3 -m cutting.library_report LIBRARY_DIR [--packings 1,4,16] [--width-mm 2.5] [--tests-per-feed 2]
         [--power-at edge_radius=10,20,39,60 ...] [--no-projection] [--confirm-seeds N]
 
 Every figure comes from the library's rows (``library.csv``): nothing is assumed.
@@ -110,7 +110,7 @@ def power_table(model, tests, packings, power_at, calibration, null_draws=2000, 
 
 
 def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, power_at=None, projection=True,
-             confirm_seeds=None):
+             confirm_seeds=None, tests_per_feed=2):
     design, rows = library.load(folder)
     candidates = sorted({a.effect for a in design.arms} - {library.BASELINE, gls.STRENGTH_EFFECT})
     bad = sorted(set(power_at or {}) - set(candidates))
@@ -143,7 +143,7 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
     except SpecError as exc:
         lines += ["", f"No detection limits yet: {exc}."]
         return "\n".join(lines) + "\n"
-    tests = design_tests(model, width_mm=width_mm)
+    tests = design_tests(model, tests_per_feed=tests_per_feed, width_mm=width_mm)
     cal = gls.calibrate(model, tests)
     curves = design_curves(model, tests, packings, calibration=cal)
     lim = {K: {e: v[0] for e, v in d.items()} for K, d in curves.items()}
@@ -300,6 +300,8 @@ def _main(argv=None):
     ap.add_argument("library")
     ap.add_argument("--packings", default="1,4,16", help="comma-separated K values for the detection limits")
     ap.add_argument("--width-mm", type=float, default=2.5)
+    ap.add_argument("--tests-per-feed", type=int, default=2,
+                    help="tests per library feed of the campaign design (cut orders 1 ... tests, a fixed permutation)")
     ap.add_argument("--power-at", action="append", metavar="NAME=V1,V2,...",
                     help="the design power at these values of a candidate (may be given more than once)")
     ap.add_argument("--no-projection", dest="projection", action="store_false",
@@ -313,9 +315,11 @@ def _main(argv=None):
         raise SpecError(f"--packings: not a comma-separated list of integers ({args.packings!r})") from None
     if not ks or min(ks) < 1:
         raise SpecError(f"--packings: every K must be >= 1 (got {args.packings!r})")
+    if args.tests_per_feed < 1:
+        raise SpecError(f"--tests-per-feed must be an integer >= 1 (got {args.tests_per_feed})")
     power_at = parse_power_at(args.power_at)
     sys.stdout.write(markdown(args.library, ks, args.width_mm, power_at=power_at, projection=args.projection,
-                                      confirm_seeds=args.confirm_seeds))
+                                      confirm_seeds=args.confirm_seeds, tests_per_feed=args.tests_per_feed))
     return 0
 
 
