@@ -147,7 +147,8 @@ def check_seeds(first_seed, campaigns, n_tests, packings):
 
 
 def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design):
-    return {"library_rows": rows_hash, "case": label, "hidden": hidden, "first_seed": seed,
+    from .synthetic import RECORD_RULE
+    return {"library_rows": rows_hash, "case": label, "hidden": hidden, "first_seed": seed, "record": RECORD_RULE,
             "packings": packings, "confirm_seeds": confirm_seeds, "duration_ms": design.duration_ms,
             "timestep_safety": design.timestep_safety, "preset": design.preset, "params": design.params}
 
@@ -208,6 +209,7 @@ def campaign_is_current(rows, preset, hidden, camp, answer, made):
     want = {r["test_id"]: [run_dir_for(sp).name for sp in cuts] for r, cuts in zip(planned, specs)}
     files = [camp / "campaign.json", camp / "tests.csv"] + [camp / "forces" / f"{t}.csv" for t in want]
     return (ans.get("hidden_effects") == hidden and ans.get("rng_seed") == made["rng_seed"]
+            and ans.get("record") == synthetic.RECORD_RULE
             and ans.get("noise") == synthetic.DEFAULT_NOISE and ans.get("run_dirs") == want
             and all(f.is_file() for f in files))
 

@@ -176,24 +176,28 @@ def test_seeds(first_seed, test_index, packings):
 
 
 #: how a test's record is made from its K cuts (stated in the answer file)
-RECORD_RULE = ("joined: the first cut from its start to the end of its steady window, then the steady "
-               "window of each further cut, end to end on one time base")
+RECORD_RULE = ("joined: the steady window of each cut, end to end on one time base (entry transients "
+               "left out, as they are a negligible share of a record millimetres long)")
 
 
 def join_segments(parts):
-    """One record from K cut histories [(time_s, Fc_N, Ft_N, (t0, t1) steady window)]: the
-    first from its start to the end of its window, each further one its window only, placed
-    end to end at the first history's sample spacing (RECORD_RULE)."""
-    t, fc, ft, w = parts[0]
-    keep = t <= w[1]
-    T, C, H = [t[keep]], [fc[keep]], [ft[keep]]
-    dt = float(np.median(np.diff(t)))
-    for t_k, fc_k, ft_k, w_k in parts[1:]:
+    """One record from K cut histories [(time_s, Fc_N, Ft_N, (t0, t1) steady window)]: each
+    one's steady window only, placed end to end at the first history's sample spacing
+    (RECORD_RULE).  Why no entry: a dynamometer record of a long cut holds its entry
+    transient as a small share, but a joined record of tiny cuts held the first cut's entry
+    as a quarter to a third of its length, and the measured rule
+    (:func:`cutting.measured.steady_average`) kept part of it: the record's mean then differed
+    from its cuts' steady means, which the library holds, by -29 / -33 % (Fc / Ft, h 0.06 mm,
+    54 um edge, K = 3; +21 / +26 % at h 0.03 mm), and the loop under-estimated every edge."""
+    T, C, H = [], [], []
+    dt = float(np.median(np.diff(parts[0][0])))
+    start = 0.0
+    for t_k, fc_k, ft_k, w_k in parts:
         sel = (t_k >= w_k[0]) & (t_k <= w_k[1])
-        start = T[-1][-1] + dt
         T.append(start + (t_k[sel] - t_k[sel][0]))
         C.append(fc_k[sel])
         H.append(ft_k[sel])
+        start = T[-1][-1] + dt
     return np.concatenate(T), np.concatenate(C), np.concatenate(H)
 
 

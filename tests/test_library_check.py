@@ -158,7 +158,7 @@ def test_the_campaigns_are_cut_with_the_librarys_own_bond_set(tmp_path, monkeypa
 def test_a_campaign_folder_its_cuts_would_make_again_is_re_used_not_re_cut(tmp_path, monkeypatch):
     """Re-scoring under a new library re-runs the loops only: run_campaign skips
     synthetic.generate when the answer names the cuts (spec hashes), hidden effects and noise
-    draw the current code would use and the folder holds every file; anything else regenerates."""
+    draw and record rule the current code would use and the folder holds every file; anything else regenerates."""
     from cutting import pipeline, synthetic
     from slipcast.results import run_dir_for
     lib = _library(tmp_path)
@@ -174,13 +174,16 @@ def test_a_campaign_folder_its_cuts_would_make_again_is_re_used_not_re_cut(tmp_p
     for f in ["campaign.json", "tests.csv"] + [f"forces/{r['test_id']}.csv" for r in planned]:
         (camp / f).write_text("x\n")
     answer.parent.mkdir(parents=True)
-    ans = {"hidden_effects": hidden, "rng_seed": c, "noise": synthetic.DEFAULT_NOISE,
+    ans = {"hidden_effects": hidden, "rng_seed": c, "noise": synthetic.DEFAULT_NOISE, "record": synthetic.RECORD_RULE,
            "run_dirs": {r["test_id"]: [run_dir_for(sp).name for sp in cuts] for r, cuts in zip(planned, specs)}}
     answer.write_text(json.dumps(ans))
     assert library_check.campaign_is_current(rows, DESIGN.preset, hidden, camp, answer, made)
     assert not library_check.campaign_is_current(rows, DESIGN.preset, {"edge_radius": 31.0}, camp, answer, made)
     assert not library_check.campaign_is_current(rows, DESIGN.preset, hidden, camp, answer, dict(made, seed=2))
     assert not library_check.campaign_is_current(rows, DESIGN.preset, hidden, camp, answer, dict(made, rng_seed=4))
+    answer.write_text(json.dumps(dict(ans, record="an earlier rule")))       # records joined otherwise
+    assert not library_check.campaign_is_current(rows, DESIGN.preset, hidden, camp, answer, made)
+    answer.write_text(json.dumps(ans))
     generated = []
     monkeypatch.setattr(synthetic, "generate", lambda *a, **kw: generated.append(kw))
     monkeypatch.setattr(pipeline, "plan", lambda *a, **kw: None)

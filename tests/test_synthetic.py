@@ -79,15 +79,17 @@ def test_loopcheck_scoring():
     assert score({}, found("friction", 0.3))["outcome"] == "false alarm"
 
 
-def test_join_segments_keeps_the_first_entry_and_only_the_steady_windows_after():
+def test_join_segments_keeps_only_the_steady_windows_end_to_end():
+    """No entry transient: a joined record of tiny cuts is its cuts' steady windows, so its
+    mean is theirs (length-weighted), the quantity the library holds per cut."""
     import numpy as np
     t = np.arange(0.0, 10.0, 1.0)
     a = (t, t * 1.0, t * 2.0, (3.0, 7.0))
     b = (t, 100 + t, 200 + t, (2.0, 5.0))
     T, C, H = synthetic.join_segments([a, b])
-    assert list(C) == [0, 1, 2, 3, 4, 5, 6, 7, 102, 103, 104, 105]
-    assert list(H[-4:]) == [202, 203, 204, 205]
-    assert np.allclose(np.diff(T), 1.0)         # one time base, end to end
+    assert list(C) == [3, 4, 5, 6, 7, 102, 103, 104, 105]
+    assert list(H) == [6, 8, 10, 12, 14, 202, 203, 204, 205]
+    assert T[0] == 0.0 and np.allclose(np.diff(T), 1.0)         # one time base, end to end
 
 
 def test_packings_below_one_are_refused_before_any_cut():
