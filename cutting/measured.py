@@ -3,7 +3,7 @@
 Folder layout::
 
     campaign.json     {"material": str, "units": {"force": "N", "time": "s"},
-                       "sample_rate_Hz": float, "notes": str}
+                       "sample_rate_Hz": float, "notes": str [, "steady_only": bool]}
     tests.csv         test_id, feed_mm, speed_m_min, width_mm, rake_deg, clearance_deg
                       [, edge_radius_um, cut_order, tool_id]
     forces/<id>.csv   time_s, Fc_N, Ft_N           (histories; and/or)
@@ -17,6 +17,10 @@ first to the last engaged sample, trimmed by ``TRIM_FRACTION`` of its length
 at both ends (entry and exit transients).  Drift: the linear trend of Fc over
 the window, as a fraction of its mean over the window's duration; more than
 ``DRIFT_LIMIT`` is flagged (a charge amplifier drifts linearly).
+A campaign whose histories hold the steady part of each cut only (``"steady_only": true``,
+e.g. a laboratory's export of the steady section, or a synthetic record of joined steady
+windows) is averaged over the whole record: no threshold, no trim, which would drop part of
+the steady cutting itself and, where the force trends within it, bias the mean.
 """
 from __future__ import annotations
 
@@ -103,6 +107,8 @@ def _load_meta(meta_path):
     rate = meta["sample_rate_Hz"]
     if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not rate > 0:
         raise SpecError(f"{meta_path}: field 'sample_rate_Hz' must be > 0 (got {rate!r})")
+    if not isinstance(meta.get("steady_only", False), bool):
+        raise SpecError(f"{meta_path}: field 'steady_only' must be true or false (got {meta['steady_only']!r})")
     return meta
 
 
@@ -152,16 +158,22 @@ def _load_averages(ap, ids):
     return averages
 
 
-def steady_average(hist):
-    """Mean/std of Fc, Ft over the steady window, with the window and the drift."""
+def steady_average(hist, steady_only=False):
+    """Mean/std of Fc, Ft over the steady window, with the window and the drift
+    (*steady_only*: the whole record is the steady window)."""
     t, fc, ft = hist["time_s"], hist["Fc_N"], hist["Ft_N"]
-    thr = ENGAGE_FRACTION * np.percentile(fc, 90)
-    eng = np.flatnonzero(fc > thr)
-    if len(eng) < MIN_SAMPLES // 2:
-        raise SpecError("history: too few engaged samples to average")
-    a, b = eng[0], eng[-1]
-    trim = int(TRIM_FRACTION * (b - a))
-    a, b = a + trim, b - trim
+    if steady_only:
+        if len(fc) < MIN_SAMPLES:
+            raise SpecError(f"history: {len(fc)} samples, fewer than {MIN_SAMPLES} to average")
+        a, b = 0, len(fc) - 1
+    else:
+        thr = ENGAGE_FRACTION * np.percentile(fc, 90)
+        eng = np.flatnonzero(fc > thr)
+        if len(eng) < MIN_SAMPLES // 2:
+            raise SpecError("history: too few engaged samples to average")
+        a, b = eng[0], eng[-1]
+        trim = int(TRIM_FRACTION * (b - a))
+        a, b = a + trim, b - trim
     sel = slice(a, b + 1)
     slope = np.polyfit(t[sel], fc[sel], 1)[0]
     mean_fc = float(fc[sel].mean())
@@ -183,7 +195,8 @@ def measured_means(campaign):
         tid = r["test_id"]
         if tid in campaign["histories"]:
             try:
-                out[tid] = steady_average(campaign["histories"][tid])
+                out[tid] = steady_average(campaign["histories"][tid],
+                                          steady_only=campaign.get("meta", {}).get("steady_only", False))
             except SpecError as exc:
                 where = Path(campaign.get("folder", ".")) / "forces" / f"{tid}.csv"
                 raise SpecError(f"{where}: test '{tid}': {exc}") from None

@@ -248,6 +248,7 @@ def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, dura
         "material": "synthetic SCFS (slipcast DEM)", "units": {"force": "N", "time": "s"},
         "sample_rate_Hz": sample_rate_hz,
         "synthetic": True,
+        "steady_only": True,                         # RECORD_RULE: the cuts' steady windows, joined
         "record_length_s": {tid: float(h[0][-1] - h[0][0]) for tid, h in histories.items()},
         "notes": (f"SYNTHETIC campaign made by cutting.synthetic from slipcast DEM cuts (preset {preset}); "
                   f"the time base is the DEM's (sub-ms cuts sampled at MHz rates). "

@@ -44,6 +44,31 @@ def test_load_and_average(tmp_path):
     assert metrics["Fc_mape"] == pytest.approx(5.0, abs=0.5)
 
 
+def test_a_steady_only_record_is_averaged_whole():
+    """A record declared steady_only (joined steady windows) is averaged over all its samples:
+    with a force that rises through it, the threshold-and-trim rule (made for a record with its
+    entry and exit) drops the low start and the high end unequally and so moves the mean."""
+    t = np.arange(400) / 1e4
+    fc = np.where(np.arange(400) < 100, 2.0, 10.0)            # a low first quarter, then steady
+    hist = {"time_s": t, "Fc_N": fc, "Ft_N": 0.5 * fc}
+    whole = measured.steady_average(hist, steady_only=True)
+    assert whole["Fc_N"] == pytest.approx(fc.mean()) and whole["window_s"] == [0.0, t[-1]]
+    assert measured.steady_average(hist)["Fc_N"] > fc.mean() + 1.0
+    with pytest.raises(SpecError, match="fewer than"):
+        measured.steady_average({k: v[:10] for k, v in hist.items()}, steady_only=True)
+
+
+def test_a_steady_only_field_that_is_not_a_boolean_is_refused_naming_it(tmp_path):
+    folder = write(tmp_path)
+    meta = json.loads((folder / "campaign.json").read_text())
+    (folder / "campaign.json").write_text(json.dumps(dict(meta, steady_only="yes")))
+    with pytest.raises(SpecError, match=r"campaign.json: field 'steady_only' must be true or false"):
+        measured.load(folder)
+    (folder / "campaign.json").write_text(json.dumps(dict(meta, steady_only=True)))
+    means = measured.measured_means(measured.load(folder))     # the whole record, zeros included
+    assert means["T1"]["Fc_N"] == pytest.approx(50.0 * 0.6, rel=0.03)
+
+
 def test_drift_is_flagged():
     t, fc, ft = history(100.0, drift=0.3)
     r = measured.steady_average({"time_s": t, "Fc_N": fc, "Ft_N": ft})
