@@ -351,12 +351,13 @@ def _verdict(found, not_resolvable, scatter, chi2, chi2_meas, final_rank, effect
         f"; leading candidate {lead['name']} (evidence {lead['evidence']:.1f} < {EVIDENCE_MIN:g})" if lead else "")
 
 
-def history_checks(histories):
-    """Measurement-side effects from the histories: drift (linear trend) and ringing (spectral peak)."""
+def history_checks(histories, steady_only=False):
+    """Measurement-side effects from the histories: drift (linear trend) and ringing (spectral
+    peak), over each one's steady window (*steady_only*: the whole record, as measured.py)."""
     from .measured import steady_average
     out = {}
     for tid, hist in histories.items():
-        avg = steady_average(hist)
+        avg = steady_average(hist, steady_only=steady_only)
         a, b = np.searchsorted(hist["time_s"], avg["window_s"])
         x = hist["Fc_N"][a:b] - np.polyval(np.polyfit(hist["time_s"][a:b], hist["Fc_N"][a:b], 1), hist["time_s"][a:b])
         p = np.abs(np.fft.rfft(x)) ** 2
@@ -384,7 +385,7 @@ def dem_scatter(tests, preset, n_seeds=SCATTER_SEEDS, seed=1, log=None, **dem_kw
 
 
 def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety=None, quiet=True, log=None,
-                  workers=None, source="campaign", max_steps=None, contexts=None):
+                  workers=None, source="campaign", max_steps=None, contexts=None, steady_only=False):
     """simulate(tests, effects, strength_scale) running DEM cuts (cached by spec hash).
 
     Effects enter through their modules' ``cut_change`` (geometric effects
@@ -392,7 +393,9 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
     effects.Context}, from :func:`contexts`); the strength scale multiplies sigma_c and c.  The simulated
     mean forces are taken from each run's history (N for the test's width)
     with :func:`cutting.measured.steady_average`, the very averaging applied
-    to the measured histories, so that both sides use the same window rule.
+    to the measured histories, so that both sides use the same window rule
+    (*steady_only*, a campaign of steady sections: each cut's own steady window,
+    averaged whole, as the measured side averages such a record).
     The cuts of one call run *workers* YADE processes side by side (two on
     this 2-core machine, as the sweep runner); the packing is made first so
     the processes never race for it.  ``simulate.check(tests)`` builds (validates)
@@ -420,11 +423,17 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
         count["runs"] += len(fresh)
         out = {}
         for t, d in zip(tests, dirs):
-            hist = read_summary(d).history()
+            res = read_summary(d)
+            hist = res.history()
             b = t["width_mm"]
+            tt = hist["time_s"].to_numpy()
+            sel = np.ones(len(tt), bool)
+            if steady_only:
+                w = res.summary["steady_window_s"]
+                sel = (tt >= w[0]) & (tt <= w[1])
             try:
-                avg = steady_average({"time_s": hist["time_s"].to_numpy(), "Fc_N": hist["Fc_N_per_mm"].to_numpy() * b,
-                                      "Ft_N": hist["Ft_N_per_mm"].to_numpy() * b})
+                avg = steady_average({"time_s": tt[sel], "Fc_N": hist["Fc_N_per_mm"].to_numpy()[sel] * b,
+                                      "Ft_N": hist["Ft_N_per_mm"].to_numpy()[sel] * b}, steady_only=steady_only)
             except SpecError as exc:        # name the simulated cut, as the measured side names its file
                 raise SpecError(f"{d / HISTORY_FILE}: simulated test '{t['test_id']}': {exc}") from None
             out[t["test_id"]] = {"Fc_N": avg["Fc_N"], "Ft_N": avg["Ft_N"], "run_dir": str(d)}

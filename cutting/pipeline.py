@@ -55,6 +55,7 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
     train_ids = {t["test_id"] for t in select(camp["tests"], train, source, option="--train")} if train else None
     dem = dict(params=params, duration_ms=duration_ms, timestep_safety=timestep_safety, source=source,
                max_steps=max_steps)
+    dem["steady_only"] = camp["meta"].get("steady_only", False)     # simulated means averaged as measured ones
     sim = loop.dem_simulator(preset, seed=seed, quiet=True, log=log, contexts=loop.contexts(camp["tests"], means),
                              **dem)
     sim.check(camp["tests"])
@@ -99,7 +100,8 @@ def execute(p: Pipeline, out, **loop_options) -> dict:
     rep["wall_s"] = time.time() - t0
     rep["settings"] = {"preset": p.preset, "seed": p.seed, "duration_ms": p.dem["duration_ms"],
                        "timestep_safety": p.dem["timestep_safety"], "experiments": p.experiments}
-    rep["history_checks"] = loop.history_checks(p.campaign["histories"]) if p.campaign["histories"] else {}
+    rep["history_checks"] = (loop.history_checks(p.campaign["histories"], p.dem["steady_only"])
+                             if p.campaign["histories"] else {})
     loop.write_report(rep, out, p.tests, p.means)
     return {"report": rep, "reference": reference, "comparison": comparison, "scatter": scatter}
 
@@ -111,6 +113,7 @@ def _execute_on_library(p: Pipeline, out, t0) -> dict:
                            log=p.log)
     rep["wall_s"] = time.time() - t0
     rep["settings"] = {"preset": p.preset, "experiments": p.experiments, "library": p.library}
-    rep["history_checks"] = loop.history_checks(p.campaign["histories"]) if p.campaign["histories"] else {}
+    rep["history_checks"] = (loop.history_checks(p.campaign["histories"], p.dem["steady_only"])
+                             if p.campaign["histories"] else {})
     library_loop.write_report(rep, out, p.tests)
     return {"report": rep, "reference": None, "comparison": None, "scatter": None}

@@ -196,6 +196,14 @@ def test_smoke_loop_on_dem_cuts_of_a_cached_example(tmp_path, smoke_cut):
     sim = loop.dem_simulator("tiny", duration_ms=SMOKE_CUT["duration_ms"], timestep_safety=SMOKE_TIMESTEP_SAFETY)
     f = sim([test], {}, 1.0)["A"]
     assert sim.count["runs"] == 0 and f["run_dir"] == str(smoke_cut[1])      # the smoke cut itself
+    # a campaign of steady sections (steady_only): the cut's own steady window averaged whole,
+    # which is its summary's steady mean
+    from slipcast.results import read_summary
+    steady = loop.dem_simulator("tiny", duration_ms=SMOKE_CUT["duration_ms"], timestep_safety=SMOKE_TIMESTEP_SAFETY,
+                                steady_only=True)([test], {}, 1.0)["A"]
+    summ = read_summary(smoke_cut[1]).summary
+    assert steady["Fc_N"] == pytest.approx(summ["Fc_mean_N_per_mm"] * 2.5, rel=1e-3)
+    assert steady["Ft_N"] == pytest.approx(summ["Ft_mean_N_per_mm"] * 2.5, rel=1e-3)
     camp = tmp_path / "campaign"
     (camp).mkdir()
     (camp / "campaign.json").write_text(json.dumps({"material": "smoke test: the DEM's own forces",
