@@ -188,7 +188,7 @@ def join_segments(parts):
     as a quarter to a third of its length, and the measured rule
     (:func:`cutting.measured.steady_average`) kept part of it: the record's mean then differed
     from its cuts' steady means, which the library holds, by -29 / -33 % (Fc / Ft, h 0.06 mm,
-    54 um edge, K = 3; +21 / +26 % at h 0.03 mm), and the loop under-estimated every edge."""
+    54 um edge, K = 3; +21 / +26 % at h 0.03 mm)."""
     T, C, H = [], [], []
     dt = float(np.median(np.diff(parts[0][0])))
     start = 0.0
