@@ -317,9 +317,11 @@ def _main(argv=None):
         raise SpecError(f"--packings: every K must be >= 1 (got {args.packings!r})")
     if args.tests_per_feed < 1:
         raise SpecError(f"--tests-per-feed must be an integer >= 1 (got {args.tests_per_feed})")
+    if args.confirm_seeds is not None and args.confirm_seeds < 1:
+        raise SpecError(f"--confirm-seeds must be an integer >= 1 (got {args.confirm_seeds})")
     power_at = parse_power_at(args.power_at)
     sys.stdout.write(markdown(args.library, ks, args.width_mm, power_at=power_at, projection=args.projection,
-                                      confirm_seeds=args.confirm_seeds, tests_per_feed=args.tests_per_feed))
+                              confirm_seeds=args.confirm_seeds, tests_per_feed=args.tests_per_feed))
     return 0
 
 
