@@ -75,11 +75,10 @@ def auto_cases(model, tests, packings, log=print):
     from . import gls
     cases, notes, limits = [("clean", {}, "", None)], [], {}
     cal = gls.calibrate(model, tests)             # the loop's own threshold rule: its limit, not a laxer one
-    curves = {}
     for e in model.candidates:
         top = model.scan_range(e, tests)[1] / gls.EXTRAPOLATE     # the largest library level (per cut)
         lim, curve = gls.design_limit_and_curve(model, tests, e, packings, calibration=cal)
-        limits[e], curves[e] = lim, curve
+        limits[e] = lim
         if not math.isfinite(lim):
             best = max(curve, key=lambda c: c[1]) if curve else None
             notes.append(f"{e}: no 'above' case (detection limit inf at K = {packings}: the design's power "
@@ -97,9 +96,9 @@ def auto_cases(model, tests, packings, log=print):
     if finite:
         e = min(finite, key=finite.get)
         v = float(f"{BELOW * finite[e]:.3g}")
-        near = min(curves[e], key=lambda c: abs(abs(c[0]) - v))    # the scanned value nearest to it
+        m = gls.design_margin(model, tests, e, v, packings, calibration=cal)[1]    # exactly there, as given cases
         cases.append((f"{e}={v:g}", {e: v}, f"{BELOW:g} x its detection limit {finite[e]:.3g} (below)",
-                      gls.design_power(near[1])))
+                      gls.design_power(m)))
     for n in notes:
         log(f"[loopcheck] {n}")
     return cases, notes, limits
