@@ -60,6 +60,8 @@ POWER = 0.8
 Z_POWER = 0.8416212335729143
 #: draws of the Gaussian null (the 95 % quantile of the max over candidates to ~1 % of itself)
 NULL_DRAWS = 4000
+#: Gaussian campaigns per estimate-spread figure (a quantile of the estimates to ~2 % of its range)
+ESTIMATE_DRAWS = 1000
 #: points of the value scan per candidate (then refined around the minimum)
 SCAN_POINTS = 61
 #: the scan reaches this multiple of the largest library level (linear extrapolation
@@ -530,6 +532,21 @@ def design_margin(model, tests, effect, value, packings, diagonal=False, null_dr
     mu, Cm = predict(model, tests, effect, value)
     Ci, _ = _inverse(C_meas + scale * Cm)
     return float(value), _noncentrality(mu - fx.mu0, Ci, fx.g) - math.sqrt(thr), thr
+
+
+def estimate_draws(model, tests, effect, value, packings, draws=ESTIMATE_DRAWS, rng=None):
+    """The loop's estimates of *effect* [draws] for campaigns drawn from the model's own
+    Gaussian with the effect at *value*: y = mu(value) + noise of the records' covariance at
+    that value (K = *packings*, :func:`record_covariance`) plus the model's; each fitted as
+    :func:`test_campaign` fits (the deviance minimum over the scan, the record covariance taken
+    as known).  What the estimator gives where its own assumptions hold: its bias and spread."""
+    rng = rng or np.random.default_rng(0)
+    C_meas = record_covariance(model, tests, packings, effect, value)
+    fx = Fixed.build(model, tests, C_meas)
+    mu, C_model = predict(model, tests, effect, value)
+    Y = rng.multivariate_normal(mu, C_meas + C_model, size=draws)
+    ev, _ = fx.evidence(Y)
+    return ev[effect][1]
 
 
 def _chi2_quantiles(dof, p):

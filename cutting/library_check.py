@@ -146,8 +146,10 @@ def check_seeds(first_seed, campaigns, n_tests, packings):
 
 
 def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design):
+    from .library_loop import GATE_RULE
     from .synthetic import RECORD_RULE
     return {"library_rows": rows_hash, "case": label, "hidden": hidden, "first_seed": seed, "record": RECORD_RULE,
+            "gate": GATE_RULE,
             "packings": packings, "confirm_seeds": confirm_seeds, "duration_ms": design.duration_ms,
             "timestep_safety": design.timestep_safety, "preset": design.preset, "params": design.params}
 

@@ -12,11 +12,14 @@ report what was found, what is below the detection limit, and the error before a
 4. Confirmation in DEM (``confirm_seeds`` > 0): every test cut at the estimated value on
    the model seeds, beside the updated baseline on the same seeds; the errors before and
    after then come from those cuts, not from the library's interpolation.  The effect is
-   kept by the rule the strength update obeys: only if its DEM cuts lower the training
-   error of Fc and Ft together; otherwise it is reported as NOT_CONFIRMED, nothing is kept,
-   and the errors after are those before.  (Added after a clean loop-check campaign at
+   kept only if its DEM cuts lower the training error of Fc and Ft combined (GATE_RULE,
+   :func:`confirms`); otherwise it is reported as NOT_CONFIRMED, nothing is kept, and the
+   errors after are those before.  (A gate was added after a clean loop-check campaign at
    K = 1 "found" a wear land whose DEM cuts raised the Fc error 60 -> 84 %: that campaign's
-   score stands as scored; the rule holds for every campaign scored after it.)
+   score stands as scored.  It first asked for Fc and Ft each to fall, the strength update's
+   rule; resampled from the library, that kept a true 20 um edge in 0.78 of K = 3 campaigns
+   and the combined rule in 0.91, with clean pass rates 0.00-0.14 vs 0.00-0.25 behind a test
+   whose false alarms are at most ALPHA: docs/loop.md section 4.)
 """
 from __future__ import annotations
 
@@ -31,13 +34,22 @@ from .library import MODEL_SEED_BASE, load as load_library
 FROM_LIBRARY = "library interpolation (paired model, not re-cut)"
 FROM_DEM = "DEM cuts at the estimated value on the model seeds"
 #: the call of a candidate over the threshold whose DEM confirmation did not lower the
-#: training error of Fc and Ft together
+#: training error of Fc and Ft combined (:func:`confirms`)
 NOT_CONFIRMED = "not confirmed in DEM"
+#: the DEM-confirmation gate in words (part of every loop-check result's identity)
+GATE_RULE = "its DEM cuts lower the sum of the training MAPEs of Fc and Ft"
 
 
 def lowers_both(after, before):
     """Whether *after* ({Fc_mape, Ft_mape}) is no worse than *before* in Fc and in Ft."""
     return after["Fc_mape"] <= before["Fc_mape"] + 1e-12 and after["Ft_mape"] <= before["Ft_mape"] + 1e-12
+
+
+def confirms(after, before):
+    """The DEM-confirmation gate (GATE_RULE): whether *after* ({Fc_mape, Ft_mape}) lowers the
+    sum of the two errors of *before*, or keeps it.  The two MAPEs are in the same unit (%) and
+    weighted alike, as the report's mean error weighs them."""
+    return after["Fc_mape"] + after["Ft_mape"] <= before["Fc_mape"] + before["Ft_mape"] + 1e-12
 
 
 def mape(pred, y, idx):
@@ -121,9 +133,9 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
         source = FROM_DEM
     cands = res["candidates"]
     rejected = None
-    if found and confirm_seeds > 0 and not lowers_both(after["train"], before["train"]):
+    if found and confirm_seeds > 0 and not confirms(after["train"], before["train"]):
         rejected = (f"{found['name']} {found['value']:.3g} over the threshold (evidence {found['evidence']:.3g}) "
-                    f"but {NOT_CONFIRMED}: its cuts raised the training error (Fc {before['train']['Fc_mape']:.1f} "
+                    f"but {NOT_CONFIRMED}: its cuts raised the combined training error (Fc {before['train']['Fc_mape']:.1f} "
                     f"-> {after['train']['Fc_mape']:.1f} %, Ft {before['train']['Ft_mape']:.1f} -> "
                     f"{after['train']['Ft_mape']:.1f} %); nothing kept")
         for c in cands:

@@ -110,12 +110,13 @@ def power_table(model, tests, packings, power_at, calibration, null_draws=2000, 
 
 
 def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, power_at=None, projection=True,
-             confirm_seeds=None, tests_per_feed=2):
+             confirm_seeds=None, tests_per_feed=2, estimate_at=None):
     design, rows = library.load(folder)
     candidates = sorted({a.effect for a in design.arms} - {library.BASELINE, gls.STRENGTH_EFFECT})
-    bad = sorted(set(power_at or {}) - set(candidates))
-    if bad:
-        raise SpecError(f"--power-at: '{bad[0]}' is not a candidate of {folder} ({', '.join(candidates)})")
+    for opt, named in (("--power-at", power_at), ("--estimate-at", estimate_at)):
+        bad = sorted(set(named or {}) - set(candidates))
+        if bad:
+            raise SpecError(f"{opt}: '{bad[0]}' is not a candidate of {folder} ({', '.join(candidates)})")
     lines = [f"# Effect library {folder}", "",
              f"{len(rows)} cuts: preset {design.preset}, feeds {list(design.feeds_mm)} mm, "
              f"{design.speed_m_min:g} m/min, {design.duration_ms:g} ms, seeds {list(design.seeds)}.", "",
@@ -170,6 +171,8 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
         lines += power_table(model, tests, packings, power_at, cal, curves=curves)
     if confirm_seeds:
         lines += keep_table(model, tests, packings, confirm_seeds)
+    if estimate_at:
+        lines += estimate_table(model, tests, packings, estimate_at)
     if projection:
         lines += design_projection(model, tests, packings, projected_seeds)
     else:
@@ -183,7 +186,7 @@ KEEP_DRAWS = 2000
 
 def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False, draws=KEEP_DRAWS, rng_seed=0):
     """(rate, binomial SE, note): how often the loop's DEM-confirmation gate
-    (:func:`cutting.library_loop.lowers_both` on the training MAPE of Fc and Ft, all tests
+    (:func:`cutting.library_loop.confirms` on the training MAPEs of Fc and Ft, all tests
     training) keeps an effect confirmed exactly at library *level* of *effect* on every test,
     resampled from the library's own cuts: per draw, *confirm_seeds* seeds are the model's
     (baseline and effect arm, paired, as the confirmation cuts them); every test's measured
@@ -193,7 +196,7 @@ def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False,
     Not modelled: the strength update (s = 1 in both arms) and the estimate's own error (the
     gate sees the effect at its true level), so for a true effect this is the gate's rate at
     best; a wear land is put on every test at the level, not grown with the cut order."""
-    from .library_loop import lowers_both, mape
+    from .library_loop import confirms, mape
     P0 = gls.contributions(model, tests).sum(axis=0)                   # [seeds, 2n] N
     P1 = gls.contributions(model, tests, effect, level=level).sum(axis=0)
     meas = P0 if clean else P1
@@ -217,7 +220,7 @@ def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False,
                 pick = (rng.choice(rest, packings, replace=False) if shared
                         else pool[j * packings:(j + 1) * packings])
                 y[2 * i:2 * i + 2] = meas[pick, 2 * i:2 * i + 2].mean(axis=0)
-        kept += lowers_both(mape(P1[ms].mean(axis=0), y, idx), mape(P0[ms].mean(axis=0), y, idx))
+        kept += confirms(mape(P1[ms].mean(axis=0), y, idx), mape(P0[ms].mean(axis=0), y, idx))
     rate = kept / draws
     note = "tests of one feed share packings (too few library seeds for disjoint records)" if shared else ""
     return rate, math.sqrt(rate * (1 - rate) / draws), note
@@ -227,7 +230,7 @@ def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS):
     """Markdown lines: the confirmation gate's keep rate (:func:`keep_rate`) at every library
     level of every candidate, per K: the effect true, and a clean record (a wrong effect)."""
     lines = ["", f"DEM confirmation gate (an effect over the threshold is kept only if its cuts on "
-             f"{confirm_seeds} model seed(s) lower the training MAPE of Fc and Ft together): keep rate "
+             f"{confirm_seeds} model seed(s) lower the sum of the training MAPEs of Fc and Ft): keep rate "
              f"resampled from the library's cuts, the effect confirmed at its true level on every test, "
              f"{draws} draws (SE <= {0.5 / math.sqrt(draws):.3f}); not modelled: the strength update and the "
              "estimate's error, so for a true effect the rate at best. Over the threshold x this rate is "
@@ -244,9 +247,31 @@ def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS):
     return lines + [f"({n})" for n in sorted(notes)]
 
 
-def parse_power_at(items):
+#: how close an estimate must come to be "within" (the loop-check's own score: cutting.library_check)
+WITHIN = 0.25
+
+
+def estimate_table(model, tests, packings, estimate_at, draws=gls.ESTIMATE_DRAWS):
+    """Markdown lines: per K and named value, the loop's estimates on campaigns drawn from the
+    model's own Gaussian (:func:`cutting.gls.estimate_draws`): median, interquartile range and
+    the share within WITHIN of the truth -- the ceiling of the loop-check's "value within 25 %"."""
+    lines = ["", f"The estimate where the model's own assumptions hold (Gaussian campaigns from the library's "
+             f"covariance, the effect at the value, {draws} draws; cutting.gls.estimate_draws): its bias and "
+             f"spread, and the share within {WITHIN:.0%} of the truth, the ceiling of the loop-check's score:", "",
+             "| K | effect = value | median estimate | interquartile range | within 25 % |", "|---|---|---|---|---|"]
+    for K in packings:
+        for e, values in estimate_at.items():
+            for v in values:
+                x = gls.estimate_draws(model, tests, e, v, K, draws)
+                lo, med, hi = np.percentile(x, [25, 50, 75])
+                within = float(np.mean(np.abs(x - v) <= WITHIN * abs(v))) if v else float("nan")
+                lines.append(f"| {K} | {e}={v:g} | {med:.3g} | {lo:.3g}-{hi:.3g} | {within:.2f} |")
+    return lines
+
+
+def parse_power_at(items, option="--power-at"):
     """['edge_radius=10,20,39'] -> {'edge_radius': [10.0, 20.0, 39.0]} (one line naming the bad
-    item; the names are checked against the library in :func:`markdown`)."""
+    item and its *option*; the names are checked against the library in :func:`markdown`)."""
     out = {}
     for it in items or []:
         name, sep, vals = it.partition("=")
@@ -256,7 +281,7 @@ def parse_power_at(items):
         except ValueError:
             values = []
         if not sep or not values:
-            raise SpecError(f"--power-at: '{it}' must be NAME=V1,V2,...")
+            raise SpecError(f"{option}: '{it}' must be NAME=V1,V2,...")
         out[name] = values
     return out
 
@@ -308,6 +333,8 @@ def _main(argv=None):
                     help="leave out the projection to more model seeds (its curves are most of the run time)")
     ap.add_argument("--confirm-seeds", type=int, default=None, metavar="N",
                     help="the keep rate of the loop's DEM-confirmation gate with N model seeds (resampled)")
+    ap.add_argument("--estimate-at", action="append", metavar="NAME=V1,V2,...",
+                    help="the loop's estimate (median, spread, within 25 %%) at these values, from the model's own noise")
     args = ap.parse_args(argv)
     try:
         ks = [int(k) for k in args.packings.split(",") if k.strip()]
@@ -320,8 +347,10 @@ def _main(argv=None):
     if args.confirm_seeds is not None and args.confirm_seeds < 1:
         raise SpecError(f"--confirm-seeds must be an integer >= 1 (got {args.confirm_seeds})")
     power_at = parse_power_at(args.power_at)
+    estimate_at = parse_power_at(args.estimate_at, option="--estimate-at")
     sys.stdout.write(markdown(args.library, ks, args.width_mm, power_at=power_at, projection=args.projection,
-                              confirm_seeds=args.confirm_seeds, tests_per_feed=args.tests_per_feed))
+                              confirm_seeds=args.confirm_seeds, tests_per_feed=args.tests_per_feed,
+                              estimate_at=estimate_at))
     return 0
 
 

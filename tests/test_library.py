@@ -319,9 +319,9 @@ def test_the_design_limit_is_the_loops_own_with_the_seed_split_threshold(tmp_pat
 
 
 def test_an_effect_its_dem_cuts_do_not_confirm_is_not_kept(tmp_path, monkeypatch):
-    """The rule the strength update obeys holds for a found effect: kept only if its DEM
-    confirmation lowers the training error of Fc and Ft together; otherwise the call is
-    NOT_CONFIRMED, nothing is found, and the errors after are those before."""
+    """A found effect is kept only if its DEM confirmation lowers the sum of the training
+    MAPEs of Fc and Ft (library_loop.GATE_RULE); otherwise the call is NOT_CONFIRMED, nothing
+    is found, and the errors after are those before.  One error may rise if the sum falls."""
     from cutting import library_loop
     rng = np.random.default_rng(4)
     rows = _fake_rows(SMOKE_DESIGN)
@@ -340,15 +340,16 @@ def test_an_effect_its_dem_cuts_do_not_confirm_is_not_kept(tmp_path, monkeypatch
         def confirm(*a, **k):
             return ({**before, "held_out": None, "train": before}, {**after, "held_out": None, "train": after}, 4, {})
         return confirm
-    monkeypatch.setattr(library_loop, "confirm", dem({"Fc_mape": 50.0, "Ft_mape": 10.0}))   # Fc worse
+    monkeypatch.setattr(library_loop, "confirm", dem({"Fc_mape": 80.0, "Ft_mape": 30.0}))   # sum 100 -> 110
     rep = library_loop.run(tests, means, tmp_path / "lib", confirm_seeds=1, log=lambda m: None)
     assert rep["effects_found"] == [] and rep["verdict"].startswith("no missing effect kept")
     assert {c["name"]: c["call"] for c in rep["candidates"]}["edge_radius"] == library_loop.NOT_CONFIRMED
-    assert rep["after"]["Fc_mape"] == before["Fc_mape"] and rep["not_confirmed"]["errors_after"]["Fc_mape"] == 50.0
+    assert rep["after"]["Fc_mape"] == before["Fc_mape"] and rep["not_confirmed"]["errors_after"]["Fc_mape"] == 80.0
     assert all(r["Fc_N_after"] == r["Fc_N_before"] for r in rep["per_test"])
-    monkeypatch.setattr(library_loop, "confirm", dem({"Fc_mape": 20.0, "Ft_mape": 10.0}))   # both lower
-    rep = library_loop.run(tests, means, tmp_path / "lib", confirm_seeds=1, log=lambda m: None)
-    assert [f["name"] for f in rep["effects_found"]] == ["edge_radius"] and rep["not_confirmed"] is None
+    for after in ({"Fc_mape": 50.0, "Ft_mape": 10.0}, {"Fc_mape": 20.0, "Ft_mape": 10.0}):   # Fc worse; both lower
+        monkeypatch.setattr(library_loop, "confirm", dem(after))
+        rep = library_loop.run(tests, means, tmp_path / "lib", confirm_seeds=1, log=lambda m: None)
+        assert [f["name"] for f in rep["effects_found"]] == ["edge_radius"] and rep["not_confirmed"] is None
 
 
 def test_the_library_report_states_the_design_power_at_named_values(tmp_path):
@@ -381,7 +382,9 @@ def test_the_library_report_states_the_design_power_at_named_values(tmp_path):
 def test_the_confirmation_gate_keep_rate_grows_with_the_effect_over_its_scatter():
     """library_report.keep_rate resamples the library's own cuts: an edge that adds a lot over
     a small scatter is kept by the loop's gate in nearly every draw and a clean record almost
-    never lets it through; the same edge over a scatter three times larger is kept less often.
+    never lets it through; the same edge (same draws, common random numbers) over a scatter
+    forty times larger, where its Ft step is a third of one cut's scatter and half a 3-packing
+    record's standard error, is kept less often.
     The seeds must hold the model's and one record's packings (one line naming the option)."""
     from cutting import library_report
     design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"),
@@ -395,7 +398,7 @@ def test_the_confirmation_gate_keep_rate_grows_with_the_effect_over_its_scatter(
             r["Fc_N_per_mm"] = 2.0 * (1 + sd * rng.standard_normal()) + (0.3 if on else 0.0)
             r["Ft_N_per_mm"] = 1.0 * (1 + sd * rng.standard_normal()) + (0.45 if on else 0.0)
         return gls.LibraryModel.from_rows(rows)
-    steady, noisy = model_of(0.03, 1), model_of(0.3, 1)
+    steady, noisy = model_of(0.03, 1), model_of(1.2, 1)
     tests = library_report.design_tests(steady)
     rate, se, note = library_report.keep_rate(steady, tests, "edge_radius", 40.0, 3, 2, draws=400)
     clean, _, _ = library_report.keep_rate(steady, tests, "edge_radius", 40.0, 3, 2, clean=True, draws=400)
@@ -404,3 +407,36 @@ def test_the_confirmation_gate_keep_rate_grows_with_the_effect_over_its_scatter(
     assert "share packings" in library_report.keep_rate(steady, tests, "edge_radius", 40.0, 4, 2, draws=20)[2]
     with pytest.raises(SpecError, match="--confirm-seeds"):
         library_report.keep_rate(steady, tests, "edge_radius", 40.0, 7, 2, draws=10)
+
+
+def test_the_estimate_spread_is_centred_on_the_truth_and_widens_with_the_scatter(tmp_path):
+    """gls.estimate_draws fits campaigns drawn from the model's own Gaussian: for an effect
+    whose made-up forces rise linearly with the edge (Fc +1, Ft +2 N/mm per 40 um: the
+    library's piecewise-linear interpolation is then exact) the median estimate at a value
+    between levels lies within the scan's step of the truth, and a scatter ten times larger
+    leaves the median unbiased within a quarter of the truth but widens the spread; the
+    report's option names the bad candidate in one line."""
+    from cutting import library_report
+    design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"),
+                                   library.Arm("edge_radius", 20.0), library.Arm("edge_radius", 40.0)),
+                                   seeds=tuple(range(1001, 1009)))
+
+    def model_of(sd):
+        rng = np.random.default_rng(3)
+        rows = _fake_rows(design)
+        for r in rows:
+            x = r["level"] if r["effect"] == "edge_radius" else 0.0
+            r["Fc_N_per_mm"] = 2.0 * (1 + sd * rng.standard_normal()) + x / 40.0
+            r["Ft_N_per_mm"] = 1.0 * (1 + sd * rng.standard_normal()) + 2.0 * x / 40.0
+        return gls.LibraryModel.from_rows(rows)
+    steady, noisy = model_of(0.02), model_of(0.2)
+    tests = library_report.design_tests(steady)
+    step = (steady.scan_range("edge_radius", tests)[1] - 0.0) / (gls.SCAN_POINTS - 1)
+    tight = gls.estimate_draws(steady, tests, "edge_radius", 30.0, 3, draws=300)
+    wide = gls.estimate_draws(noisy, tests, "edge_radius", 30.0, 3, draws=300)
+    assert abs(np.median(tight) - 30.0) <= step
+    assert abs(np.median(wide) - 30.0) <= 0.25 * 30.0
+    assert np.subtract(*np.percentile(wide, [75, 25])) > 2 * np.subtract(*np.percentile(tight, [75, 25]))
+    with pytest.raises(SpecError, match="--estimate-at: 'friction'"):
+        library.write(design, _fake_rows(design), tmp_path / "lib")
+        library_report.markdown(tmp_path / "lib", estimate_at={"friction": [0.1]})
