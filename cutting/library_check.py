@@ -42,6 +42,7 @@ import numpy as np
 
 from slipcast.errors import SpecError
 
+from . import gls
 from .library_loop import NOT_CONFIRMED
 
 #: a "below" case at this fraction of the limit: "below the detection limit" (or not
@@ -242,6 +243,28 @@ def _rate(flags):
     return k, n, p, math.sqrt(p * (1 - p) / n) if n else math.nan
 
 
+def within_share(estimates, truth):
+    """The share of *estimates* within PARAM_TOL of *truth* (the table's "value within 25 %")."""
+    est = np.asarray(estimates, dtype=float)
+    return float(np.mean(np.abs(est - truth) <= PARAM_TOL * abs(truth))) if truth else math.nan
+
+
+def estimate_notes(model, tests, packings, cases):
+    """One note per effect case: how often the loop's estimate lies within PARAM_TOL of the
+    case's value on campaigns drawn from the model's own Gaussian (:func:`cutting.gls.estimate_draws`),
+    the ceiling "value within 25 %" is to be read against."""
+    out = []
+    for label, hidden, _, _ in cases:
+        for e, v in hidden.items():
+            x = gls.estimate_draws(model, tests, e, v, packings)
+            lo, med, hi = np.percentile(x, [25, 50, 75])
+            out.append(f"{label}: where the model's own Gaussian assumptions hold, its estimate has a median of "
+                       f"{med:.3g} (interquartile {lo:.3g}-{hi:.3g}) and lies within {PARAM_TOL:.0%} of {v:g} in "
+                       f"{within_share(x, v):.2f} of campaigns (cutting.gls.estimate_draws): the ceiling of "
+                       "\"value within 25 %\"")
+    return out
+
+
 def keep_notes(model, tests, packings, confirm_seeds, cases):
     """One note per effect case: the DEM-confirmation gate's keep rate, resampled from the
     library (:func:`cutting.library_report.keep_rate`), at the library levels either side of
@@ -333,6 +356,7 @@ def main(args, log=print):
         cases, notes, limits = given_cases(model, rows, args.packings, args.cases)
     if args.confirm_seeds > 0:
         notes = notes + keep_notes(model, rows, args.packings, args.confirm_seeds, cases)
+    notes = notes + estimate_notes(model, rows, args.packings, cases)
     out = Path(args.out)
     check_outputs(out)
     h = rows_hash(lib_rows)

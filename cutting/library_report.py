@@ -247,25 +247,23 @@ def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS):
     return lines + [f"({n})" for n in sorted(notes)]
 
 
-#: how close an estimate must come to be "within" (the loop-check's own score: cutting.library_check)
-WITHIN = 0.25
-
-
 def estimate_table(model, tests, packings, estimate_at, draws=gls.ESTIMATE_DRAWS):
     """Markdown lines: per K and named value, the loop's estimates on campaigns drawn from the
     model's own Gaussian (:func:`cutting.gls.estimate_draws`): median, interquartile range and
-    the share within WITHIN of the truth -- the ceiling of the loop-check's "value within 25 %"."""
+    the share within the loop-check's tolerance of the truth (cutting.library_check.PARAM_TOL),
+    the ceiling of its "value within 25 %"."""
+    from .library_check import PARAM_TOL, within_share
     lines = ["", f"The estimate where the model's own assumptions hold (Gaussian campaigns from the library's "
              f"covariance, the effect at the value, {draws} draws; cutting.gls.estimate_draws): its bias and "
-             f"spread, and the share within {WITHIN:.0%} of the truth, the ceiling of the loop-check's score:", "",
-             "| K | effect = value | median estimate | interquartile range | within 25 % |", "|---|---|---|---|---|"]
+             f"spread, and the share within {PARAM_TOL:.0%} of the truth, the ceiling of the loop-check's score:", "",
+             f"| K | effect = value | median estimate | interquartile range | within {PARAM_TOL:.0%} |",
+             "|---|---|---|---|---|"]
     for K in packings:
         for e, values in estimate_at.items():
             for v in values:
                 x = gls.estimate_draws(model, tests, e, v, K, draws)
                 lo, med, hi = np.percentile(x, [25, 50, 75])
-                within = float(np.mean(np.abs(x - v) <= WITHIN * abs(v))) if v else float("nan")
-                lines.append(f"| {K} | {e}={v:g} | {med:.3g} | {lo:.3g}-{hi:.3g} | {within:.2f} |")
+                lines.append(f"| {K} | {e}={v:g} | {med:.3g} | {lo:.3g}-{hi:.3g} | {within_share(x, v):.2f} |")
     return lines
 
 

@@ -125,6 +125,7 @@ def test_auto_cases_campaign_seeds_and_a_rerun_that_keeps_the_scored(tmp_path, m
     assert seeds == {0: 1, 1: 1 + len(rows)}                       # disjoint campaigns, paired cases
     text = (tmp_path / "chk" / "loopcheck.md").read_text()
     assert "| clean |" in text and "2/2" in text
+    assert f"{labels[1]}: where the model's own Gaussian assumptions hold" in text    # the ceiling of "within 25 %"
     calls.clear()
     library_check.main(_args(lib, tmp_path / "chk"), log=lambda m: None)
     assert calls == []                                             # every campaign kept
@@ -153,6 +154,8 @@ def test_the_campaigns_are_cut_with_the_librarys_own_bond_set(tmp_path, monkeypa
     assert seen["params"].is_file()
     ident = library_check.identity("h", "clean", {}, 1, 1, 1, design)
     assert ident["params"] == design.params            # results cut with another set are not kept
+    from cutting.library_loop import GATE_RULE
+    assert ident["gate"] == GATE_RULE                  # nor results scored under another gate
 
 
 def test_a_campaign_folder_its_cuts_would_make_again_is_re_used_not_re_cut(tmp_path, monkeypatch):
