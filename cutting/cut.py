@@ -93,6 +93,14 @@ ENTRY_END_FREE_BAND_RMAX = 4.0
 #: ensembles and the validation checks read)
 FC_MEAN = "Fc_mean_N_per_mm"
 FT_MEAN = "Ft_mean_N_per_mm"
+#: the steady window [t0, t1] (s) of a cut's summary.json, over which FC_MEAN and FT_MEAN are taken
+STEADY_WINDOW = "steady_window_s"
+
+
+def steady_mask(time_s, summary):
+    """The samples of a cut's history (its *time_s* array) inside its summary's steady window."""
+    w0, w1 = summary[STEADY_WINDOW]
+    return (time_s >= w0) & (time_s <= w1)
 
 
 @dataclasses.dataclass(frozen=True)

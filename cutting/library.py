@@ -162,13 +162,12 @@ def cells(design: LibraryDesign, bond=None):
 def row_of(arm: Arm, feed_mm, seed, spec, run_dir):
     """The library row of one finished cut."""
     from slipcast.results import read_summary
-    from .cut import FC_MEAN, FT_MEAN
+    from .cut import FC_MEAN, FT_MEAN, STEADY_WINDOW, steady_mask
     res = read_summary(run_dir)
     summ, hist = res.summary, res.history()
     from .uncertainty import mean_with_covariance
-    t = hist["time_s"].to_numpy()
-    w = summ["steady_window_s"]
-    sel = (t >= w[0]) & (t <= w[1])
+    w = summ[STEADY_WINDOW]
+    sel = steady_mask(hist["time_s"].to_numpy(), summ)
     err = mean_with_covariance(hist["Fc_N_per_mm"].to_numpy()[sel], hist["Ft_N_per_mm"].to_numpy()[sel])
     return {"arm": arm.name, "effect": arm.effect, "level": arm.level, "unit": ARM_UNIT.get(arm.effect, ""),
             "feed_mm": feed_mm, "seed": seed, "spec_hash": spec.hash,

@@ -404,6 +404,7 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
     from slipcast import launcher
     from slipcast.bond import load_params
     from .campaign import effect_spec
+    from .cut import steady_mask
     from .measured import steady_average
     from slipcast.errors import SpecError
     from .spec_build import default_params
@@ -427,10 +428,7 @@ def dem_simulator(preset, params=None, seed=1, duration_ms=None, timestep_safety
             hist = res.history()
             b = t["width_mm"]
             tt = hist["time_s"].to_numpy()
-            sel = np.ones(len(tt), bool)
-            if steady_only:
-                w = res.summary["steady_window_s"]
-                sel = (tt >= w[0]) & (tt <= w[1])
+            sel = steady_mask(tt, res.summary) if steady_only else np.ones(len(tt), bool)
             try:
                 avg = steady_average({"time_s": tt[sel], "Fc_N": hist["Fc_N_per_mm"].to_numpy()[sel] * b,
                                       "Ft_N": hist["Ft_N_per_mm"].to_numpy()[sel] * b}, steady_only=steady_only)

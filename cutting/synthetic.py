@@ -37,6 +37,8 @@ import numpy as np
 from slipcast.errors import SpecError
 from slipcast.results import read_summary
 
+from .cut import steady_mask
+
 #: default sample rate: 100 samples per 0.05 ms of DEM time
 DEFAULT_SAMPLE_RATE_HZ = 2.0e6
 #: default relative noise (dynamometer + amplifier), as a fraction of the mean force
@@ -181,8 +183,9 @@ RECORD_RULE = ("joined: the steady window of each cut, end to end on one time ba
 
 
 def join_segments(parts):
-    """One record from K cut histories [(time_s, Fc_N, Ft_N, (t0, t1) steady window)]: each
-    one's steady window only, placed end to end at the first history's sample spacing
+    """One record from K cut histories [(time_s, Fc_N, Ft_N, steady mask)] (the mask:
+    :func:`cutting.cut.steady_mask`): each one's steady window only, placed end to end at the
+    first history's sample spacing
     (RECORD_RULE).  Why no entry: a dynamometer record of a long cut holds its entry
     transient as a small share, but a joined record of tiny cuts held the first cut's entry
     as a quarter to a third of its length, and the measured rule
@@ -192,8 +195,7 @@ def join_segments(parts):
     T, C, H = [], [], []
     dt = float(np.median(np.diff(parts[0][0])))
     start = 0.0
-    for t_k, fc_k, ft_k, w_k in parts:
-        sel = (t_k >= w_k[0]) & (t_k <= w_k[1])
+    for t_k, fc_k, ft_k, sel in parts:
         T.append(start + (t_k[sel] - t_k[sel][0]))
         C.append(fc_k[sel])
         H.append(ft_k[sel])
@@ -228,7 +230,7 @@ def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, dura
             res = read_summary(d)
             hist = res.history()
             parts.append((hist["time_s"].to_numpy(), hist["Fc_N_per_mm"].to_numpy() * b,
-                          hist["Ft_N_per_mm"].to_numpy() * b, res.summary["steady_window_s"]))
+                          hist["Ft_N_per_mm"].to_numpy() * b, steady_mask(hist["time_s"].to_numpy(), res.summary)))
         histories[r["test_id"]] = dynamometer_history(*join_segments(parts), sample_rate_hz, noise, rng,
                                                       ringing_hz, ringing_damping, drift_fraction)
         run_dirs[r["test_id"]] = [Path(launcher.run_dir_for(sp)).name for sp in cuts]

@@ -84,8 +84,9 @@ def test_join_segments_keeps_only_the_steady_windows_end_to_end():
     mean is theirs (length-weighted), the quantity the library holds per cut."""
     import numpy as np
     t = np.arange(0.0, 10.0, 1.0)
-    a = (t, t * 1.0, t * 2.0, (3.0, 7.0))
-    b = (t, 100 + t, 200 + t, (2.0, 5.0))
+    from cutting.cut import steady_mask
+    a = (t, t * 1.0, t * 2.0, steady_mask(t, {"steady_window_s": [3.0, 7.0]}))
+    b = (t, 100 + t, 200 + t, steady_mask(t, {"steady_window_s": [2.0, 5.0]}))
     T, C, H = synthetic.join_segments([a, b])
     assert list(C) == [3, 4, 5, 6, 7, 102, 103, 104, 105]
     assert list(H) == [6, 8, 10, 12, 14, 202, 203, 204, 205]
