@@ -160,7 +160,8 @@ def rows_hash(rows):
     return hashlib.sha256(",".join(sorted(r["spec_hash"] for r in rows)).encode()).hexdigest()[:12]
 
 
-def _mean_mape(e):
+def mean_mape(e):
+    """The mean of an error's Fc and Ft MAPEs (%): the loop-check's before and after."""
     return 0.5 * (e["Fc_mape"] + e["Ft_mape"])
 
 
@@ -168,7 +169,7 @@ def score(hidden, rep):
     """One campaign's scores from its loop report."""
     found = rep["effects_found"]
     first = found[0] if found else None
-    before, after = _mean_mape(rep["baseline"]), _mean_mape(rep["after"])
+    before, after = mean_mape(rep["baseline"]), mean_mape(rep["after"])
     out = {"found": [f["name"] for f in found], "verdict": rep["verdict"], "before_mape": before,
            "after_mape": after, "errors_from": rep.get("errors_from"), "chi2_per_dof": rep["chi2_per_dof"],
            "dem_cuts": rep["dem_cuts"], "calls": {c["name"]: c["call"] for c in rep["candidates"]},
@@ -269,18 +270,22 @@ def keep_notes(model, tests, packings, confirm_seeds, cases):
     """One note per effect case: the DEM-confirmation gate's keep rate, resampled from the
     library (:func:`cutting.library_report.keep_rate`), at the library levels either side of
     the case's value: "named correctly" is to be read against over the threshold x that."""
-    from .library_report import keep_rate
+    from .library_report import halving_rate, keep_rate
     out = []
     for label, hidden, _, _ in cases:
         for e, v in hidden.items():
             levels = sorted({lv for w, lv in model.bracket(e, v * model.per_cut(e, tests))
                              if w > 0 and lv in model.levels[e]})
             rates = [keep_rate(model, tests, e, lv, packings, confirm_seeds)[0] for lv in levels]
+            halved = [halving_rate(model, tests, e, lv, packings, confirm_seeds)[0] for lv in levels]
             if rates:
+                lv_text = " / ".join(f"{lv:g}" for lv in levels)
                 out.append(f"{label}: the DEM confirmation ({confirm_seeds} model seeds) keeps the effect true at "
-                           f"the library level(s) {' / '.join(f'{lv:g}' for lv in levels)} in "
+                           f"the library level(s) {lv_text} in "
                            f"{' / '.join(f'{r:.2f}' for r in rates)} of resampled campaigns (at best: "
-                           "cutting.library_report.keep_rate): named correctly ~ over the threshold x that")
+                           "cutting.library_report.keep_rate): named correctly ~ over the threshold x that; its "
+                           f"cuts halve the mean error in {' / '.join(f'{r:.2f}' for r in halved)} of them "
+                           "(library_report.halving_rate): the ceiling of \"error after <= half\"")
     return out
 
 

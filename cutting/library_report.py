@@ -184,6 +184,39 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
 KEEP_DRAWS = 2000
 
 
+def _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed):
+    """(note, iterator of (after [2n], before [2n], record y [2n]) in N): the DEM confirmation
+    of *effect* at library *level* on every test, resampled from the library's own cuts (see
+    :func:`keep_rate`)."""
+    P0 = gls.contributions(model, tests).sum(axis=0)                   # [seeds, 2n] N
+    P1 = gls.contributions(model, tests, effect, level=level).sum(axis=0)
+    meas = P0 if clean else P1
+    S, n = P0.shape[0], len(tests)
+    if confirm_seeds < 1 or confirm_seeds + packings > S:
+        raise SpecError(f"--confirm-seeds: {confirm_seeds} model seeds + {packings} packings per record must fit "
+                        f"the library's {S} seeds (and confirm_seeds >= 1)")
+    by_feed = {}
+    for i, t in enumerate(tests):
+        by_feed.setdefault(float(t["feed_mm"]), []).append(i)
+    shared = any(len(ix) * packings > S - confirm_seeds for ix in by_feed.values())
+    note = "tests of one feed share packings (too few library seeds for disjoint records)" if shared else ""
+
+    def gen():
+        rng = np.random.default_rng(rng_seed)
+        for _ in range(draws):
+            perm = rng.permutation(S)
+            ms, rest = perm[:confirm_seeds], perm[confirm_seeds:]
+            y = np.empty(2 * n)
+            for ix in by_feed.values():
+                pool = rng.permutation(rest)
+                for j, i in enumerate(ix):
+                    pick = (rng.choice(rest, packings, replace=False) if shared
+                            else pool[j * packings:(j + 1) * packings])
+                    y[2 * i:2 * i + 2] = meas[pick, 2 * i:2 * i + 2].mean(axis=0)
+            yield P1[ms].mean(axis=0), P0[ms].mean(axis=0), y
+    return note, gen()
+
+
 def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False, draws=KEEP_DRAWS, rng_seed=0):
     """(rate, binomial SE, note): how often the loop's DEM-confirmation gate
     (:func:`cutting.library_loop.confirms` on the training MAPEs of Fc and Ft, all tests
@@ -197,33 +230,25 @@ def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False,
     gate sees the effect at its true level), so for a true effect this is the gate's rate at
     best; a wear land is put on every test at the level, not grown with the cut order."""
     from .library_loop import confirms, mape
-    P0 = gls.contributions(model, tests).sum(axis=0)                   # [seeds, 2n] N
-    P1 = gls.contributions(model, tests, effect, level=level).sum(axis=0)
-    meas = P0 if clean else P1
-    S, n = P0.shape[0], len(tests)
-    if confirm_seeds < 1 or confirm_seeds + packings > S:
-        raise SpecError(f"--confirm-seeds: {confirm_seeds} model seeds + {packings} packings per record must fit "
-                        f"the library's {S} seeds (and confirm_seeds >= 1)")
-    by_feed = {}
-    for i, t in enumerate(tests):
-        by_feed.setdefault(float(t["feed_mm"]), []).append(i)
-    shared = any(len(ix) * packings > S - confirm_seeds for ix in by_feed.values())
-    rng = np.random.default_rng(rng_seed)
-    idx, kept = range(n), 0
-    for _ in range(draws):
-        perm = rng.permutation(S)
-        ms, rest = perm[:confirm_seeds], perm[confirm_seeds:]
-        y = np.empty(2 * n)
-        for ix in by_feed.values():
-            pool = rng.permutation(rest)
-            for j, i in enumerate(ix):
-                pick = (rng.choice(rest, packings, replace=False) if shared
-                        else pool[j * packings:(j + 1) * packings])
-                y[2 * i:2 * i + 2] = meas[pick, 2 * i:2 * i + 2].mean(axis=0)
-        kept += confirms(mape(P1[ms].mean(axis=0), y, idx), mape(P0[ms].mean(axis=0), y, idx))
-    rate = kept / draws
-    note = "tests of one feed share packings (too few library seeds for disjoint records)" if shared else ""
+    note, it = _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed)
+    idx = range(len(tests))
+    rate = sum(confirms(mape(after, y, idx), mape(before, y, idx)) for after, before, y in it) / draws
     return rate, math.sqrt(rate * (1 - rate) / draws), note
+
+
+def halving_rate(model, tests, effect, level, packings, confirm_seeds, draws=KEEP_DRAWS, rng_seed=0):
+    """(rate, binomial SE): how often the confirmation cuts of a true effect at library *level*
+    bring the mean of the Fc and Ft MAPEs over all tests to at most ERROR_RATIO of the
+    baseline's (the loop-check's "error after <= half"), on the draws of :func:`keep_rate`:
+    the record's own scatter and the model seeds' set a floor under the error after, so this
+    is the ceiling of that column (at best: the effect at its true value)."""
+    from .library_check import ERROR_RATIO, mean_mape
+    from .library_loop import mape
+    _, it = _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, False, draws, rng_seed)
+    idx = range(len(tests))
+    rate = sum(mean_mape(mape(after, y, idx)) <= ERROR_RATIO * mean_mape(mape(before, y, idx))
+               for after, before, y in it) / draws
+    return rate, math.sqrt(rate * (1 - rate) / draws)
 
 
 def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS):
@@ -234,8 +259,11 @@ def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS):
              f"resampled from the library's cuts, the effect confirmed at its true level on every test, "
              f"{draws} draws (SE <= {0.5 / math.sqrt(draws):.3f}); not modelled: the strength update and the "
              "estimate's error, so for a true effect the rate at best. Over the threshold x this rate is "
-             "about the share of campaigns that name the effect:", "",
-             "| K | effect level | kept, effect true | kept, clean record |", "|---|---|---|---|"]
+             "about the share of campaigns that name the effect. Last column: how often the true effect's "
+             "cuts bring the mean of the Fc and Ft MAPEs to half the baseline's or less (halving_rate), the "
+             "ceiling of the loop-check's \"error after <= half\":", "",
+             "| K | effect level | kept, effect true | kept, clean record | error halved, effect true |",
+             "|---|---|---|---|---|"]
     notes = set()
     for K in packings:
         for e in model.candidates:
@@ -243,7 +271,8 @@ def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS):
                 (t, _, n1), (c, _, n2) = (keep_rate(model, tests, e, lv, K, confirm_seeds, clean=cl, draws=draws)
                                           for cl in (False, True))
                 notes |= {f"K = {K}: {n}" for n in (n1, n2) if n}
-                lines.append(f"| {K} | {e}={lv:g} {library.ARM_UNIT.get(e, '')} | {t:.2f} | {c:.2f} |")
+                h = halving_rate(model, tests, e, lv, K, confirm_seeds, draws=draws)[0]
+                lines.append(f"| {K} | {e}={lv:g} {library.ARM_UNIT.get(e, '')} | {t:.2f} | {c:.2f} | {h:.2f} |")
     return lines + [f"({n})" for n in sorted(notes)]
 
 

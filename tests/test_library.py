@@ -404,6 +404,11 @@ def test_the_confirmation_gate_keep_rate_grows_with_the_effect_over_its_scatter(
     clean, _, _ = library_report.keep_rate(steady, tests, "edge_radius", 40.0, 3, 2, clean=True, draws=400)
     weak, _, _ = library_report.keep_rate(noisy, tests, "edge_radius", 40.0, 3, 2, draws=400)
     assert rate > 0.9 and clean < 0.1 and weak < rate - 0.2 and se < 0.05 and note == ""
+    # the error after is floored by the scatter: over 3 % the edge's cuts halve a 15 / 45 % error
+    # nearly always, over the large scatter far less often
+    halved, _ = library_report.halving_rate(steady, tests, "edge_radius", 40.0, 3, 2, draws=400)
+    halved_noisy, _ = library_report.halving_rate(noisy, tests, "edge_radius", 40.0, 3, 2, draws=400)
+    assert halved > 0.9 and halved_noisy < halved - 0.2
     assert "share packings" in library_report.keep_rate(steady, tests, "edge_radius", 40.0, 4, 2, draws=20)[2]
     with pytest.raises(SpecError, match="--confirm-seeds"):
         library_report.keep_rate(steady, tests, "edge_radius", 40.0, 7, 2, draws=10)
