@@ -4,7 +4,7 @@ report what was found, what is below the detection limit, and the error before a
 1. The campaign's measured means and their covariance (``cutting.measured``: from each
    record itself) against the library's paired model (``cutting.gls``).
 2. Updating: the strength change a (ln s) that the generalised least squares fit gives
-   with no effect, kept only if it lowers the training error of Fc and Ft together
+   with no effect, kept only if it lowers the training error of Fc and of Ft (each: :func:`lowers_both`)
    (otherwise s = 1 and the report says why).
 3. The test (:func:`cutting.gls.test_campaign`): threshold from the null of the library's
    own seed splits, at most ALPHA false alarms per campaign over all candidates; every
