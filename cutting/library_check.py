@@ -44,16 +44,13 @@ from slipcast.errors import SpecError
 
 from . import gls
 from .library_loop import NOT_CONFIRMED
+from .scores import ERROR_RATIO, PARAM_TOL, QUARTILES, mean_mape, tol_text, within_share
 
 #: a "below" case at this fraction of the limit: "below the detection limit" (or not
 #: significant) is the call the limit promises.  Its own design power is stated beside it
 #: and need not be small when the signature is not linear in the value (tiny library, K = 3:
 #: 0.34 at 11.7 um, the measured 10 um level pushing two thirds of the 20 um one)
 BELOW = 0.3
-#: a recovered value within 25 % of the truth (the issue's criterion)
-PARAM_TOL = 0.25
-#: the error after updating with the found effect at most half the error before
-ERROR_RATIO = 0.5
 #: the cases that "auto" expands to
 AUTO = "auto"
 #: the calls of a candidate whose evidence passed the threshold first (before the DEM
@@ -160,11 +157,6 @@ def rows_hash(rows):
     return hashlib.sha256(",".join(sorted(r["spec_hash"] for r in rows)).encode()).hexdigest()[:12]
 
 
-def mean_mape(e):
-    """The mean of an error's Fc and Ft MAPEs (%): the loop-check's before and after."""
-    return 0.5 * (e["Fc_mape"] + e["Ft_mape"])
-
-
 def score(hidden, rep):
     """One campaign's scores from its loop report."""
     found = rep["effects_found"]
@@ -244,25 +236,19 @@ def _rate(flags):
     return k, n, p, math.sqrt(p * (1 - p) / n) if n else math.nan
 
 
-def within_share(estimates, truth):
-    """The share of *estimates* within PARAM_TOL of *truth* (the table's "value within 25 %")."""
-    est = np.asarray(estimates, dtype=float)
-    return float(np.mean(np.abs(est - truth) <= PARAM_TOL * abs(truth))) if truth else math.nan
-
-
 def estimate_notes(model, tests, packings, cases):
     """One note per effect case: how often the loop's estimate lies within PARAM_TOL of the
     case's value on campaigns drawn from the model's own Gaussian (:func:`cutting.gls.estimate_draws`),
-    the ceiling "value within 25 %" is to be read against."""
+    about the best "value within" can do (the real loop fits the same record, so not a strict bound)."""
     out = []
     for label, hidden, _, _ in cases:
         for e, v in hidden.items():
             x = gls.estimate_draws(model, tests, e, v, packings)
-            lo, med, hi = np.percentile(x, [25, 50, 75])
+            lo, med, hi = np.percentile(x, QUARTILES)
             out.append(f"{label}: where the model's own Gaussian assumptions hold, its estimate has a median of "
-                       f"{med:.3g} (interquartile {lo:.3g}-{hi:.3g}) and lies within {PARAM_TOL:.0%} of {v:g} in "
-                       f"{within_share(x, v):.2f} of campaigns (cutting.gls.estimate_draws): the ceiling of "
-                       "\"value within 25 %\"")
+                       f"{med:.3g} (interquartile {lo:.3g}-{hi:.3g}) and lies within {tol_text()} of {v:g} in "
+                       f"{within_share(x, v):.2f} of campaigns (cutting.gls.estimate_draws): about the best "
+                       f"\"value within {tol_text()}\" can do")
     return out
 
 
@@ -285,7 +271,7 @@ def keep_notes(model, tests, packings, confirm_seeds, cases):
                            f"{' / '.join(f'{r:.2f}' for r in rates)} of resampled campaigns (at best: "
                            "cutting.library_report.keep_rate): named correctly ~ over the threshold x that; its "
                            f"cuts halve the mean error in {' / '.join(f'{r:.2f}' for r in halved)} of them "
-                           "(library_report.halving_rate): the ceiling of \"error after <= half\"")
+                           "(library_report.halving_rate): about the best \"error after <= half\" can do")
     return out
 
 
@@ -298,7 +284,7 @@ def table(cases, results, notes, packings, limits):
              "\"over the threshold\": the hidden effect's evidence (clean: any candidate's) passed the "
              "threshold first, before the DEM confirmation; compare it with the design power (clean: with "
              "the design's false-alarm rate). \"named correctly\" and \"false alarms\" count what was kept.", "",
-             "| case | why | design power | campaigns | over the threshold | named correctly | value within 25 % | "
+             f"| case | why | design power | campaigns | over the threshold | named correctly | value within {tol_text()} | "
              "error after <= half | false alarms | below-limit calls | median value / truth | "
              "mean MAPE before -> after |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]

@@ -18,8 +18,8 @@ report what was found, what is below the detection limit, and the error before a
    K = 1 "found" a wear land whose DEM cuts raised the Fc error 60 -> 84 %: that campaign's
    score stands as scored.  It first asked for Fc and Ft each to fall, the strength update's
    rule; resampled from the library, that kept a true 20 um edge in 0.78 of K = 3 campaigns
-   and the combined rule in 0.91, with clean pass rates 0.00-0.14 vs 0.00-0.25 behind a test
-   whose false alarms are at most ALPHA: docs/loop.md section 4.)
+   and the combined rule in 0.91, with clean pass rates 0.00-0.14 vs 0.00-0.29 (K = 1-4)
+   behind a test whose false alarms are at most ALPHA: docs/loop.md section 4.)
 """
 from __future__ import annotations
 
@@ -40,16 +40,21 @@ NOT_CONFIRMED = "not confirmed in DEM"
 GATE_RULE = "its DEM cuts lower the sum of the training MAPEs of Fc and Ft"
 
 
+#: two MAPEs (%) this close are equal (rounding of the same forces summed in another order)
+MAPE_TIE = 1e-12
+
+
 def lowers_both(after, before):
     """Whether *after* ({Fc_mape, Ft_mape}) is no worse than *before* in Fc and in Ft."""
-    return after["Fc_mape"] <= before["Fc_mape"] + 1e-12 and after["Ft_mape"] <= before["Ft_mape"] + 1e-12
+    return (after["Fc_mape"] <= before["Fc_mape"] + MAPE_TIE
+            and after["Ft_mape"] <= before["Ft_mape"] + MAPE_TIE)
 
 
 def confirms(after, before):
     """The DEM-confirmation gate (GATE_RULE): whether *after* ({Fc_mape, Ft_mape}) lowers the
     sum of the two errors of *before*, or keeps it.  The two MAPEs are in the same unit (%) and
     weighted alike, as the report's mean error weighs them."""
-    return after["Fc_mape"] + after["Ft_mape"] <= before["Fc_mape"] + before["Ft_mape"] + 1e-12
+    return after["Fc_mape"] + after["Ft_mape"] <= before["Fc_mape"] + before["Ft_mape"] + MAPE_TIE
 
 
 def mape(pred, y, idx):
@@ -104,7 +109,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
         before = {**mape(fx.mu0, y, idx), "held_out": mape(fx.mu0, y, idx)}
         a0 = 0.0
     strength_note = (f"strength scale {math.exp(a0):.3f} kept: it lowers the training error of Fc and Ft" if kept
-                     else "strength update rejected (it did not lower the training error of Fc and Ft together): s = 1")
+                     else "strength update rejected (it did not lower the training error of Fc and of Ft, each): s = 1")
     found = res["effect_found"]
     after, a1 = before, a0
     if found:

@@ -16,6 +16,7 @@ import numpy as np
 from slipcast.errors import SpecError
 
 from . import gls, library
+from .scores import ERROR_RATIO, QUARTILES, mean_mape, tol_text, within_share
 
 #: the relative standard error a test mean should reach (the brief's 10 % error target)
 TARGET_RSE = 0.10
@@ -241,8 +242,8 @@ def halving_rate(model, tests, effect, level, packings, confirm_seeds, draws=KEE
     bring the mean of the Fc and Ft MAPEs over all tests to at most ERROR_RATIO of the
     baseline's (the loop-check's "error after <= half"), on the draws of :func:`keep_rate`:
     the record's own scatter and the model seeds' set a floor under the error after, so this
-    is the ceiling of that column (at best: the effect at its true value)."""
-    from .library_check import ERROR_RATIO, mean_mape
+    is about the best that column can do (the effect at its true value; the real loop fits its
+    estimate and strength to the same record, which may do a little better)."""
     from .library_loop import mape
     _, it = _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, False, draws, rng_seed)
     idx = range(len(tests))
@@ -261,7 +262,7 @@ def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS):
              "estimate's error, so for a true effect the rate at best. Over the threshold x this rate is "
              "about the share of campaigns that name the effect. Last column: how often the true effect's "
              "cuts bring the mean of the Fc and Ft MAPEs to half the baseline's or less (halving_rate), the "
-             "ceiling of the loop-check's \"error after <= half\":", "",
+             "best the loop-check's \"error after <= half\" can about do:", "",
              "| K | effect level | kept, effect true | kept, clean record | error halved, effect true |",
              "|---|---|---|---|---|"]
     notes = set()
@@ -279,19 +280,19 @@ def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS):
 def estimate_table(model, tests, packings, estimate_at, draws=gls.ESTIMATE_DRAWS):
     """Markdown lines: per K and named value, the loop's estimates on campaigns drawn from the
     model's own Gaussian (:func:`cutting.gls.estimate_draws`): median, interquartile range and
-    the share within the loop-check's tolerance of the truth (cutting.library_check.PARAM_TOL),
-    the ceiling of its "value within 25 %"."""
-    from .library_check import PARAM_TOL, within_share
+    the share within the loop-check's tolerance of the truth (cutting.scores.PARAM_TOL),
+    about the best its "value within" can do (the real loop fits the same record)."""
     lines = ["", f"The estimate where the model's own assumptions hold (Gaussian campaigns from the library's "
              f"covariance, the effect at the value, {draws} draws; cutting.gls.estimate_draws): its bias and "
-             f"spread, and the share within {PARAM_TOL:.0%} of the truth, the ceiling of the loop-check's score:", "",
-             f"| K | effect = value | median estimate | interquartile range | within {PARAM_TOL:.0%} |",
+             f"spread, and the share within {tol_text()} of the truth, about the best the loop-check's score "
+             "can be:", "",
+             f"| K | effect = value | median estimate | interquartile range | within {tol_text()} |",
              "|---|---|---|---|---|"]
     for K in packings:
         for e, values in estimate_at.items():
             for v in values:
                 x = gls.estimate_draws(model, tests, e, v, K, draws)
-                lo, med, hi = np.percentile(x, [25, 50, 75])
+                lo, med, hi = np.percentile(x, QUARTILES)
                 lines.append(f"| {K} | {e}={v:g} | {med:.3g} | {lo:.3g}-{hi:.3g} | {within_share(x, v):.2f} |")
     return lines
 
@@ -361,7 +362,8 @@ def _main(argv=None):
     ap.add_argument("--confirm-seeds", type=int, default=None, metavar="N",
                     help="the keep rate of the loop's DEM-confirmation gate with N model seeds (resampled)")
     ap.add_argument("--estimate-at", action="append", metavar="NAME=V1,V2,...",
-                    help="the loop's estimate (median, spread, within 25 %%) at these values, from the model's own noise")
+                    help="the loop's estimate (median, spread, share within the loop-check's tolerance) at these values, "
+                         "from the model's own noise")
     args = ap.parse_args(argv)
     try:
         ks = [int(k) for k in args.packings.split(",") if k.strip()]

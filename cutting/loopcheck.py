@@ -32,8 +32,8 @@ from pathlib import Path
 from slipcast.cli_util import OneLineParser, count_at_least_one, count_at_least_zero, finite_float, main_guard
 from slipcast.packing import PRESETS
 
-#: relative tolerance on a recovered parameter: 25 %, what a campaign's effect estimate needs to be useful
-PARAM_TOL = 0.25
+from .scores import PARAM_TOL
+
 #: the generated material is this much stronger than the nominal one
 CASE_STRENGTH = 1.2
 DEFAULT_CASES = ["edge_radius=30", "wear_land=10", "clean"]

@@ -122,8 +122,8 @@ def make_inputs(root: Path):
     # a raw record (not steady_only: the shipped example's records are) that is engaged twice only
     _campaign_folder(root, "exp_quiet", meta={"steady_only": False}, forces={"S1": "time_s,Fc_N,Ft_N\n" + "".join(
         f"{k * 5e-7:.9e},{10.0 if k in (3, 4) else 0.0},0.0\n" for k in range(200))})
-    # a steady_only record (averaged whole) too short to average
-    _campaign_folder(root, "exp_steady_short", meta={"steady_only": True}, forces={"S1": "time_s,Fc_N,Ft_N\n" + "".join(
+    # a record too short to average (refused as it is read, steady_only or not)
+    _campaign_folder(root, "exp_short", forces={"S1": "time_s,Fc_N,Ft_N\n" + "".join(
         f"{k * 5e-7:.9e},10.0,5.0\n" for k in range(5))})
 
 
@@ -221,7 +221,7 @@ CASES = [
     ("loop-tests-latin1", "cutting", LOOP + [f"{IN}/exp_latin1"], "not UTF-8"),
     ("loop-id-last-short-row", "cutting", LOOP + [f"{IN}/exp_id_last_short"], "values for 6 columns"),
     ("loop-too-few-engaged", "cutting", LOOP + [f"{IN}/exp_quiet"], "test 'S1': history: too few engaged"),
-    ("loop-steady-record-too-short", "cutting", LOOP + [f"{IN}/exp_steady_short"], "S1.csv: history too short to average"),
+    ("loop-history-too-short", "cutting", LOOP + [f"{IN}/exp_short"], "S1.csv: history too short to average"),
     ("loop-units-kN", "cutting", LOOP + [f"{IN}/exp_kN"], "'units'"),
     ("loop-sample-rate-0", "cutting", LOOP + [f"{IN}/exp_rate0"], "sample_rate_Hz"),
     ("loop-averages-negative", "cutting", LOOP + [f"{IN}/exp_avg_negative"], "averages.csv: line 2: column 'Fc_N'"),

@@ -382,33 +382,38 @@ def test_the_library_report_states_the_design_power_at_named_values(tmp_path):
 def test_the_confirmation_gate_keep_rate_grows_with_the_effect_over_its_scatter():
     """library_report.keep_rate resamples the library's own cuts: an edge that adds a lot over
     a small scatter is kept by the loop's gate in nearly every draw and a clean record almost
-    never lets it through; the same edge (same draws, common random numbers) over a scatter
-    forty times larger, where its Ft step is a third of one cut's scatter and half a 3-packing
-    record's standard error, is kept less often.
+    never lets it through; an edge whose step is a tenth of that over a scatter five times larger
+    (its Ft step a third of one cut's scatter; forces stay positive) is kept less often, and its
+    cuts halve the error less often too.
     The seeds must hold the model's and one record's packings (one line naming the option)."""
     from cutting import library_report
     design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"),
                                    library.Arm("edge_radius", 40.0)), seeds=tuple(range(1001, 1009)))
 
-    def model_of(sd, rng_seed):
+    def model_of(sd, step, rng_seed):
         rng = np.random.default_rng(rng_seed)
         rows = _fake_rows(design)
         for r in rows:
             on = r["effect"] == "edge_radius"
-            r["Fc_N_per_mm"] = 2.0 * (1 + sd * rng.standard_normal()) + (0.3 if on else 0.0)
-            r["Ft_N_per_mm"] = 1.0 * (1 + sd * rng.standard_normal()) + (0.45 if on else 0.0)
+            r["Fc_N_per_mm"] = 2.0 * (1 + sd * rng.standard_normal()) + (0.3 * step if on else 0.0)
+            r["Ft_N_per_mm"] = 1.0 * (1 + sd * rng.standard_normal()) + (0.45 * step if on else 0.0)
         return gls.LibraryModel.from_rows(rows)
-    steady, noisy = model_of(0.03, 1), model_of(1.2, 1)
+    steady = model_of(0.03, 1.0, 1)
     tests = library_report.design_tests(steady)
     rate, se, note = library_report.keep_rate(steady, tests, "edge_radius", 40.0, 3, 2, draws=400)
     clean, _, _ = library_report.keep_rate(steady, tests, "edge_radius", 40.0, 3, 2, clean=True, draws=400)
-    weak, _, _ = library_report.keep_rate(noisy, tests, "edge_radius", 40.0, 3, 2, draws=400)
-    assert rate > 0.9 and clean < 0.1 and weak < rate - 0.2 and se < 0.05 and note == ""
+    assert rate > 0.9 and clean < 0.1 and se < 0.05 and note == ""
+    # the gate sees the library's own realised step, which for the weak edge is mostly scatter
+    # (8 seeds): so the weak edge is judged over five libraries, not one
+    weak_models = [model_of(0.15, 0.1, k) for k in range(1, 6)]
+    weak = np.mean([library_report.keep_rate(m, tests, "edge_radius", 40.0, 3, 2, draws=400)[0] for m in weak_models])
+    assert weak < rate - 0.2
     # the error after is floored by the scatter: over 3 % the edge's cuts halve a 15 / 45 % error
-    # nearly always, over the large scatter far less often
+    # nearly always; the weak edge's far less often
     halved, _ = library_report.halving_rate(steady, tests, "edge_radius", 40.0, 3, 2, draws=400)
-    halved_noisy, _ = library_report.halving_rate(noisy, tests, "edge_radius", 40.0, 3, 2, draws=400)
-    assert halved > 0.9 and halved_noisy < halved - 0.2
+    halved_weak = np.mean([library_report.halving_rate(m, tests, "edge_radius", 40.0, 3, 2, draws=400)[0]
+                           for m in weak_models])
+    assert halved > 0.9 and halved_weak < halved - 0.2
     assert "share packings" in library_report.keep_rate(steady, tests, "edge_radius", 40.0, 4, 2, draws=20)[2]
     with pytest.raises(SpecError, match="--confirm-seeds"):
         library_report.keep_rate(steady, tests, "edge_radius", 40.0, 7, 2, draws=10)
@@ -436,12 +441,13 @@ def test_the_estimate_spread_is_centred_on_the_truth_and_widens_with_the_scatter
         return gls.LibraryModel.from_rows(rows)
     steady, noisy = model_of(0.02), model_of(0.2)
     tests = library_report.design_tests(steady)
-    step = (steady.scan_range("edge_radius", tests)[1] - 0.0) / (gls.SCAN_POINTS - 1)
+    lo, hi = steady.scan_range("edge_radius", tests)
+    step = (hi - lo) / (gls.SCAN_POINTS - 1)
     tight = gls.estimate_draws(steady, tests, "edge_radius", 30.0, 3, draws=300)
     wide = gls.estimate_draws(noisy, tests, "edge_radius", 30.0, 3, draws=300)
     assert abs(np.median(tight) - 30.0) <= step
     assert abs(np.median(wide) - 30.0) <= 0.25 * 30.0
     assert np.subtract(*np.percentile(wide, [75, 25])) > 2 * np.subtract(*np.percentile(tight, [75, 25]))
+    library.write(design, _fake_rows(design), tmp_path / "lib")
     with pytest.raises(SpecError, match="--estimate-at: 'friction'"):
-        library.write(design, _fake_rows(design), tmp_path / "lib")
         library_report.markdown(tmp_path / "lib", estimate_at={"friction": [0.1]})

@@ -1,0 +1,31 @@
+"""How a loop report is scored against its answer: the tolerances of the loop-check's columns
+and the errors they compare (one definition for the check, the design report's ceilings of
+those columns and the re-simulating loop-check)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: a recovered value within 25 % of the truth: what a campaign's effect estimate needs to be useful
+PARAM_TOL = 0.25
+#: the error after updating with the found effect at most half the error before
+ERROR_RATIO = 0.5
+#: the quartiles a spread of estimates is stated by (lower, median, upper)
+QUARTILES = (25, 50, 75)
+
+
+def mean_mape(e):
+    """The mean of an error's Fc and Ft MAPEs (%): the loop-check's before and after."""
+    return 0.5 * (e["Fc_mape"] + e["Ft_mape"])
+
+
+def within_share(estimates, truth):
+    """The share of *estimates* within PARAM_TOL of *truth* (the loop-check's "value within")."""
+    est = np.asarray(estimates, dtype=float)
+    return float(np.mean(np.abs(est - truth) <= PARAM_TOL * abs(truth))) if truth else math.nan
+
+
+def tol_text():
+    """PARAM_TOL as the tables write it ("25 %")."""
+    return f"{100 * PARAM_TOL:g} %"
