@@ -69,7 +69,7 @@ loop-check: setup
 # fall) was an interpolation from zero; the 40 um wear land moved nothing beyond its scatter
 # (no finite wear limit at any K), so a land three times as long tests whether wear can be seen.
 LIBRARY_ARMS ?= baseline,edge_radius=10,edge_radius=20,edge_radius=60,wear_land=40,wear_land=120,strength_scale=1.5
-LIBRARY_SEEDS ?= 8
+LIBRARY_SEEDS ?= 12
 effect-library: setup
 	$(PY) -m cutting library --preset tiny --seeds $(LIBRARY_SEEDS) --arms $(LIBRARY_ARMS) --params $(LIBRARY_PARAMS) \
 	  --out cutting/libraries/tiny
