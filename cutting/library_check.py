@@ -44,7 +44,7 @@ from slipcast.errors import SpecError
 
 from . import gls
 from .library_loop import NOT_CONFIRMED
-from .scores import ERROR_RATIO, PARAM_TOL, QUARTILES, mean_mape, tol_text, within_share
+from .scores import ERROR_RATIO, PARAM_TOL, mean_mape, spread, tol_text
 
 #: a "below" case at this fraction of the limit: "below the detection limit" (or not
 #: significant) is the call the limit promises.  Its own design power is stated beside it
@@ -243,11 +243,10 @@ def estimate_notes(model, tests, packings, cases):
     out = []
     for label, hidden, _, _ in cases:
         for e, v in hidden.items():
-            x = gls.estimate_draws(model, tests, e, v, packings)
-            lo, med, hi = np.percentile(x, QUARTILES)
+            lo, med, hi, within = spread(gls.estimate_draws(model, tests, e, v, packings), v)
             out.append(f"{label}: where the model's own Gaussian assumptions hold, its estimate has a median of "
                        f"{med:.3g} (interquartile {lo:.3g}-{hi:.3g}) and lies within {tol_text()} of {v:g} in "
-                       f"{within_share(x, v):.2f} of campaigns (cutting.gls.estimate_draws): about the best "
+                       f"{within:.2f} of campaigns (cutting.gls.estimate_draws): about the best "
                        f"\"value within {tol_text()}\" can do")
     return out
 

@@ -16,7 +16,7 @@ import numpy as np
 from slipcast.errors import SpecError
 
 from . import gls, library
-from .scores import ERROR_RATIO, QUARTILES, mean_mape, tol_text, within_share
+from .scores import ERROR_RATIO, mean_mape, spread, tol_text
 
 #: the relative standard error a test mean should reach (the brief's 10 % error target)
 TARGET_RSE = 0.10
@@ -291,9 +291,8 @@ def estimate_table(model, tests, packings, estimate_at, draws=gls.ESTIMATE_DRAWS
     for K in packings:
         for e, values in estimate_at.items():
             for v in values:
-                x = gls.estimate_draws(model, tests, e, v, K, draws)
-                lo, med, hi = np.percentile(x, QUARTILES)
-                lines.append(f"| {K} | {e}={v:g} | {med:.3g} | {lo:.3g}-{hi:.3g} | {within_share(x, v):.2f} |")
+                lo, med, hi, within = spread(gls.estimate_draws(model, tests, e, v, K, draws), v)
+                lines.append(f"| {K} | {e}={v:g} | {med:.3g} | {lo:.3g}-{hi:.3g} | {within:.2f} |")
     return lines
 
 

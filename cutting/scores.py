@@ -26,6 +26,13 @@ def within_share(estimates, truth):
     return float(np.mean(np.abs(est - truth) <= PARAM_TOL * abs(truth))) if truth else math.nan
 
 
+def spread(estimates, truth):
+    """(lower quartile, median, upper quartile, share within PARAM_TOL of *truth*) of a set of
+    estimates: how an estimate spread is stated in the design report and the loop-check notes."""
+    lo, med, hi = np.percentile(np.asarray(estimates, dtype=float), QUARTILES)
+    return float(lo), float(med), float(hi), within_share(estimates, truth)
+
+
 def tol_text():
     """PARAM_TOL as the tables write it ("25 %")."""
     return f"{100 * PARAM_TOL:g} %"
