@@ -12,14 +12,16 @@ report what was found, what is below the detection limit, and the error before a
 4. Confirmation in DEM (``confirm_seeds`` > 0): every test cut at the estimated value on
    the model seeds, beside the updated baseline on the same seeds; the errors before and
    after then come from those cuts, not from the library's interpolation.  The effect is
-   kept only if its DEM cuts lower the training error of Fc and Ft combined (GATE_RULE,
-   :func:`confirms`); otherwise it is reported as NOT_CONFIRMED, nothing is kept, and the
-   errors after are those before.  (A gate was added after a clean loop-check campaign at
+   kept only if its DEM cuts lower the noise-weighted squared error of the training forces
+   (GATE_RULE, :func:`confirms`: every Fc and Ft weighted by its variance, the record's plus
+   the confirmation mean's); otherwise it is reported as NOT_CONFIRMED, nothing is kept, and
+   the errors after are those before.  (A gate was added after a clean loop-check campaign at
    K = 1 "found" a wear land whose DEM cuts raised the Fc error 60 -> 84 %: that campaign's
-   score stands as scored.  It first asked for Fc and Ft each to fall, the strength update's
-   rule; resampled from the library, that kept a true 20 um edge in 0.78 of K = 3 campaigns
-   and the combined rule in 0.91, with clean pass rates 0.00-0.14 vs 0.00-0.29 (K = 1-4)
-   behind a test whose false alarms are at most ALPHA: docs/loop.md section 4.)
+   score stands as scored.  Of four rules resampled from the 12-seed library -- Fc's and Ft's
+   MAPE each falling, their sum falling, the squared error in N, the noise-weighted squared
+   error -- the last keeps the most true effects (K = 3: edge 10 / 20 / 60 um 0.47 / 0.91 /
+   0.86 against the sum's 0.32 / 0.67 / 0.85) and lets the fewest wrong wear lands through
+   (clean 0.12-0.20 against 0.14-0.31): docs/loop.md section 4.)
 """
 from __future__ import annotations
 
@@ -34,14 +36,17 @@ from .library import MODEL_SEED_BASE, load as load_library
 FROM_LIBRARY = "library interpolation (paired model, not re-cut)"
 FROM_DEM = "DEM cuts at the estimated value on the model seeds"
 #: the call of a candidate over the threshold whose DEM confirmation did not lower the
-#: training error of Fc and Ft combined (:func:`confirms`)
+#: noise-weighted squared error of the training forces (:func:`confirms`)
 NOT_CONFIRMED = "not confirmed in DEM"
 #: the DEM-confirmation gate in words (part of every loop-check result's identity)
-GATE_RULE = "its DEM cuts lower the sum of the training MAPEs of Fc and Ft"
+GATE_RULE = ("its DEM cuts lower the squared error of the training forces Fc and Ft, each weighted by "
+             "its variance (the record's plus the confirmation mean's)")
 
 
 #: two MAPEs (%) this close are equal (rounding of the same forces summed in another order)
 MAPE_TIE = 1e-12
+#: two weighted squared errors this close, relative, are equal (the same rounding)
+WSE_TIE = 1e-12
 
 
 def lowers_both(after, before):
@@ -51,10 +56,26 @@ def lowers_both(after, before):
 
 
 def confirms(after, before):
-    """The DEM-confirmation gate (GATE_RULE): whether *after* ({Fc_mape, Ft_mape}) lowers the
-    sum of the two errors of *before*, or keeps it.  The two MAPEs are in the same unit (%) and
-    weighted alike, as the report's mean error weighs them."""
-    return after["Fc_mape"] + after["Ft_mape"] <= before["Fc_mape"] + before["Ft_mape"] + MAPE_TIE
+    """The DEM-confirmation gate (GATE_RULE): whether *after* lowers the noise-weighted squared
+    error (``weighted_sse``, :func:`weighted_sse`) of *before*, or keeps it.  Weighted by each
+    force's variance, the sum is the Gaussian log-likelihood's comparison of the two
+    predictions (covariances between forces left out: the record's are estimated from a few
+    batches); scale-free, so the largest forces do not decide it alone, and noise-aware, so a
+    noisy record's miss counts for less than a quiet one's."""
+    return after["weighted_sse"] <= before["weighted_sse"] * (1 + WSE_TIE)
+
+
+def gate_variance(var_record, var_model_per_seed, n_seeds):
+    """[2n] variance of (record - confirmation mean) per force: the record's own plus one
+    model seed's over the *n_seeds* seeds the confirmation averages."""
+    return np.asarray(var_record, float) + np.asarray(var_model_per_seed, float) / n_seeds
+
+
+def weighted_sse(pred, y, var, idx):
+    """Sum over tests *idx* of (pred - y)^2 / var for Fc and Ft (dimensionless)."""
+    rows = [k for i in idx for k in (2 * i, 2 * i + 1)]
+    r = np.asarray(pred, float)[rows] - np.asarray(y, float)[rows]
+    return float((r ** 2 / np.asarray(var, float)[rows]).sum())
 
 
 def mape(pred, y, idx):
@@ -133,14 +154,20 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
         per_test.append(r)
     if found and confirm_seeds > 0:
         library_errors = {"baseline": before, "after": after}
+        var = gate_variance(np.diag(fx.C_meas), np.diag(Cm) * len(model.seeds), confirm_seeds)
         before, after, dem_cuts, runs = confirm(tests, means, found, a0, a1, design, confirm_seeds, train, log,
-                                                rows=rows)
+                                                rows=rows, var=var)
         source = FROM_DEM
     cands = res["candidates"]
-    rejected = None
-    if found and confirm_seeds > 0 and not confirms(after["train"], before["train"]):
+    rejected, gate = None, None
+    if found and confirm_seeds > 0:
+        gate = {"rule": GATE_RULE, "weighted_sse_before": before["train"]["weighted_sse"],
+                "weighted_sse_after": after["train"]["weighted_sse"],
+                "kept": confirms(after["train"], before["train"])}
+    if gate and not gate["kept"]:
         rejected = (f"{found['name']} {found['value']:.3g} over the threshold (evidence {found['evidence']:.3g}) "
-                    f"but {NOT_CONFIRMED}: its cuts raised the combined training error (Fc {before['train']['Fc_mape']:.1f} "
+                    f"but {NOT_CONFIRMED}: its cuts raised the noise-weighted squared error of the training forces "
+                    f"({before['train']['weighted_sse']:.3g} -> {after['train']['weighted_sse']:.3g}; Fc {before['train']['Fc_mape']:.1f} "
                     f"-> {after['train']['Fc_mape']:.1f} %, Ft {before['train']['Ft_mape']:.1f} -> "
                     f"{after['train']['Ft_mape']:.1f} %); nothing kept")
         for c in cands:
@@ -176,16 +203,17 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
             "candidates": cands, "chi2_per_dof": res["chi2_per_dof"], "chi2_flag": res["chi2_flag"],
             "threshold": res["threshold"], "alpha": res["alpha"], "false_alarm_rate": res["false_alarm_rate"],
             "null": res["null"], "dem_cuts": dem_cuts, "per_test": per_test,
-            "library_errors": library_errors, "confirmation_runs": runs,
+            "library_errors": library_errors, "confirmation_runs": runs, "gate": gate,
             "not_confirmed": ({"errors_after": dem_after, "verdict": rejected} if rejected else None),
             "library": {"dir": str(library_dir),
                                                                    "seeds": list(model.seeds),
                                                                    "design": design.to_json()}}
 
 
-def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, rows=()):
+def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, *, var, rows=()):
     """Errors before (updated baseline) and after (effect at its estimate) from DEM cuts of
-    every test on the first *n_seeds* model seeds (paired), the number of new cuts and the
+    every test on the first *n_seeds* model seeds (paired; the training errors with the
+    gate's ``weighted_sse`` under the forces' variances *var* [2n]), the number of new cuts and the
     run directories cut ({arm: [dir]}).  A cut whose spec hash is a
     library row's (the baseline at s = 1, an effect at a library level) is that row: the
     library holds its result, so it is not cut again; tests at the same conditions share a cut."""
@@ -224,7 +252,8 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, rows=()):
             pred += [float(np.mean([v[0] for v in vals])) * t["width_mm"],
                      float(np.mean([v[1] for v in vals])) * t["width_mm"]]
         out[arm] = {**mape(np.array(pred), y, range(len(tests))), "held_out": None,
-                    "train": mape(np.array(pred), y, train)}
+                    "train": {**mape(np.array(pred), y, train),
+                              "weighted_sse": weighted_sse(pred, y, var, train)}}
     return out["before"], out["after"], n, runs
 
 
@@ -300,6 +329,9 @@ def write_report(rep, out, tests):
     lines = ["# Loop report (effect library)", "", f"**Verdict:** {rep['verdict']}", "",
              f"{rep['strength_update']}.", "",
              f"Errors from: {rep['errors_from']}.", "",
+             *([f"DEM confirmation gate ({rep['gate']['rule']}): {rep['gate']['weighted_sse_before']:.3g} before, "
+                f"{rep['gate']['weighted_sse_after']:.3g} with the effect: "
+                + ("kept." if rep["gate"]["kept"] else "not kept."), ""] if rep.get("gate") else []),
              "| | Fc MAPE % | Ft MAPE % | Fc held-out % | Ft held-out % |", "|---|---|---|---|---|",
              row("before", rep["baseline"]), row("after", rep["after"]),
              *([row("before (library interpolation)", rep["library_errors"]["baseline"]),

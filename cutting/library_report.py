@@ -220,8 +220,9 @@ def _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, cl
 
 def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False, draws=KEEP_DRAWS, rng_seed=0):
     """(rate, binomial SE, note): how often the loop's DEM-confirmation gate
-    (:func:`cutting.library_loop.confirms` on the training MAPEs of Fc and Ft, all tests
-    training) keeps an effect confirmed exactly at library *level* of *effect* on every test,
+    (:func:`cutting.library_loop.confirms`: the noise-weighted squared error, all tests
+    training, each force weighted by the baseline seeds' variance over K plus over the
+    confirmation's seeds) keeps an effect confirmed exactly at library *level* of *effect* on every test,
     resampled from the library's own cuts: per draw, *confirm_seeds* seeds are the model's
     (baseline and effect arm, paired, as the confirmation cuts them); every test's measured
     record is the mean of *packings* other seeds of the effect arm (*clean*: of the baseline,
@@ -230,10 +231,15 @@ def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False,
     Not modelled: the strength update (s = 1 in both arms) and the estimate's own error (the
     gate sees the effect at its true level), so for a true effect this is the gate's rate at
     best; a wear land is put on every test at the level, not grown with the cut order."""
-    from .library_loop import confirms, mape
+    from .library_loop import confirms, gate_variance, weighted_sse
     note, it = _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed)
     idx = range(len(tests))
-    rate = sum(confirms(mape(after, y, idx), mape(before, y, idx)) for after, before, y in it) / draws
+    v = gls.contributions(model, tests).sum(axis=0).var(axis=0, ddof=1)     # one seed's, per force
+    var = gate_variance(v / packings, v, confirm_seeds)
+
+    def err(p, y):
+        return {"weighted_sse": weighted_sse(p, y, var, idx)}
+    rate = sum(confirms(err(after, y), err(before, y)) for after, before, y in it) / draws
     return rate, math.sqrt(rate * (1 - rate) / draws), note
 
 
@@ -256,7 +262,7 @@ def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS):
     """Markdown lines: the confirmation gate's keep rate (:func:`keep_rate`) at every library
     level of every candidate, per K: the effect true, and a clean record (a wrong effect)."""
     lines = ["", f"DEM confirmation gate (an effect over the threshold is kept only if its cuts on "
-             f"{confirm_seeds} model seed(s) lower the sum of the training MAPEs of Fc and Ft): keep rate "
+             f"{confirm_seeds} model seed(s) lower the noise-weighted squared error of the training forces): keep rate "
              f"resampled from the library's cuts, the effect confirmed at its true level on every test, "
              f"{draws} draws (SE <= {0.5 / math.sqrt(draws):.3f}); not modelled: the strength update and the "
              "estimate's error, so for a true effect the rate at best. Over the threshold x this rate is "

@@ -136,12 +136,15 @@ def test_confirmation_takes_the_cuts_the_library_holds_and_cuts_each_other_once(
         return []
     monkeypatch.setattr(launcher, "run_many", run_many)
     found = {"name": "edge_radius", "value": 40.0}
+    var = np.array([0.5, 0.2, 0.5, 0.2])
     before, after, n, runs = library_loop.confirm(tests, means, found, 0.0, 0.0, SMOKE_DESIGN, 2, [0, 1], lambda m: None,
-                                            rows=rows)
+                                                  rows=rows, var=var)
     assert n == 0 and asked == [[], []] and runs == {"before": [], "after": []}
     held = {(r["arm"], r["seed"]): r for r in rows}
     want = np.mean([held[("baseline", s)]["Fc_N_per_mm"] for s in SMOKE_DESIGN.seeds[:2]]) * 2.5
     assert before["Fc_mape"] == pytest.approx(abs(want - 5.0) / 5.0 * 100)
+    want_t = np.mean([held[("baseline", s)]["Ft_N_per_mm"] for s in SMOKE_DESIGN.seeds[:2]]) * 2.5
+    assert before["train"]["weighted_sse"] == pytest.approx(2 * ((want - 5.0) ** 2 / 0.5 + (want_t - 3.0) ** 2 / 0.2))
 
     asked.clear()
 
@@ -153,7 +156,7 @@ def test_confirmation_takes_the_cuts_the_library_holds_and_cuts_each_other_once(
     monkeypatch.setattr(launcher, "run_many", stop_at_a_cut)
     with pytest.raises(KeyboardInterrupt):
         library_loop.confirm(tests, means, {"name": "edge_radius", "value": 25.0}, 0.0, 0.0, SMOKE_DESIGN, 2,
-                             [0, 1], lambda m: None, rows=rows)
+                             [0, 1], lambda m: None, rows=rows, var=var)
     assert len(asked[-1]) == 2             # 'after' at 25 um: two seeds, tests A and B sharing each cut
 
 
@@ -319,9 +322,12 @@ def test_the_design_limit_is_the_loops_own_with_the_seed_split_threshold(tmp_pat
 
 
 def test_an_effect_its_dem_cuts_do_not_confirm_is_not_kept(tmp_path, monkeypatch):
-    """A found effect is kept only if its DEM confirmation lowers the sum of the training
-    MAPEs of Fc and Ft (library_loop.GATE_RULE); otherwise the call is NOT_CONFIRMED, nothing
-    is found, and the errors after are those before.  One error may rise if the sum falls."""
+    """A found effect is kept only if its DEM confirmation lowers the noise-weighted squared
+    error of the training forces (library_loop.GATE_RULE); otherwise the call is NOT_CONFIRMED,
+    nothing is found, and the errors after are those before.  The MAPEs do not decide it: a
+    lower MAPE sum with a higher weighted error is refused, the reverse kept.  The weights the
+    loop hands the confirmation are the record's variance plus one model seed's over the
+    confirmation's seeds."""
     from cutting import library_loop
     rng = np.random.default_rng(4)
     rows = _fake_rows(SMOKE_DESIGN)
@@ -334,22 +340,46 @@ def test_an_effect_its_dem_cuts_do_not_confirm_is_not_kept(tmp_path, monkeypatch
               "clearance_deg": 7.0, "cut_order": n} for n, i in enumerate(("A", "B", "C"), 1)]
     means = {t["test_id"]: {"Fc_N": 3.0 * 2.5, "Ft_N": 3.0 * 2.5, "cov_N2": [[0.01, 0.0], [0.0, 0.01]]}
              for t in tests}                                       # an edge's forces, measured closely
-    before = {"Fc_mape": 40.0, "Ft_mape": 60.0}
+    before = {"Fc_mape": 40.0, "Ft_mape": 60.0, "weighted_sse": 10.0}
+    seen = {}
 
     def dem(after):
-        def confirm(*a, **k):
+        def confirm(*a, var=None, **k):
+            seen["var"] = var
             return ({**before, "held_out": None, "train": before}, {**after, "held_out": None, "train": after}, 4, {})
         return confirm
-    monkeypatch.setattr(library_loop, "confirm", dem({"Fc_mape": 80.0, "Ft_mape": 30.0}))   # sum 100 -> 110
+    monkeypatch.setattr(library_loop, "confirm", dem({"Fc_mape": 20.0, "Ft_mape": 10.0, "weighted_sse": 12.0}))
     rep = library_loop.run(tests, means, tmp_path / "lib", confirm_seeds=1, log=lambda m: None)
     assert rep["effects_found"] == [] and rep["verdict"].startswith("no missing effect kept")
     assert {c["name"]: c["call"] for c in rep["candidates"]}["edge_radius"] == library_loop.NOT_CONFIRMED
-    assert rep["after"]["Fc_mape"] == before["Fc_mape"] and rep["not_confirmed"]["errors_after"]["Fc_mape"] == 80.0
+    assert rep["after"]["Fc_mape"] == before["Fc_mape"] and rep["not_confirmed"]["errors_after"]["Fc_mape"] == 20.0
     assert all(r["Fc_N_after"] == r["Fc_N_before"] for r in rep["per_test"])
-    for after in ({"Fc_mape": 50.0, "Ft_mape": 10.0}, {"Fc_mape": 20.0, "Ft_mape": 10.0}):   # Fc worse; both lower
+    assert rep["gate"] == {"rule": library_loop.GATE_RULE, "weighted_sse_before": 10.0,
+                           "weighted_sse_after": 12.0, "kept": False}
+    base = [r for r in rows if r["effect"] == "baseline" and r["feed_mm"] == 0.025]
+    fc_seed_var = np.var([r["Fc_N_per_mm"] * 2.5 for r in base], ddof=1)
+    assert seen["var"][0] == pytest.approx(0.01 + fc_seed_var, rel=1e-6)     # one seed confirms
+    for after in ({"Fc_mape": 80.0, "Ft_mape": 30.0, "weighted_sse": 9.0},     # MAPE sum up, weighted down
+                  {"Fc_mape": 20.0, "Ft_mape": 10.0, "weighted_sse": 1.0}):
         monkeypatch.setattr(library_loop, "confirm", dem(after))
         rep = library_loop.run(tests, means, tmp_path / "lib", confirm_seeds=1, log=lambda m: None)
         assert [f["name"] for f in rep["effects_found"]] == ["edge_radius"] and rep["not_confirmed"] is None
+        assert rep["gate"]["kept"] and rep["gate"]["weighted_sse_after"] == after["weighted_sse"]
+
+
+def test_the_gate_weighs_each_force_by_its_variance():
+    """weighted_sse: a miss of 2 N on a force of variance 4 counts as a miss of 1 N on one of
+    variance 1; gate_variance adds the record's variance and a model seed's over n seeds."""
+    from cutting import library_loop
+    y = np.array([10.0, 5.0, 8.0, 4.0])
+    var = library_loop.gate_variance([3.0, 0.5, 1.0, 1.0], [2.0, 1.0, 0.0, 0.0], 2)
+    assert list(var) == [4.0, 1.0, 1.0, 1.0]
+    noisy_miss = library_loop.weighted_sse(y + [2.0, 0, 0, 0], y, var, range(2))
+    quiet_miss = library_loop.weighted_sse(y + [0, 1.0, 0, 0], y, var, range(2))
+    assert noisy_miss == pytest.approx(1.0) and quiet_miss == pytest.approx(1.0)
+    assert library_loop.weighted_sse(y + [0, 0, 3.0, 0], y, var, [0]) == 0.0        # test 1 is not training
+    assert library_loop.confirms({"weighted_sse": 1.0}, {"weighted_sse": 1.5})
+    assert not library_loop.confirms({"weighted_sse": 1.6}, {"weighted_sse": 1.5})
 
 
 def test_the_library_report_states_the_design_power_at_named_values(tmp_path):
