@@ -110,8 +110,38 @@ def power_table(model, tests, packings, power_at, calibration, null_draws=2000, 
     return lines
 
 
+def per_seed_table(rows):
+    """Markdown lines: every cut's Fc and Ft (N/mm) per arm, feed and seed, with each arm's
+    median paired difference from the baseline and how many seeds it raised the force on.  The
+    means and SDs above hide what a heavy tail or two kinds of cut look like; this shows them
+    (tiny library: the 120 um wear land raises Ft at h 0.06 mm to 1.5-3 N/mm on most seeds,
+    leaves a few at the baseline's 0.1-0.6 and sends one to 22)."""
+    cut = {(r["arm"], float(r["feed_mm"]), int(r["seed"])): r for r in rows}
+    seeds = sorted({k[2] for k in cut})
+    arms = [library.BASELINE] + sorted({k[0] for k in cut} - {library.BASELINE})
+    feeds = sorted({k[1] for k in cut})
+    lines = ["", "Every cut (N/mm) by seed; median paired d and the seeds it is > 0 on: the arm minus the baseline "
+             "on the same seed:", "",
+             "| arm | h mm | force | " + " | ".join(str(s) for s in seeds) + " | median paired d | d > 0 |",
+             "|---|---|---|" + "---|" * len(seeds) + "---|---|"]
+    for arm in arms:
+        for f in feeds:
+            for force in ("Fc", "Ft"):
+                key = f"{force}_N_per_mm"
+                vals = [cut[(arm, f, s)][key] if (arm, f, s) in cut else None for s in seeds]
+                if all(v is None for v in vals):
+                    continue
+                d = [v - cut[(library.BASELINE, f, s)][key] for v, s in zip(vals, seeds)
+                     if v is not None and (library.BASELINE, f, s) in cut]
+                tail = ("| | |" if arm == library.BASELINE or not d else
+                        f"| {float(np.median(d)):+.2f} | {sum(x > 0 for x in d)} / {len(d)} |")
+                lines.append(f"| {arm} | {f:g} | {force} | " + " | ".join("" if v is None else f"{v:.2f}" for v in vals)
+                             + " " + tail)
+    return lines
+
+
 def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, power_at=None, projection=True,
-             confirm_seeds=None, tests_per_feed=2, estimate_at=None):
+             confirm_seeds=None, tests_per_feed=2, estimate_at=None, per_seed=False):
     design, rows = library.load(folder)
     candidates = sorted({a.effect for a in design.arms} - {library.BASELINE, gls.STRENGTH_EFFECT})
     for opt, named in (("--power-at", power_at), ("--estimate-at", estimate_at)):
@@ -131,6 +161,8 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
         lines.append(f"| {r['arm']} | {r['feed_mm']:g} | {r['n']} | {r['Fc_mean_N_per_mm']:.2f} | "
                      f"{r['Ft_mean_N_per_mm']:.2f} | {r['Fc_sd_N_per_mm']:.2f} / {r['Ft_sd_N_per_mm']:.2f} | "
                      f"{pm('dFc')} | {pm('dFt')} | {paired} |")
+    if per_seed:
+        lines += per_seed_table(rows)
     lines += ["", f"Packings a test's record must join for a mean within {TARGET_RSE:.0%} relative standard error "
               "(baseline seed-to-seed scatter of one cut):", "",
               "| h mm | seeds | Fc seed CV | K (Fc) | Ft seed CV | K (Ft) | Fc within-cut RSE | K | "
@@ -369,6 +401,8 @@ def _main(argv=None):
     ap.add_argument("--estimate-at", action="append", metavar="NAME=V1,V2,...",
                     help="the loop's estimate (median, spread, share within the loop-check's tolerance) at these values, "
                          "from the model's own noise")
+    ap.add_argument("--per-seed", action="store_true",
+                    help="every cut's forces by seed, with each arm's median paired difference (tails, two kinds of cut)")
     args = ap.parse_args(argv)
     try:
         ks = [int(k) for k in args.packings.split(",") if k.strip()]
@@ -384,7 +418,7 @@ def _main(argv=None):
     estimate_at = parse_power_at(args.estimate_at, option="--estimate-at")
     sys.stdout.write(markdown(args.library, ks, args.width_mm, power_at=power_at, projection=args.projection,
                               confirm_seeds=args.confirm_seeds, tests_per_feed=args.tests_per_feed,
-                              estimate_at=estimate_at))
+                              estimate_at=estimate_at, per_seed=args.per_seed))
     return 0
 
 

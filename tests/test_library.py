@@ -481,3 +481,28 @@ def test_the_estimate_spread_is_centred_on_the_truth_and_widens_with_the_scatter
     library.write(design, _fake_rows(design), tmp_path / "lib")
     with pytest.raises(SpecError, match="--estimate-at: 'friction'"):
         library_report.markdown(tmp_path / "lib", estimate_at={"friction": [0.1]})
+
+
+def test_the_per_seed_table_shows_each_cut_and_the_median_paired_difference(tmp_path, capsys):
+    """--per-seed: every cut's force by seed; for an arm, the median of its paired differences
+    from the baseline and on how many seeds it is positive -- a tail seed moves the mean, not
+    the median (made-up rows: the edge adds 1 N/mm to Fc on every seed but one, which it
+    raises by 20)."""
+    from cutting import library_report
+    rows = _fake_rows(SMOKE_DESIGN)
+    seeds = sorted({r["seed"] for r in rows})
+    for r in rows:
+        if r["arm"] != "baseline":
+            r["Fc_N_per_mm"] += 20.0 if r["seed"] == seeds[-1] else 1.0
+            r["Ft_N_per_mm"] -= 0.25 if r["seed"] == seeds[0] else 0.0
+    lines = library_report.per_seed_table(rows)
+    fc = next(ln for ln in lines if ln.startswith("| edge_radius=40 | 0.025 | Fc |"))
+    ft = next(ln for ln in lines if ln.startswith("| edge_radius=40 | 0.025 | Ft |"))
+    n = len(seeds)
+    assert fc.endswith(f"| +1.00 | {n} / {n} |") and "21.00" in fc
+    assert ft.endswith(f"| +0.00 | 0 / {n} |")
+    base = next(ln for ln in lines if ln.startswith("| baseline | 0.025 | Fc |"))
+    assert base.split("|")[4].strip() == "1.00" and base.endswith("| | |")
+    library.write(SMOKE_DESIGN, rows, tmp_path / "lib")
+    assert library_report._main([str(tmp_path / "lib"), "--packings", "1", "--no-projection", "--per-seed"]) == 0
+    assert "median paired d" in capsys.readouterr().out
