@@ -205,6 +205,20 @@ def contributions(model: LibraryModel, tests, effect=None, value=0.0, level=None
     return Q
 
 
+def per_cut_variance(model: LibraryModel, tests, V=None):
+    """[2n] one cut's seed-to-seed variance (N^2, ddof 1) of each test's Fc and Ft, at the
+    test's own feed: the library feeds' variances interpolated with the feed weights.  A cut
+    at a feed between two library feeds is one cut, which scatters as its neighbours do, not
+    as the weighted mean of two independent cuts (whose variance, sum w_f^2 var_f, is up to
+    half as large).  *V* [s, f, k] (N/mm): an arm's values (default the baseline)."""
+    V = model.base if V is None else V
+    var_f = np.var(V, axis=0, ddof=1)                          # [f, k]
+    out = np.zeros(2 * len(tests))
+    for i, t in enumerate(tests):
+        out[2 * i:2 * i + 2] = float(t["width_mm"]) ** 2 * (model.feed_weights(t) @ var_f)
+    return out
+
+
 def _feed_block(Qf):
     """The covariance over seeds of one feed's contributions [seeds, 2n] (ddof 1).  A sample
     covariance of more forces than seeds-1 is singular, and a generalised least-squares fit

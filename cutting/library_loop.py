@@ -19,9 +19,10 @@ report what was found, what is below the detection limit, and the error before a
    K = 1 "found" a wear land whose DEM cuts raised the Fc error 60 -> 84 %: that campaign's
    score stands as scored.  Of four rules resampled from the 12-seed library -- Fc's and Ft's
    MAPE each falling, their sum falling, the squared error in N, the noise-weighted squared
-   error -- the last keeps the most true effects (K = 3: edge 10 / 20 / 60 um 0.47 / 0.91 /
-   0.86 against the sum's 0.32 / 0.67 / 0.85) and lets the fewest wrong wear lands through
-   (clean 0.12-0.20 against 0.14-0.31): docs/loop.md section 4.)
+   error -- the last follows from the test's own noise model; at K = 3 it keeps a true edge of
+   10 / 20 / 60 um in 0.44 / 0.91 / 0.94 of campaigns against the MAPE sum's 0.31 / 0.67 / 0.86
+   and passes a wrong 40 um wear land in 0.21 of clean ones against 0.32: docs/loop.md
+   section 4.)
 """
 from __future__ import annotations
 
@@ -39,8 +40,8 @@ FROM_DEM = "DEM cuts at the estimated value on the model seeds"
 #: noise-weighted squared error of the training forces (:func:`confirms`)
 NOT_CONFIRMED = "not confirmed in DEM"
 #: the DEM-confirmation gate in words (part of every loop-check result's identity)
-GATE_RULE = ("its DEM cuts lower the squared error of the training forces Fc and Ft, each weighted by "
-             "its variance (the record's plus the confirmation mean's)")
+GATE_RULE = ("its DEM cuts do not raise the squared error of the training forces Fc and Ft, each weighted "
+             "by its variance (the record's plus the confirmation mean's)")
 
 
 #: two MAPEs (%) this close are equal (rounding of the same forces summed in another order)
@@ -65,10 +66,11 @@ def confirms(after, before):
     return after["weighted_sse"] <= before["weighted_sse"] * (1 + WSE_TIE)
 
 
-def gate_variance(var_record, var_model_per_seed, n_seeds):
-    """[2n] variance of (record - confirmation mean) per force: the record's own plus one
-    model seed's over the *n_seeds* seeds the confirmation averages."""
-    return np.asarray(var_record, float) + np.asarray(var_model_per_seed, float) / n_seeds
+def gate_variance(var_record_N2, var_cut_N2, n_seeds):
+    """[2n] variance (N^2) of (record - confirmation mean) per force: the record's own
+    (*var_record_N2*, the diagonal of its covariance) plus one model cut's
+    (:func:`cutting.gls.per_cut_variance`) over the *n_seeds* seeds the confirmation averages."""
+    return np.asarray(var_record_N2, float) + np.asarray(var_cut_N2, float) / n_seeds
 
 
 def weighted_sse(pred, y, var, idx):
@@ -154,7 +156,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
         per_test.append(r)
     if found and confirm_seeds > 0:
         library_errors = {"baseline": before, "after": after}
-        var = gate_variance(np.diag(fx.C_meas), np.diag(Cm) * len(model.seeds), confirm_seeds)
+        var = gate_variance(np.diag(fx.C_meas), gls.per_cut_variance(model, tests), confirm_seeds)
         before, after, dem_cuts, runs = confirm(tests, means, found, a0, a1, design, confirm_seeds, train, log,
                                                 rows=rows, var=var)
         source = FROM_DEM
@@ -163,7 +165,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
     if found and confirm_seeds > 0:
         gate = {"rule": GATE_RULE, "weighted_sse_before": before["train"]["weighted_sse"],
                 "weighted_sse_after": after["train"]["weighted_sse"],
-                "kept": confirms(after["train"], before["train"])}
+                "kept": confirms(after["train"], before["train"]), "variance_N2": [float(v) for v in var]}
     if gate and not gate["kept"]:
         rejected = (f"{found['name']} {found['value']:.3g} over the threshold (evidence {found['evidence']:.3g}) "
                     f"but {NOT_CONFIRMED}: its cuts raised the noise-weighted squared error of the training forces "

@@ -3,6 +3,7 @@ scatter, the record length a test needs, and the detection limit of a campaign d
 
     python3 -m cutting.library_report LIBRARY_DIR [--packings 1,4,16] [--width-mm 2.5] [--tests-per-feed 2]
         [--power-at edge_radius=10,20,39,60 ...] [--no-projection] [--confirm-seeds N]
+        [--estimate-at edge_radius=20,54 ...] [--per-seed]
 
 Every figure comes from the library's rows (``library.csv``): nothing is assumed.
 """
@@ -115,10 +116,10 @@ def per_seed_table(rows):
     median paired difference from the baseline and how many seeds it raised the force on.  The
     means and SDs above hide what a heavy tail or two kinds of cut look like; this shows them
     (tiny library: the 120 um wear land raises Ft at h 0.06 mm to 1.5-3 N/mm on most seeds,
-    leaves a few at the baseline's 0.1-0.6 and sends one to 22)."""
+    leaves four at the baseline's 0.02-0.55 and sends one to 22)."""
     cut = {(r["arm"], float(r["feed_mm"]), int(r["seed"])): r for r in rows}
     seeds = sorted({k[2] for k in cut})
-    arms = [library.BASELINE] + sorted({k[0] for k in cut} - {library.BASELINE})
+    arms = list(dict.fromkeys([library.BASELINE] + [r["arm"] for r in rows]))      # the rows' order
     feeds = sorted({k[1] for k in cut})
     lines = ["", "Every cut (N/mm) by seed; median paired d and the seeds it is > 0 on: the arm minus the baseline "
              "on the same seed:", "",
@@ -253,8 +254,9 @@ def _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, cl
 def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False, draws=KEEP_DRAWS, rng_seed=0):
     """(rate, binomial SE, note): how often the loop's DEM-confirmation gate
     (:func:`cutting.library_loop.confirms`: the noise-weighted squared error, all tests
-    training, each force weighted by the baseline seeds' variance over K plus over the
-    confirmation's seeds) keeps an effect confirmed exactly at library *level* of *effect* on every test,
+    training, each force weighted by its record's variance -- one cut's of the arm the record
+    is made of, over K, the library's stand-in for the batch-means variance the loop takes from
+    a real record -- plus one baseline cut's over the confirmation's seeds) keeps an effect confirmed exactly at library *level* of *effect* on every test,
     resampled from the library's own cuts: per draw, *confirm_seeds* seeds are the model's
     (baseline and effect arm, paired, as the confirmation cuts them); every test's measured
     record is the mean of *packings* other seeds of the effect arm (*clean*: of the baseline,
@@ -266,8 +268,9 @@ def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False,
     from .library_loop import confirms, gate_variance, weighted_sse
     note, it = _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed)
     idx = range(len(tests))
-    v = gls.contributions(model, tests).sum(axis=0).var(axis=0, ddof=1)     # one seed's, per force
-    var = gate_variance(v / packings, v, confirm_seeds)
+    record_arm = None if clean else model.values_at(effect, level)
+    var = gate_variance(gls.per_cut_variance(model, tests, record_arm) / packings,
+                        gls.per_cut_variance(model, tests), confirm_seeds)
 
     def err(p, y):
         return {"weighted_sse": weighted_sse(p, y, var, idx)}

@@ -349,22 +349,27 @@ def test_an_effect_its_dem_cuts_do_not_confirm_is_not_kept(tmp_path, monkeypatch
             return ({**before, "held_out": None, "train": before}, {**after, "held_out": None, "train": after}, 4, {})
         return confirm
     monkeypatch.setattr(library_loop, "confirm", dem({"Fc_mape": 20.0, "Ft_mape": 10.0, "weighted_sse": 12.0}))
-    rep = library_loop.run(tests, means, tmp_path / "lib", confirm_seeds=1, log=lambda m: None)
+    rep = library_loop.run(tests, means, tmp_path / "lib", confirm_seeds=2, log=lambda m: None)
     assert rep["effects_found"] == [] and rep["verdict"].startswith("no missing effect kept")
     assert {c["name"]: c["call"] for c in rep["candidates"]}["edge_radius"] == library_loop.NOT_CONFIRMED
     assert rep["after"]["Fc_mape"] == before["Fc_mape"] and rep["not_confirmed"]["errors_after"]["Fc_mape"] == 20.0
     assert all(r["Fc_N_after"] == r["Fc_N_before"] for r in rep["per_test"])
-    assert rep["gate"] == {"rule": library_loop.GATE_RULE, "weighted_sse_before": 10.0,
-                           "weighted_sse_after": 12.0, "kept": False}
+    assert {k: v for k, v in rep["gate"].items() if k != "variance_N2"} == {
+        "rule": library_loop.GATE_RULE, "weighted_sse_before": 10.0, "weighted_sse_after": 12.0, "kept": False}
     base = [r for r in rows if r["effect"] == "baseline" and r["feed_mm"] == 0.025]
-    fc_seed_var = np.var([r["Fc_N_per_mm"] * 2.5 for r in base], ddof=1)
-    assert seen["var"][0] == pytest.approx(0.01 + fc_seed_var, rel=1e-6)     # one seed confirms
+    for j, f in enumerate(("Fc", "Ft")):
+        seed_var = np.var([r[f"{f}_N_per_mm"] * 2.5 for r in base], ddof=1)
+        assert seen["var"][j] == pytest.approx(0.01 + seed_var / 2, rel=1e-6)     # two seeds confirm
+    assert rep["gate"]["variance_N2"] == pytest.approx(list(seen["var"]))
     for after in ({"Fc_mape": 80.0, "Ft_mape": 30.0, "weighted_sse": 9.0},     # MAPE sum up, weighted down
                   {"Fc_mape": 20.0, "Ft_mape": 10.0, "weighted_sse": 1.0}):
         monkeypatch.setattr(library_loop, "confirm", dem(after))
         rep = library_loop.run(tests, means, tmp_path / "lib", confirm_seeds=1, log=lambda m: None)
         assert [f["name"] for f in rep["effects_found"]] == ["edge_radius"] and rep["not_confirmed"] is None
         assert rep["gate"]["kept"] and rep["gate"]["weighted_sse_after"] == after["weighted_sse"]
+    library_loop.write_report(rep, tmp_path / "out", tests)
+    md = (tmp_path / "out" / "loop_report.md").read_text()
+    assert f"DEM confirmation gate ({library_loop.GATE_RULE}): 10 before, 1 with the effect: kept." in md
 
 
 def test_the_gate_weighs_each_force_by_its_variance():
@@ -380,6 +385,23 @@ def test_the_gate_weighs_each_force_by_its_variance():
     assert library_loop.weighted_sse(y + [0, 0, 3.0, 0], y, var, [0]) == 0.0        # test 1 is not training
     assert library_loop.confirms({"weighted_sse": 1.0}, {"weighted_sse": 1.5})
     assert not library_loop.confirms({"weighted_sse": 1.6}, {"weighted_sse": 1.5})
+    assert library_loop.confirms({"weighted_sse": 1.5}, {"weighted_sse": 1.5})             # a tie keeps it
+    assert library_loop.confirms({"weighted_sse": 1.5 * (1 + 1e-13)}, {"weighted_sse": 1.5})
+    assert not library_loop.confirms({"weighted_sse": 1.5 * (1 + 1e-9)}, {"weighted_sse": 1.5})
+
+
+def test_a_cut_between_library_feeds_scatters_as_its_neighbours_do():
+    """gls.per_cut_variance: at a feed halfway between two library feeds one cut's variance is
+    the mean of the two feeds' variances, not the quarter-weighted sum of an average of two
+    independent cuts; on a library feed it is that feed's seed variance (x width^2)."""
+    model = _four_seed_model(5, sd=(0.4, 0.3), edge=(1.0, 2.0))
+    var_f = np.var(model.base, axis=0, ddof=1)                          # [f, k]
+    on = {"test_id": "A", "feed_mm": 0.03, "width_mm": 2.0}
+    mid = {"test_id": "B", "feed_mm": 0.045, "width_mm": 2.0}
+    v = gls.per_cut_variance(model, [on, mid])
+    assert v[:2] == pytest.approx(4.0 * var_f[0])
+    assert v[2:] == pytest.approx(4.0 * 0.5 * (var_f[0] + var_f[1]))
+    assert v[2] > 4.0 * 0.25 * (var_f[0, 0] + var_f[1, 0])             # the averaged-cuts variance
 
 
 def test_the_library_report_states_the_design_power_at_named_values(tmp_path):
@@ -445,6 +467,22 @@ def test_the_confirmation_gate_keep_rate_grows_with_the_effect_over_its_scatter(
                            for m in weak_models])
     assert halved > 0.9 and halved_weak < halved - 0.2
     assert "share packings" in library_report.keep_rate(steady, tests, "edge_radius", 40.0, 4, 2, draws=20)[2]
+    # the rule is the noise-weighted one: an edge with a clean step in Fc (scatter 3 %) and a
+    # small one in a skewed, scattered Ft is kept on every draw, where the MAPE sum, which the
+    # noisy Ft can swing, keeps it less often on the same draws
+    from cutting.library_loop import mape
+    rng = np.random.default_rng(3)
+    rows = _fake_rows(design)
+    for r in rows:
+        on = r["effect"] == "edge_radius"
+        r["Fc_N_per_mm"] = 2.0 * (1 + 0.03 * rng.standard_normal()) + (0.3 if on else 0.0)
+        r["Ft_N_per_mm"] = 1.0 * (1 + 0.6 * abs(rng.standard_normal())) + (0.1 if on else 0.0)
+    split = gls.LibraryModel.from_rows(rows)
+    weighted = library_report.keep_rate(split, tests, "edge_radius", 40.0, 3, 2, draws=400)[0]
+    _, draws = library_report._confirmation_draws(split, tests, "edge_radius", 40.0, 3, 2, False, 400, 0)
+    idx = range(len(tests))
+    by_sum = np.mean([sum(mape(a, y, idx).values()) <= sum(mape(b, y, idx).values()) for a, b, y in draws])
+    assert weighted > 0.97 and weighted > by_sum + 0.1
     with pytest.raises(SpecError, match="--confirm-seeds"):
         library_report.keep_rate(steady, tests, "edge_radius", 40.0, 7, 2, draws=10)
 
