@@ -49,9 +49,9 @@ example-campaign: setup
 # below the library's detection limits): scores, campaign folders and answers kept in
 # cutting/loopchecks/tiny/ (commit them: a re-run carries on where it stopped, and a re-score
 # under a new library re-uses the campaigns). docs/loop.md
-# LOOPCHECK_PACKINGS=K >= 3: records of K joined packings, where the edge radius has a finite
-# limit and an "above" case (K = 3: 39 um; K = 4, the shipped example's design: 30 um); its own
-# folder, cutting/loopchecks/tiny_kK
+# LOOPCHECK_PACKINGS=K: records of K joined packings; the edge radius's design limit, where its
+# "above" case starts, falls with K (12-seed library: K = 1 / 3 / 4: 54 / 21 / 18 um; K = 4 is
+# the shipped example's design); K > 1 has its own folder, cutting/loopchecks/tiny_kK
 LOOPCHECK_CAMPAIGNS ?= 10
 LOOPCHECK_PACKINGS ?= 1
 LOOPCHECK_OUT ?= cutting/loopchecks/tiny$(if $(filter-out 1,$(LOOPCHECK_PACKINGS)),_k$(LOOPCHECK_PACKINGS))
