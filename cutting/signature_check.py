@@ -1,0 +1,206 @@
+"""Does the library's signature hold on the measured packings?  A loop-check's paired view.
+
+    python3 -m cutting.signature_check --library cutting/libraries/tiny --loopcheck cutting/loopchecks/tiny_k3
+        [--out DIR]
+
+The loop reads an effect's value off the library's signature: on each model seed, the arm's
+cut minus the baseline's.  In a loop-check (:mod:`cutting.library_check`) the clean campaign
+c and every effect campaign c are cut on the same measured packings, so the campaigns hold
+the same paired difference on packings the model never saw: each effect campaign's cut
+minus the clean campaign's cut of that test's packing.  This module sets the two side by
+side per effect case, feed and force: n, mean +- standard error, median, the ratio of the
+means, and a Mann-Whitney p-value (two-sided; rank-based, as the forces are skewed).  A
+campaign side that is systematically smaller than the library's reads as a smaller value in
+every campaign, whatever the test does with it.
+
+A record joins its K cuts' steady windows end to end (``cutting.synthetic.RECORD_RULE``);
+one case's cuts at one feed have steady windows of one length (to 0.1 % on the tiny library:
+the window is set by the tool's geometry, not the packing), so the record splits into K
+equal parts, one per packing, in the answer file's seed order.  Only the answer files
+(``answers/<case>/c<k>.json``) say which packings a record holds: this is a check of the
+loop-check, never an input of the loop.
+
+Writes ``signatures.md`` and ``signatures.json`` (atomically) into ``--out`` (default: the
+loop-check folder).
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from slipcast.cli_util import main_guard
+from slipcast.errors import SpecError
+
+from . import gls
+
+CLEAN = "clean"
+FORCES = ("Fc", "Ft")
+
+
+def split_record(fc_n, ft_n, k):
+    """[k, 2] mean Fc, Ft (N) of a record's k equal consecutive parts."""
+    n = len(fc_n)
+    if k < 1 or n < k:
+        raise SpecError(f"a record of {n} samples cannot hold {k} cut(s)")
+    edges = np.linspace(0, n, k + 1).round().astype(int)
+    return np.array([[float(np.mean(fc_n[a:b])), float(np.mean(ft_n[a:b]))] for a, b in zip(edges, edges[1:])])
+
+
+def campaign_cuts(campaign, answer):
+    """{(test_id, seed): (feed_mm, width_mm, cut_order, [Fc, Ft] N/mm)} of one loop-check
+    campaign (``cutting.measured.load`` output) and its answer file's dict."""
+    seeds = answer.get("packing_seeds")
+    if not isinstance(seeds, dict):
+        raise SpecError(f"answer of {campaign['folder']}: no 'packing_seeds' (not a loop-check campaign)")
+    out = {}
+    for t in campaign["tests"]:
+        tid = t["test_id"]
+        if tid not in campaign["histories"] or tid not in seeds:
+            raise SpecError(f"{campaign['folder']}: test '{tid}' has no history or no packing seeds in its answer")
+        h = campaign["histories"][tid]
+        k = len(seeds[tid])
+        parts = split_record(np.asarray(h["Fc_N"], float), np.asarray(h["Ft_N"], float), k)
+        for s, v in zip(seeds[tid], parts):
+            out[(tid, int(s))] = (float(t["feed_mm"]), float(t["width_mm"]), float(t.get("cut_order", 1)),
+                                  v / float(t["width_mm"]))
+    return out
+
+
+def campaign_differences(effect_cuts, clean_cuts, effect, value):
+    """{(feed, level): [[dFc, dFt] N/mm per packing]}: each effect cut minus the clean cut of
+    the same test and packing (cuts with no clean twin are left out)."""
+    out = {}
+    for key, (feed, _, order, v) in effect_cuts.items():
+        if key not in clean_cuts:
+            continue
+        level = gls.level_of(effect, value, {"cut_order": order})
+        out.setdefault((feed, level), []).append(v - clean_cuts[key][3])
+    return {k: np.array(v) for k, v in sorted(out.items())}
+
+
+def library_differences(model: gls.LibraryModel, effect, feed, level):
+    """[[dFc, dFt] N/mm per model seed]: the library interpolated to *level* minus its baseline
+    (the model's own reading of the signature, :meth:`cutting.gls.LibraryModel.values_at`)."""
+    f = int(np.argmin(np.abs(model.feeds - feed)))
+    if abs(model.feeds[f] - feed) > 1e-9:
+        raise SpecError(f"feed {feed} mm is not a library feed ({', '.join(f'{x:g}' for x in model.feeds)})")
+    return model.values_at(effect, level)[:, f, :] - model.base[:, f, :]
+
+
+def _mw_p(a, b):
+    from scipy.stats import mannwhitneyu
+    return float(mannwhitneyu(a, b, alternative="two-sided").pvalue)
+
+
+def _stats(x):
+    x = np.asarray(x, float)
+    se = float(x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else float("nan")
+    return {"n": int(len(x)), "mean": float(x.mean()), "se": se, "median": float(np.median(x))}
+
+
+def compare(model, cases):
+    """Rows of the comparison: *cases* {label: (effect, value, {(feed, level): diffs})}."""
+    rows = []
+    for label, (effect, value, diffs) in cases.items():
+        if effect not in model.levels:
+            raise SpecError(f"case {label}: the library has no arm of '{effect}'")
+        for (feed, level), d in diffs.items():
+            lib = library_differences(model, effect, feed, level)
+            for j, force in enumerate(FORCES):
+                c, m = _stats(d[:, j]), _stats(lib[:, j])
+                rows.append({"case": label, "feed_mm": feed, "level": float(level), "force": force,
+                             "campaign": c, "library": m,
+                             "ratio_of_means": c["mean"] / m["mean"] if m["mean"] else float("nan"),
+                             "mann_whitney_p": _mw_p(d[:, j], lib[:, j]) if len(d) > 1 and len(lib) > 1 else float("nan")})
+    return rows
+
+
+def markdown(rows, model):
+    lines = ["# The library's signature on the measured packings", "",
+             f"Paired differences, N/mm: campaign = an effect campaign's cut minus the clean campaign's cut of "
+             f"the same test and packing; library = the arm (interpolated to the level) minus the baseline on "
+             f"each of its {len(model.seeds)} model seeds. mean +- SE (median); Mann-Whitney p two-sided.", "",
+             "| case | h mm | level | force | campaign n | campaign | library | campaign / library | p |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        c, m = r["campaign"], r["library"]
+        lines.append(f"| {r['case']} | {r['feed_mm']:g} | {r['level']:g} | d{r['force']} | {c['n']} | "
+                     f"{c['mean']:+.2f} +- {c['se']:.2f} ({c['median']:+.2f}) | "
+                     f"{m['mean']:+.2f} +- {m['se']:.2f} ({m['median']:+.2f}) | {r['ratio_of_means']:.2f} | "
+                     f"{r['mann_whitney_p']:.3g} |")
+    return lines
+
+
+def load_cases(loopcheck):
+    """{label: (effect, value, {(feed, level): diffs})} of every single-effect case of a
+    loop-check folder with a clean twin of the same campaign index."""
+    from . import measured
+    from .synthetic import parse_hidden
+    loopcheck = Path(loopcheck)
+    camp_root, ans_root = loopcheck / "campaigns", loopcheck / "answers"
+    if not (camp_root / CLEAN).is_dir():
+        raise SpecError(f"{camp_root / CLEAN}: no clean campaigns to pair with (not a library loop-check folder?)")
+
+    def cuts(case, c):
+        ans_path = ans_root / case / f"{c}.json"
+        if not ans_path.is_file():
+            raise SpecError(f"{ans_path}: no answer file for campaign {camp_root / case / c}")
+        try:
+            answer = json.loads(ans_path.read_text())
+        except json.JSONDecodeError as exc:
+            raise SpecError(f"{ans_path}: not JSON ({exc})") from None
+        return campaign_cuts(measured.load(camp_root / case / c), answer), answer
+    clean = {}
+    out = {}
+    for case_dir in sorted(p for p in camp_root.iterdir() if p.is_dir() and p.name != CLEAN):
+        diffs = {}
+        effect = value = None
+        for cdir in sorted(p for p in case_dir.iterdir() if p.is_dir()):
+            if not (camp_root / CLEAN / cdir.name).is_dir():
+                continue
+            if cdir.name not in clean:
+                clean[cdir.name] = cuts(CLEAN, cdir.name)[0]
+            eff_cuts, answer = cuts(case_dir.name, cdir.name)
+            hidden = answer.get("hidden_effects") or {}
+            if len(hidden) != 1:
+                raise SpecError(f"{ans_root / case_dir.name / (cdir.name + '.json')}: 'hidden_effects' must hold one "
+                                f"effect (got {hidden})")
+            (effect, value), = parse_hidden([f"{k}={v}" for k, v in hidden.items()], "hidden_effects").items()
+            for k, d in campaign_differences(eff_cuts, clean[cdir.name], effect, value).items():
+                diffs.setdefault(k, []).extend(d)
+        if diffs:
+            label = f"{effect}={value:g}"
+            out[label] = (effect, value, {k: np.array(v) for k, v in sorted(diffs.items())})
+    if not out:
+        raise SpecError(f"{loopcheck}: no effect case with a clean campaign of the same index")
+    return out
+
+
+def _main(argv=None):
+    from slipcast.cli_util import OneLineParser
+    from slipcast.io import atomic_write_json, atomic_write_text
+    from .library import load as load_library
+    ap = OneLineParser(prog="cutting.signature_check")
+    ap.add_argument("--library", required=True, help="the effect library the loop-check ran on")
+    ap.add_argument("--loopcheck", required=True, help="a library loop-check folder (campaigns/, answers/)")
+    ap.add_argument("--out", default=None, help="where signatures.md/.json go (default: the loop-check folder)")
+    args = ap.parse_args(argv)
+    _, lib_rows = load_library(args.library)
+    model = gls.LibraryModel.from_rows(lib_rows)
+    rows = compare(model, load_cases(args.loopcheck))           # everything read and computed first
+    lines = markdown(rows, model)
+    out = Path(args.out or args.loopcheck)
+    atomic_write_json(out / "signatures.json", {"library": str(args.library), "loopcheck": str(args.loopcheck),
+                                                "model_seeds": list(model.seeds), "rows": rows})
+    atomic_write_text(out / "signatures.md", "\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+main = main_guard(_main, "cutting.signature_check")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

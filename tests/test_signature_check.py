@@ -1,0 +1,124 @@
+"""cutting.signature_check without YADE: a made-up loop-check folder whose measured packings
+carry a known paired signature (not the library's), read back through the campaign files;
+and the committed K = 3 loop-check, which YADE cut, read against its library."""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cutting import gls, library, signature_check
+from slipcast.errors import SpecError
+
+ROOT = Path(__file__).resolve().parents[1]
+DESIGN = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"), library.Arm("edge_radius", 60.0)),
+                               seeds=tuple(range(1001, 1007)))
+RATE = 2.0e6
+#: samples per cut in a made-up record (a record joins K of them)
+PER_CUT = 120
+
+
+def _rows():
+    """Library rows: the 60 um edge adds 3 N/mm of Ft and 1 of Fc on every model seed, with scatter."""
+    rng = np.random.default_rng(11)
+    rows = []
+    for a, f, s, sp in library.cells(DESIGN):
+        bump = 1.0 if a.effect == "edge_radius" else 0.0
+        rows.append({"arm": a.name, "effect": a.effect, "level": a.level, "feed_mm": f, "seed": s, "spec_hash": sp.hash,
+                     "Fc_N_per_mm": 30 * f + bump + 0.05 * rng.standard_normal(),
+                     "Ft_N_per_mm": 0.5 + 3 * bump + 0.05 * rng.standard_normal()})
+    return rows
+
+
+def _campaign(root, case, c, tests, seeds, cut_value, hidden, k=3):
+    """A campaign folder and its answer: each test's record K constant parts + white noise."""
+    rng = np.random.default_rng(hash((case, c)) % 2**32)
+    d = root / "campaigns" / case / c
+    (d / "forces").mkdir(parents=True)
+    (d / "campaign.json").write_text(json.dumps({"material": "toy", "units": {"force": "N", "time": "s"},
+                                                 "sample_rate_Hz": RATE, "steady_only": True, "notes": ""}))
+    lines = ["test_id,feed_mm,speed_m_min,width_mm,rake_deg,clearance_deg,cut_order"]
+    for tid, feed in tests.items():
+        lines.append(f"{tid},{feed},120.0,2.5,5.0,7.0,1")
+        vals = np.vstack([np.tile(cut_value(feed, s) * 2.5, (PER_CUT, 1)) for s in seeds[tid]])
+        vals = vals + 0.01 * rng.standard_normal(vals.shape)
+        t = np.arange(len(vals)) / RATE
+        (d / "forces" / f"{tid}.csv").write_text("time_s,Fc_N,Ft_N\n" + "".join(
+            f"{a!r},{b!r},{e!r}\n" for a, (b, e) in zip(t, vals)))
+    (d / "tests.csv").write_text("\n".join(lines) + "\n")
+    a = root / "answers" / case
+    a.mkdir(parents=True, exist_ok=True)
+    (a / f"{c}.json").write_text(json.dumps({"hidden_effects": hidden, "packing_seeds": seeds}))
+
+
+def _loopcheck(root, ratio):
+    """Two campaign indices; on the measured packings the edge adds *ratio* x the library's
+    signature, seed by seed differently (the packing's own share)."""
+    tests = {"D1": 0.03, "D2": 0.06}
+
+    def base(feed, s):
+        return np.array([30 * feed + 0.3 * np.sin(s), 0.5 + 0.2 * np.cos(s)])
+
+    def edge(feed, s):                        # the library's +1 / +3 N/mm, scaled, +-20 % by packing
+        return base(feed, s) + ratio * (1 + 0.2 * np.sin(3 * s)) * np.array([1.0, 3.0])
+    for i, c in enumerate(("c0", "c1")):
+        seeds = {"D1": [6 * i + 1, 6 * i + 2, 6 * i + 3], "D2": [6 * i + 4, 6 * i + 5, 6 * i + 6]}
+        _campaign(root, "clean", c, tests, seeds, base, {})
+        _campaign(root, "edge_radius_60", c, tests, seeds, edge, {"edge_radius": 60.0})
+    return root
+
+
+@pytest.mark.parametrize("ratio", [0.5, 1.0])
+def test_the_measured_packings_signature_is_read_back_against_the_librarys(tmp_path, ratio):
+    model = gls.LibraryModel.from_rows(_rows())
+    rows = signature_check.compare(model, signature_check.load_cases(_loopcheck(tmp_path, ratio)))
+    assert {(r["feed_mm"], r["force"]) for r in rows} == {(0.03, "Fc"), (0.03, "Ft"), (0.06, "Fc"), (0.06, "Ft")}
+    for r in rows:
+        assert r["campaign"]["n"] == 6                      # 2 campaigns x 3 packings, each paired with its clean twin
+        scale = 1.0 if r["force"] == "Fc" else 3.0
+        expect = ratio * scale * np.mean([1 + 0.2 * np.sin(3 * s) for s in range(1, 13)
+                                          if (s - 1) % 6 // 3 == (0 if r["feed_mm"] == 0.03 else 1)])
+        assert r["campaign"]["mean"] == pytest.approx(expect, abs=0.01)
+        assert r["library"]["mean"] == pytest.approx(scale, abs=0.1)
+        assert r["ratio_of_means"] == pytest.approx(expect / scale, rel=0.05)      # the library holds 1 x
+    lines = signature_check.markdown(rows, model)
+    assert len([ln for ln in lines if ln.startswith("| edge_radius=60 |")]) == 4
+
+
+def test_a_record_splits_into_its_packings_in_order():
+    fc = np.r_[np.full(10, 1.0), np.full(10, 2.0), np.full(10, 4.0)]
+    parts = signature_check.split_record(fc, -fc, 3)
+    assert parts[:, 0].tolist() == [1.0, 2.0, 4.0] and parts[:, 1].tolist() == [-1.0, -2.0, -4.0]
+    with pytest.raises(SpecError, match="cannot hold 3"):
+        signature_check.split_record(fc[:2], fc[:2], 3)
+
+
+def test_an_answer_without_its_packings_is_named(tmp_path):
+    root = _loopcheck(tmp_path, 1.0)
+    p = root / "answers" / "edge_radius_60" / "c1.json"
+    p.write_text(json.dumps({"hidden_effects": {"edge_radius": 60.0}}))
+    with pytest.raises(SpecError, match="packing_seeds"):
+        signature_check.load_cases(root)
+    p.write_text("{")
+    with pytest.raises(SpecError, match="c1.json: not JSON"):
+        signature_check.load_cases(root)
+
+
+def test_the_cli_writes_nothing_for_a_folder_without_clean_campaigns(tmp_path, capsys):
+    (tmp_path / "lc" / "campaigns" / "edge_radius_60").mkdir(parents=True)
+    rc = signature_check.main(["--library", str(ROOT / "cutting" / "libraries" / "tiny"), "--loopcheck",
+                               str(tmp_path / "lc")])
+    assert rc == 2 and "no clean campaigns" in capsys.readouterr().err
+    assert not list((tmp_path / "lc").glob("signatures.*"))
+
+
+def test_the_committed_k3_loop_check_against_its_library(tmp_path):
+    """The K = 3 loop-check's campaigns were cut by YADE: every record splits into its 3
+    packings and every effect campaign has its clean twin (18 packings per feed from 3 indices)."""
+    lc = ROOT / "cutting" / "loopchecks" / "tiny_k3"
+    _, rows = library.load(ROOT / "cutting" / "libraries" / "tiny")
+    model = gls.LibraryModel.from_rows(rows)
+    out = signature_check.compare(model, signature_check.load_cases(lc))
+    edge60 = [r for r in out if r["case"] == "edge_radius=60"]
+    assert len(edge60) == 4 and all(r["campaign"]["n"] % 6 == 0 and r["campaign"]["n"] >= 18 for r in edge60)
+    assert all(r["library"]["n"] == len(model.seeds) for r in out)
