@@ -458,28 +458,41 @@ def detection_limit(fx: Fixed, effect, threshold, power_z=Z_POWER):
     return band_limit(margins, max(abs(float(x)) for x in xs) / EXTRAPOLATE, power_z)
 
 
+def _cut_covariance(model, test, V):
+    """One cut's 2 x 2 seed-to-seed covariance (N^2) of *test*'s Fc and Ft from the library
+    values *V* [s, f, k] (N/mm): the library feeds' covariances interpolated with the test's
+    feed weights, as :func:`per_cut_variance` does its variances (a cut between two feeds is
+    one cut, not the average of two)."""
+    b2 = float(test["width_mm"]) ** 2
+    c = np.zeros((2, 2))
+    for f, wf in enumerate(model.feed_weights(test)):
+        if wf > 0:
+            c = c + wf * b2 * np.cov(V[:, f, :], rowvar=False, ddof=1).reshape(2, 2)
+    return c
+
+
 def record_covariance(model, tests, packings, effect=None, value=0.0, diagonal=False):
     """The measured covariance [2n, 2n] of a campaign whose every record joins *packings* cuts
     made with *effect* at *value* (None: baseline): the library's per-cut covariance of each
-    test at that value (its seeds' scatter) over K, one 2 x 2 block per test; *diagonal*
-    drops the Fc-Ft correlation (too few seeds to estimate it).  Between library levels the
-    cuts' covariance is the bracketing levels' interpolated (:meth:`LibraryModel.bracket`): a
-    cut at 15 um scatters as the 10 and 20 um cuts do, not as their per-seed average, whose
-    scatter is up to half theirs (that once gave the tiny library a power spike of 0.90 at
-    15 um for K = 1, between 0.06 at 10 um and 0.25 at 21 um)."""
-    S = len(model.seeds)
+    test at that value (its seeds' scatter, at the test's own feed: :func:`_cut_covariance`)
+    over K, one 2 x 2 block per test; *diagonal* drops the Fc-Ft correlation (too few seeds
+    to estimate it).  Between library levels the cuts' covariance is the bracketing levels'
+    interpolated (:meth:`LibraryModel.bracket`): a cut at 15 um scatters as the 10 and 20 um
+    cuts do, not as their per-seed average, whose scatter is up to half theirs (that once gave
+    the tiny library a power spike of 0.90 at 15 um for K = 1, between 0.06 at 10 um and 0.25
+    at 21 um)."""
     C = np.zeros((2 * len(tests), 2 * len(tests)))
     for i, t in enumerate(tests):
         if effect is None:
-            c = predict(model, [t])[1]
+            c = _cut_covariance(model, t, model.base)
         else:
             c = 0.0
             for wgt, lev in model.bracket(effect, level_of(effect, value, t)):
                 if wgt > 0:
-                    Q = contributions(model, [t], effect, level=lev)
-                    c = c + wgt * sum(_feed_block(Q[f]) for f in range(Q.shape[0])) / S
-        c = c * S / packings
-        C[2 * i:2 * i + 2, 2 * i:2 * i + 2] = np.diag(np.diag(c)) if diagonal else c
+                    c = c + wgt * _cut_covariance(model, t, model.values_at(effect, lev))
+        c = c / packings
+        drop = diagonal or len(model.seeds) < MIN_SEEDS_FOR_CORRELATION      # 2 seeds: a rank-1 2 x 2
+        C[2 * i:2 * i + 2, 2 * i:2 * i + 2] = np.diag(np.diag(c)) if drop else c
     return C
 
 

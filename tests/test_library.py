@@ -404,6 +404,22 @@ def test_a_cut_between_library_feeds_scatters_as_its_neighbours_do():
     assert v[2] > 4.0 * 0.25 * (var_f[0, 0] + var_f[1, 0])             # the averaged-cuts variance
 
 
+def test_a_record_between_library_feeds_scatters_as_its_neighbours_cuts_do():
+    """gls.record_covariance (the design's measured covariance): the same rule as
+    per_cut_variance, for the baseline and an effect, each test's 2 x 2 block over K."""
+    model = _four_seed_model(5, sd=(0.4, 0.3), edge=(1.0, 2.0))
+    on = {"test_id": "A", "feed_mm": 0.03, "width_mm": 2.0}
+    mid = {"test_id": "B", "feed_mm": 0.045, "width_mm": 2.0}
+    for effect, V in ((None, model.base), ("edge_radius", model.arms["edge_radius"][-1])):
+        value = model.levels["edge_radius"][-1] if effect else 0.0
+        C = gls.record_covariance(model, [on, mid], 3, effect, value)
+        cov_f = [np.cov(V[:, f, :], rowvar=False, ddof=1) for f in range(2)]
+        assert C[:2, :2] == pytest.approx(4.0 * cov_f[0] / 3)
+        assert C[2:, 2:] == pytest.approx(4.0 * 0.5 * (cov_f[0] + cov_f[1]) / 3)
+        assert np.all(C[:2, 2:] == 0.0)                                    # tests never share a cut
+        assert np.diag(C)[:2] == pytest.approx(gls.per_cut_variance(model, [on], V) / 3)
+
+
 def test_the_library_report_states_the_design_power_at_named_values(tmp_path):
     """--power-at: per K, the candidate's limit, its highest power and where, and its power at
     the named values; the power grows with K at a fixed value (made-up rows: a 60 um edge adds
