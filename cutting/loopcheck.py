@@ -1,7 +1,7 @@
 """Detection check of the loop on generated campaigns: correct, wrong, missed, false alarm.
 
     python3 -m cutting.loopcheck --library cutting/libraries/tiny --campaigns 10 --out DIR
-        [--packings K --first-seed S --cases auto --confirm-seeds N]
+        [--packings K --first-seed S --cases auto --confirm-seeds N] [--split-from DIR]
     python3 -m cutting.loopcheck --preset tiny --duration-ms 0.1 --timestep-safety 1.0 --out DIR
         [--cases edge_radius=30 wear_land=10 clean]
 
@@ -76,6 +76,9 @@ def _main(argv=None):
                     help="first measured packing seed (--library; campaigns take disjoint seeds from it)")
     ap.add_argument("--confirm-seeds", type=count_at_least_zero, default=2,
                     help="model seeds of the DEM confirmation cuts (--library)")
+    ap.add_argument("--split-from", default=None,
+                    help="a library loop-check folder at a multiple of --packings: its records split into "
+                         "campaigns of --packings packings, no new measured cut (--library; cutting.split_check)")
     ap.add_argument("--backend", choices=["local", "dask"], default="local",
                     help="where the cuts run: YADE processes here, or a dask cluster (one task per cut)")
     ap.add_argument("--scheduler", default=None,
@@ -83,9 +86,12 @@ def _main(argv=None):
     args = ap.parse_args(argv)
     from slipcast import launcher
     launcher.use_backend(args.backend, args.scheduler)
+    if args.split_from and not args.library:
+        from slipcast.errors import SpecError
+        raise SpecError("--split-from needs --library (the library the split campaigns are scored on)")
     if args.library:
-        from . import library_check
-        return library_check.main(args)
+        from . import library_check, split_check
+        return (split_check if args.split_from else library_check).main(args)
     if args.cases is None:
         args.cases = DEFAULT_CASES
     out = Path(args.out)

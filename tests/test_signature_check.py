@@ -10,12 +10,11 @@ import pytest
 from cutting import gls, library, signature_check
 from slipcast.errors import SpecError
 
+from toy_loopcheck import campaign as _campaign
+
 ROOT = Path(__file__).resolve().parents[1]
 DESIGN = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"), library.Arm("edge_radius", 60.0)),
                                seeds=tuple(range(1001, 1007)))
-RATE = 2.0e6
-#: samples per cut in a made-up record (a record joins K of them)
-PER_CUT = 120
 
 
 def _rows():
@@ -30,27 +29,6 @@ def _rows():
     return rows
 
 
-def _campaign(root, case, c, tests, seeds, cut_value, hidden, k=3):
-    """A campaign folder and its answer: each test's record K constant parts + white noise."""
-    rng = np.random.default_rng(hash((case, c)) % 2**32)
-    d = root / "campaigns" / case / c
-    (d / "forces").mkdir(parents=True)
-    (d / "campaign.json").write_text(json.dumps({"material": "toy", "units": {"force": "N", "time": "s"},
-                                                 "sample_rate_Hz": RATE, "steady_only": True, "notes": ""}))
-    lines = ["test_id,feed_mm,speed_m_min,width_mm,rake_deg,clearance_deg,cut_order"]
-    for tid, feed in tests.items():
-        lines.append(f"{tid},{feed},120.0,2.5,5.0,7.0,1")
-        vals = np.vstack([np.tile(cut_value(feed, s) * 2.5, (PER_CUT, 1)) for s in seeds[tid]])
-        vals = vals + 0.01 * rng.standard_normal(vals.shape)
-        t = np.arange(len(vals)) / RATE
-        (d / "forces" / f"{tid}.csv").write_text("time_s,Fc_N,Ft_N\n" + "".join(
-            f"{a!r},{b!r},{e!r}\n" for a, (b, e) in zip(t, vals)))
-    (d / "tests.csv").write_text("\n".join(lines) + "\n")
-    a = root / "answers" / case
-    a.mkdir(parents=True, exist_ok=True)
-    (a / f"{c}.json").write_text(json.dumps({"hidden_effects": hidden, "packing_seeds": seeds}))
-
-
 def _loopcheck(root, ratio):
     """Two campaign indices; on the measured packings the edge adds *ratio* x the library's
     signature, seed by seed differently (the packing's own share)."""
@@ -63,8 +41,8 @@ def _loopcheck(root, ratio):
         return base(feed, s) + ratio * (1 + 0.2 * np.sin(3 * s)) * np.array([1.0, 3.0])
     for i, c in enumerate(("c0", "c1")):
         seeds = {"D1": [6 * i + 1, 6 * i + 2, 6 * i + 3], "D2": [6 * i + 4, 6 * i + 5, 6 * i + 6]}
-        _campaign(root, "clean", c, tests, seeds, base, {})
-        _campaign(root, "edge_radius_60", c, tests, seeds, edge, {"edge_radius": 60.0})
+        _campaign(root, "clean", c, tests, seeds, base, {}, rng_seed=2 * i)
+        _campaign(root, "edge_radius_60", c, tests, seeds, edge, {"edge_radius": 60.0}, rng_seed=2 * i + 1)
     return root
 
 

@@ -1,0 +1,187 @@
+"""A loop-check at K packings made from the records of a check at a multiple of K: no new cut.
+
+    python3 -m cutting.loopcheck --library cutting/libraries/tiny --packings 1 \\
+        --split-from cutting/loopchecks/tiny_k3 --campaigns 12 --out cutting/loopchecks/tiny_k1_split
+        [--cases clean edge_radius=60 edge_radius=6.3] [--confirm-seeds 1]
+
+A record of a library loop-check joins its K' cuts' steady windows end to end, one packing
+after another (``cutting.synthetic.RECORD_RULE``), and one case's cuts at one feed have steady
+windows of one length.  So the record splits into K'/K consecutive parts of K packings each
+(:func:`cutting.signature_check.split_record` splits it the same way), and a part is what
+:mod:`cutting.synthetic` would have written for a record of those K packings -- the same cuts,
+the same steady windows, white dynamometer noise (its 2 % scale set by the longer record's
+mean force instead of the part's: the difference is a fraction of that 2 %).  Part j of every
+test of source campaign c makes campaign c x K'/K + j: its tests keep their own packings, so
+the derived campaigns are as disjoint from each other as the source's packings, and the cases
+stay paired (the clean and effect campaigns of one index hold the same packings).
+
+What this buys: a check's measured cuts serve both designs.  At K = 1 the tiny library's
+edge limit is 54 um (K = 3: 21 um), so the same packings test the loop where each record is one
+cut, three campaigns per source campaign; the only DEM cuts are the loop's confirmation cuts on
+the model seeds.  What it does not: the derived check and its source are not independent of
+each other (the same packings), and their packing draws are the source's.
+
+The derived campaign folders (``campaigns/``, ``answers/`` under --out) are regenerated from the
+source on every run (so they need not be committed); each result's identity holds its source
+campaign's cut hashes and the part, so a changed source is re-scored, an unchanged one is kept.
+"""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from slipcast.errors import SpecError
+
+CLEAN = "clean"
+
+
+def source_packings(answer, where):
+    """K' of a source answer: every test's number of packings (one number, else refused)."""
+    seeds = answer.get("packing_seeds")
+    if not isinstance(seeds, dict) or not seeds:
+        raise SpecError(f"{where}: no 'packing_seeds' (not a library loop-check campaign)")
+    ks = {len(v) for v in seeds.values()}
+    if len(ks) != 1:
+        raise SpecError(f"{where}: tests join different numbers of packings ({sorted(ks)})")
+    return ks.pop()
+
+
+def _read_history(path):
+    with open(path) as fh:
+        header = fh.readline()
+        lines = [ln for ln in fh if ln.strip()]
+    return header, lines
+
+
+def split_campaign(src_camp, src_answer, part, packings, out_camp, out_answer):
+    """Write part *part* (of K'/*packings*) of the source campaign as a campaign of
+    *packings* packings per record, and its answer (atomically, answer first)."""
+    from slipcast.io import atomic_write_json, atomic_write_text
+    src_camp, out_camp = Path(src_camp), Path(out_camp)
+    ans = json.loads(Path(src_answer).read_text())
+    k_src = source_packings(ans, src_answer)
+    if k_src % packings:
+        raise SpecError(f"--packings {packings}: does not divide the {k_src} packings of {src_answer}'s records")
+    n_parts = k_src // packings
+    if not 0 <= part < n_parts:
+        raise SpecError(f"part {part} of a record of {n_parts} parts")
+    meta = json.loads((src_camp / "campaign.json").read_text())
+    rate = float(meta["sample_rate_Hz"])
+    files, lengths = {}, {}
+    for tid in ans["packing_seeds"]:
+        header, lines = _read_history(src_camp / "forces" / f"{tid}.csv")
+        edges = np.linspace(0, len(lines), k_src + 1).round().astype(int)
+        a, b = edges[part * packings], edges[(part + 1) * packings]
+        chunk = lines[a:b]
+        t0 = float(chunk[0].split(",", 1)[0])
+        files[tid] = header + "".join(f"{float(ln.split(',', 1)[0]) - t0:.9e},{ln.split(',', 1)[1]}" for ln in chunk)
+        lengths[tid] = len(chunk) / rate
+    seeds = {t: v[part * packings:(part + 1) * packings] for t, v in ans["packing_seeds"].items()}
+    dirs = {t: v[part * packings:(part + 1) * packings] for t, v in ans["run_dirs"].items()}
+    new_ans = dict(ans, campaign=str(out_camp), packing_seeds=seeds, run_dirs=dirs,
+                   packing_seed=min(min(v) for v in seeds.values()),
+                   split_from={"campaign": str(src_camp), "part": part, "parts": n_parts,
+                               "source_packings": k_src})
+    atomic_write_json(out_answer, new_ans)
+    atomic_write_json(out_camp / "campaign.json", dict(meta, record_length_s=lengths))
+    atomic_write_text(out_camp / "tests.csv", (src_camp / "tests.csv").read_text())
+    for tid, text in files.items():
+        atomic_write_text(out_camp / "forces" / f"{tid}.csv", text)
+    return new_ans
+
+
+def sources(src_root, case_tag):
+    """Sorted source campaign indices of a case that have their clean twin (paired cases)."""
+    camp = Path(src_root) / "campaigns"
+    ans = Path(src_root) / "answers"
+
+    def have(tag):
+        return {int(p.stem[1:]) for p in (ans / tag).glob("c*.json")
+                if p.stem[1:].isdigit() and (camp / tag / p.stem).is_dir()}
+    idx = have(case_tag)
+    return sorted(idx & have(CLEAN)) if case_tag != CLEAN else sorted(idx)
+
+
+def main(args, log=print):
+    """The split loop-check (cutting.loopcheck --library ... --split-from DIR)."""
+    from slipcast.cli_util import check_outputs
+    from slipcast.io import atomic_write_json, atomic_write_text
+    from . import gls, library_check as lc, pipeline
+    from .library import load as load_library
+    src = Path(args.split_from)
+    if not (src / "campaigns").is_dir() or not (src / "answers").is_dir():
+        raise SpecError(f"--split-from {src}: not a library loop-check folder (campaigns/, answers/)")
+    lib_dir = Path(args.library)
+    design, lib_rows = load_library(lib_dir)
+    model = gls.LibraryModel.from_rows(lib_rows)
+    rows = lc.design_rows(design, model)
+    if args.cases in (None, [lc.AUTO]):
+        labels = [CLEAN] + sorted("=".join(p.name.rpartition("_")[::2]) for p in (src / "campaigns").iterdir()
+                                  if p.is_dir() and p.name != CLEAN)
+    else:
+        labels = list(args.cases)
+    if len(set(labels)) != len(labels):
+        raise SpecError(f"--cases names a case twice ({' '.join(labels)})")
+    cases, notes, limits = lc.given_cases(model, rows, args.packings, labels)
+    plan_parts = {}
+    for label, _, _, _ in cases:
+        tag = label.replace("=", "_")
+        idx = sources(src, tag)
+        if not idx:
+            raise SpecError(f"--split-from {src}: no campaign of case '{label}' (with its clean twin) to split")
+        k_src = source_packings(json.loads((src / "answers" / tag / f"c{idx[0]}.json").read_text()),
+                                src / "answers" / tag / f"c{idx[0]}.json")
+        if k_src % args.packings or k_src == args.packings:
+            raise SpecError(f"--packings {args.packings}: must divide, and be smaller than, the {k_src} packings "
+                            f"of {src}'s records")
+        n_parts = k_src // args.packings
+        plan_parts[label] = [(c, j) for c in idx for j in range(n_parts)][:args.campaigns]
+    if args.confirm_seeds > 0:
+        notes = notes + lc.keep_notes(model, rows, args.packings, args.confirm_seeds, cases)
+    notes = notes + lc.estimate_notes(model, rows, args.packings, cases)
+    notes = [f"split from {src}: each of its K = {k_src} records gives {n_parts} campaign(s) of K = "
+             f"{args.packings} (cutting.split_check); no measured cut is new"] + notes
+    out = Path(args.out)
+    check_outputs(out)
+    h = lc.rows_hash(lib_rows)
+    results = {}
+    lines = []
+    for c_new in range(max(len(v) for v in plan_parts.values())):
+        for label, hidden, _, _ in cases:
+            if c_new >= len(plan_parts[label]):
+                continue
+            c_src, part = plan_parts[label][c_new]
+            tag = label.replace("=", "_")
+            src_answer = src / "answers" / tag / f"c{c_src}.json"
+            src_ans = json.loads(src_answer.read_text())
+            camp, answer = out / "campaigns" / tag / f"c{c_new}", out / "answers" / tag / f"c{c_new}.json"
+            ident = lc.identity(h, label, hidden, None, args.packings, args.confirm_seeds, design)
+            ident.update(first_seed=None, split_from=str(src / "campaigns" / tag / f"c{c_src}"), part=part,
+                         source_run_dirs=src_ans.get("run_dirs"))
+            path = out / "results" / tag / f"c{c_new}.json"
+            old = json.loads(path.read_text()) if path.is_file() else None
+            if old and old.get("identity") == ident:
+                res = old
+            else:
+                t0 = time.time()
+                log(f"[splitcheck] campaign {c_new + 1}/{len(plan_parts[label])}, {label} "
+                    f"(part {part} of {src / 'campaigns' / tag / f'c{c_src}'})")
+                split_campaign(src / "campaigns" / tag / f"c{c_src}", src_answer, part, args.packings, camp, answer)
+                plan = pipeline.plan(camp, design.preset, duration_ms=design.duration_ms,
+                                     timestep_safety=design.timestep_safety, library=str(lib_dir),
+                                     confirm_seeds=args.confirm_seeds, log=log)
+                rep = pipeline.execute(plan, out / "loops" / tag / f"c{c_new}")["report"]
+                res = {"identity": ident, **lc.score(hidden, rep), "wall_s": time.time() - t0}
+                atomic_write_json(path, res)
+            results.setdefault(label, []).append(res)
+            lines, trows = lc.table(cases, results, notes, args.packings, limits)
+            atomic_write_text(out / "loopcheck.md", "\n".join(lines) + "\n")
+            atomic_write_json(out / "loopcheck.json", {"cases": trows, "packings": args.packings,
+                                                       "campaigns": args.campaigns, "library": str(lib_dir),
+                                                       "split_from": str(src), "detection_limits": limits,
+                                                       "notes": notes})
+    print("\n".join(lines))
+    return 0
