@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library
 
 setup: $(STAMP)
 $(STAMP):
@@ -58,6 +58,14 @@ LOOPCHECK_OUT ?= cutting/loopchecks/tiny$(if $(filter-out 1,$(LOOPCHECK_PACKINGS
 loop-check: setup
 	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --campaigns $(LOOPCHECK_CAMPAIGNS) \
 	  --packings $(LOOPCHECK_PACKINGS) --out $(LOOPCHECK_OUT)
+
+# the K = 1 loop-check made from the K = 3 check's records (cutting.split_check: each record's
+# three packings are three K = 1 campaigns; no new measured cut, only the confirmation cuts on
+# the model seeds, one seed each): cases clean, edge_radius=60 (above the K = 1 limit of 54 um),
+# edge_radius=6.3 (below it)
+loop-check-split: setup
+	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
+	  --campaigns 12 --cases clean edge_radius=60 edge_radius=6.3 --confirm-seeds 1 --out cutting/loopchecks/tiny_k1_split
 
 # the effect library of the tiny preset with its calibrated set (paired arms x feeds x model seeds
 # 1001...; 2-3 min a cut on one core here, cached by spec hash, extended rather than re-cut): docs/loop.md

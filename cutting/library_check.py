@@ -325,7 +325,6 @@ def table(cases, results, notes, packings, limits):
 def main(args, log=print):
     """The CLI of the library loop-check (cutting.loopcheck --library)."""
     from slipcast.cli_util import check_outputs
-    from slipcast.io import atomic_write_json, atomic_write_text
     from . import gls
     from .library import load as load_library
     lib_dir = Path(args.library)
@@ -350,26 +349,42 @@ def main(args, log=print):
     out = Path(args.out)
     check_outputs(out)
     h = rows_hash(lib_rows)
-    results = {}
-    for c in range(args.campaigns):          # campaign-major: a stopped check holds paired cases
-        seed = campaign_seed(args.first_seed, c, len(rows), args.packings)
-        for label, hidden, _, _ in cases:
-            ident = identity(h, label, hidden, seed, args.packings, args.confirm_seeds, design)
-            path = out / "results" / label.replace("=", "_") / f"c{c}.json"
-            old = json.loads(path.read_text()) if path.is_file() else None
-            if old and old.get("identity") == ident:
-                res = old
-            else:
-                t0 = time.time()
-                log(f"[loopcheck] campaign {c + 1}/{args.campaigns}, {label} (seeds from {seed})")
-                res = run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log)
-                res["wall_s"] = time.time() - t0
-                atomic_write_json(path, res)
-            results.setdefault(label, []).append(res)
-            lines, trows = table(cases, results, notes, args.packings, limits)
-            atomic_write_text(out / "loopcheck.md", "\n".join(lines) + "\n")
-            atomic_write_json(out / "loopcheck.json", {"cases": trows, "packings": args.packings,
-                                                       "campaigns": args.campaigns, "library": str(lib_dir),
-                                                       "detection_limits": limits, "notes": notes})
-    print("\n".join(lines))
+
+    def jobs():                              # campaign-major: a stopped check holds paired cases
+        for c in range(args.campaigns):
+            seed = campaign_seed(args.first_seed, c, len(rows), args.packings)
+            for label, hidden, _, _ in cases:
+                ident = identity(h, label, hidden, seed, args.packings, args.confirm_seeds, design)
+
+                def run(label=label, hidden=hidden, c=c, seed=seed, ident=ident):
+                    log(f"[loopcheck] campaign {c + 1}/{args.campaigns}, {label} (seeds from {seed})")
+                    return run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log)
+                yield label, c, ident, run
+    score_campaigns(jobs(), cases, notes, args.packings, limits, out,
+                    {"campaigns": args.campaigns, "library": str(lib_dir)})
     return 0
+
+
+def score_campaigns(jobs, cases, notes, packings, limits, out, meta):
+    """Score every (label, campaign index, identity, run) of *jobs* in order: a result stored in
+    ``results/<case>/c<k>.json`` with the same identity is kept, any other is run (``run()`` ->
+    its score) and stored; the table (``loopcheck.md`` / ``.json``, with *meta*) is rewritten
+    after each, so a stopped check holds every campaign it finished."""
+    from slipcast.io import atomic_write_json, atomic_write_text
+    results, lines = {}, []
+    for label, c, ident, run in jobs:
+        path = out / "results" / label.replace("=", "_") / f"c{c}.json"
+        old = json.loads(path.read_text()) if path.is_file() else None
+        if old and old.get("identity") == ident:
+            res = old
+        else:
+            t0 = time.time()
+            res = run()
+            res["wall_s"] = time.time() - t0
+            atomic_write_json(path, res)
+        results.setdefault(label, []).append(res)
+        lines, trows = table(cases, results, notes, packings, limits)
+        atomic_write_text(out / "loopcheck.md", "\n".join(lines) + "\n")
+        atomic_write_json(out / "loopcheck.json", {"cases": trows, "packings": packings, **meta,
+                                                   "detection_limits": limits, "notes": notes})
+    print("\n".join(lines))

@@ -25,13 +25,13 @@ loop-check folder).
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from slipcast.cli_util import main_guard
 from slipcast.errors import SpecError
+from slipcast.io import load_json_file
 
 from . import gls
 
@@ -144,13 +144,7 @@ def load_cases(loopcheck):
         raise SpecError(f"{camp_root / CLEAN}: no clean campaigns to pair with (not a library loop-check folder?)")
 
     def cuts(case, c):
-        ans_path = ans_root / case / f"{c}.json"
-        if not ans_path.is_file():
-            raise SpecError(f"{ans_path}: no answer file for campaign {camp_root / case / c}")
-        try:
-            answer = json.loads(ans_path.read_text())
-        except json.JSONDecodeError as exc:
-            raise SpecError(f"{ans_path}: not JSON ({exc})") from None
+        answer = load_json_file(ans_root / case / f"{c}.json", f"answer file of {camp_root / case / c}")
         return campaign_cuts(measured.load(camp_root / case / c), answer), answer
     clean = {}
     out = {}

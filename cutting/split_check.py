@@ -27,13 +27,12 @@ campaign's cut hashes and the part, so a changed source is re-scored, an unchang
 """
 from __future__ import annotations
 
-import json
-import time
 from pathlib import Path
 
 import numpy as np
 
 from slipcast.errors import SpecError
+from slipcast.io import load_json_file
 
 CLEAN = "clean"
 
@@ -61,14 +60,14 @@ def split_campaign(src_camp, src_answer, part, packings, out_camp, out_answer):
     *packings* packings per record, and its answer (atomically, answer first)."""
     from slipcast.io import atomic_write_json, atomic_write_text
     src_camp, out_camp = Path(src_camp), Path(out_camp)
-    ans = json.loads(Path(src_answer).read_text())
+    ans = load_json_file(src_answer, "answer file")
     k_src = source_packings(ans, src_answer)
     if k_src % packings:
         raise SpecError(f"--packings {packings}: does not divide the {k_src} packings of {src_answer}'s records")
     n_parts = k_src // packings
     if not 0 <= part < n_parts:
         raise SpecError(f"part {part} of a record of {n_parts} parts")
-    meta = json.loads((src_camp / "campaign.json").read_text())
+    meta = load_json_file(src_camp / "campaign.json", "campaign.json")
     rate = float(meta["sample_rate_Hz"])
     files, lengths = {}, {}
     for tid in ans["packing_seeds"]:
@@ -108,7 +107,6 @@ def sources(src_root, case_tag):
 def main(args, log=print):
     """The split loop-check (cutting.loopcheck --library ... --split-from DIR)."""
     from slipcast.cli_util import check_outputs
-    from slipcast.io import atomic_write_json, atomic_write_text
     from . import gls, library_check as lc, pipeline
     from .library import load as load_library
     src = Path(args.split_from)
@@ -132,8 +130,8 @@ def main(args, log=print):
         idx = sources(src, tag)
         if not idx:
             raise SpecError(f"--split-from {src}: no campaign of case '{label}' (with its clean twin) to split")
-        k_src = source_packings(json.loads((src / "answers" / tag / f"c{idx[0]}.json").read_text()),
-                                src / "answers" / tag / f"c{idx[0]}.json")
+        first = src / "answers" / tag / f"c{idx[0]}.json"
+        k_src = source_packings(load_json_file(first, "answer file"), first)
         if k_src % args.packings or k_src == args.packings:
             raise SpecError(f"--packings {args.packings}: must divide, and be smaller than, the {k_src} packings "
                             f"of {src}'s records")
@@ -147,41 +145,31 @@ def main(args, log=print):
     out = Path(args.out)
     check_outputs(out)
     h = lc.rows_hash(lib_rows)
-    results = {}
-    lines = []
-    for c_new in range(max(len(v) for v in plan_parts.values())):
-        for label, hidden, _, _ in cases:
-            if c_new >= len(plan_parts[label]):
-                continue
-            c_src, part = plan_parts[label][c_new]
-            tag = label.replace("=", "_")
-            src_answer = src / "answers" / tag / f"c{c_src}.json"
-            src_ans = json.loads(src_answer.read_text())
-            camp, answer = out / "campaigns" / tag / f"c{c_new}", out / "answers" / tag / f"c{c_new}.json"
-            ident = lc.identity(h, label, hidden, None, args.packings, args.confirm_seeds, design)
-            ident.update(first_seed=None, split_from=str(src / "campaigns" / tag / f"c{c_src}"), part=part,
-                         source_run_dirs=src_ans.get("run_dirs"))
-            path = out / "results" / tag / f"c{c_new}.json"
-            old = json.loads(path.read_text()) if path.is_file() else None
-            if old and old.get("identity") == ident:
-                res = old
-            else:
-                t0 = time.time()
-                log(f"[splitcheck] campaign {c_new + 1}/{len(plan_parts[label])}, {label} "
-                    f"(part {part} of {src / 'campaigns' / tag / f'c{c_src}'})")
-                split_campaign(src / "campaigns" / tag / f"c{c_src}", src_answer, part, args.packings, camp, answer)
-                plan = pipeline.plan(camp, design.preset, duration_ms=design.duration_ms,
-                                     timestep_safety=design.timestep_safety, library=str(lib_dir),
-                                     confirm_seeds=args.confirm_seeds, log=log)
-                rep = pipeline.execute(plan, out / "loops" / tag / f"c{c_new}")["report"]
-                res = {"identity": ident, **lc.score(hidden, rep), "wall_s": time.time() - t0}
-                atomic_write_json(path, res)
-            results.setdefault(label, []).append(res)
-            lines, trows = lc.table(cases, results, notes, args.packings, limits)
-            atomic_write_text(out / "loopcheck.md", "\n".join(lines) + "\n")
-            atomic_write_json(out / "loopcheck.json", {"cases": trows, "packings": args.packings,
-                                                       "campaigns": args.campaigns, "library": str(lib_dir),
-                                                       "split_from": str(src), "detection_limits": limits,
-                                                       "notes": notes})
-    print("\n".join(lines))
+
+    def jobs():                              # campaign-major, as the check it splits
+        for c_new in range(max(len(v) for v in plan_parts.values())):
+            for label, hidden, _, _ in cases:
+                if c_new >= len(plan_parts[label]):
+                    continue
+                c_src, part = plan_parts[label][c_new]
+                tag = label.replace("=", "_")
+                src_camp, src_answer = src / "campaigns" / tag / f"c{c_src}", src / "answers" / tag / f"c{c_src}.json"
+                ident = lc.identity(h, label, hidden, None, args.packings, args.confirm_seeds, design)
+                ident.update(split_from=str(src_camp), part=part,
+                             source_run_dirs=load_json_file(src_answer, "answer file").get("run_dirs"))
+
+                def run(label=label, hidden=hidden, tag=tag, c_new=c_new, part=part, src_camp=src_camp,
+                        src_answer=src_answer, ident=ident):
+                    log(f"[splitcheck] campaign {c_new + 1}/{len(plan_parts[label])}, {label} (part {part} of {src_camp})")
+                    camp = out / "campaigns" / tag / f"c{c_new}"
+                    split_campaign(src_camp, src_answer, part, args.packings, camp,
+                                   out / "answers" / tag / f"c{c_new}.json")
+                    plan = pipeline.plan(camp, design.preset, duration_ms=design.duration_ms,
+                                         timestep_safety=design.timestep_safety, library=str(lib_dir),
+                                         confirm_seeds=args.confirm_seeds, log=log)
+                    rep = pipeline.execute(plan, out / "loops" / tag / f"c{c_new}")["report"]
+                    return {"identity": ident, **lc.score(hidden, rep)}
+                yield label, c_new, ident, run
+    lc.score_campaigns(jobs(), cases, notes, args.packings, limits, out,
+                       {"campaigns": args.campaigns, "library": str(lib_dir), "split_from": str(src)})
     return 0

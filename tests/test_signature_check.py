@@ -78,7 +78,7 @@ def test_an_answer_without_its_packings_is_named(tmp_path):
     with pytest.raises(SpecError, match="packing_seeds"):
         signature_check.load_cases(root)
     p.write_text("{")
-    with pytest.raises(SpecError, match="c1.json: not JSON"):
+    with pytest.raises(SpecError, match="c1.json: not valid JSON"):
         signature_check.load_cases(root)
 
 
