@@ -361,15 +361,17 @@ def main(args, log=print):
                     return run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log)
                 yield label, c, ident, run
     score_campaigns(jobs(), cases, notes, args.packings, limits, out,
-                    {"campaigns": args.campaigns, "library": str(lib_dir)})
+                    {"campaigns": args.campaigns, "library": str(lib_dir)}, getattr(args, "table_only", False))
     return 0
 
 
-def score_campaigns(jobs, cases, notes, packings, limits, out, meta):
+def score_campaigns(jobs, cases, notes, packings, limits, out, meta, table_only=False):
     """Score every (label, campaign index, identity, run) of *jobs* in order: a result stored in
     ``results/<case>/c<k>.json`` with the same identity is kept, any other is run (``run()`` ->
     its score) and stored; the table (``loopcheck.md`` / ``.json``, with *meta*) is rewritten
-    after each, so a stopped check holds every campaign it finished."""
+    after each, so a stopped check holds every campaign it finished.  *table_only*: run
+    nothing, tabulate the stored results that still hold (a check's state while another
+    process carries it on, or after it was stopped)."""
     from slipcast.io import atomic_write_json, atomic_write_text
     results, lines = {}, []
     for label, c, ident, run in jobs:
@@ -377,6 +379,8 @@ def score_campaigns(jobs, cases, notes, packings, limits, out, meta):
         old = json.loads(path.read_text()) if path.is_file() else None
         if old and old.get("identity") == ident:
             res = old
+        elif table_only:
+            continue
         else:
             t0 = time.time()
             res = run()

@@ -1,7 +1,7 @@
 """Detection check of the loop on generated campaigns: correct, wrong, missed, false alarm.
 
     python3 -m cutting.loopcheck --library cutting/libraries/tiny --campaigns 10 --out DIR
-        [--packings K --first-seed S --cases auto --confirm-seeds N] [--split-from DIR]
+        [--packings K --first-seed S --cases auto --confirm-seeds N] [--split-from DIR] [--table-only]
     python3 -m cutting.loopcheck --preset tiny --duration-ms 0.1 --timestep-safety 1.0 --out DIR
         [--cases edge_radius=30 wear_land=10 clean]
 
@@ -79,6 +79,8 @@ def _main(argv=None):
     ap.add_argument("--split-from", default=None,
                     help="a library loop-check folder at a multiple of --packings: its records split into "
                          "campaigns of --packings packings, no new measured cut (--library; cutting.split_check)")
+    ap.add_argument("--table-only", action="store_true",
+                    help="run nothing: the table of the stored results that still hold (--library)")
     ap.add_argument("--backend", choices=["local", "dask"], default="local",
                     help="where the cuts run: YADE processes here, or a dask cluster (one task per cut)")
     ap.add_argument("--scheduler", default=None,

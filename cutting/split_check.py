@@ -171,5 +171,6 @@ def main(args, log=print):
                     return {"identity": ident, **lc.score(hidden, rep)}
                 yield label, c_new, ident, run
     lc.score_campaigns(jobs(), cases, notes, args.packings, limits, out,
-                       {"campaigns": args.campaigns, "library": str(lib_dir), "split_from": str(src)})
+                       {"campaigns": args.campaigns, "library": str(lib_dir), "split_from": str(src)},
+                       getattr(args, "table_only", False))
     return 0

@@ -53,7 +53,8 @@ def test_a_part_is_one_packings_record_with_its_answer(tmp_path):
 
 def _args(lib, src, out, **kw):
     return argparse.Namespace(**{"library": str(lib), "campaigns": 10, "packings": 1, "cases": None,
-                                 "confirm_seeds": 0, "out": str(out), "split_from": str(src), **kw})
+                                 "confirm_seeds": 0, "out": str(out), "split_from": str(src), "table_only": False,
+                                 **kw})
 
 
 def test_the_split_check_scores_every_part_and_keeps_what_is_unchanged(tmp_path, monkeypatch):
@@ -82,6 +83,10 @@ def test_the_split_check_scores_every_part_and_keeps_what_is_unchanged(tmp_path,
     d = json.loads(a.read_text())
     d["run_dirs"]["D1"][0] = "recut"
     a.write_text(json.dumps(d))                                                # a source campaign made again
+    split_check.main(_args(lib, src, tmp_path / "k1", table_only=True), log=lambda m: None)
+    assert seen == []                                                          # --table-only runs nothing
+    js = json.loads((tmp_path / "k1" / "loopcheck.json").read_text())
+    assert {c["case"]: c["campaigns"] for c in js["cases"]} == {"clean": 3, "edge_radius=60": 6}   # what holds
     split_check.main(_args(lib, src, tmp_path / "k1"), log=lambda m: None)
     assert sorted(x[1] for x in seen) == ["c3", "c4", "c5"]
 
