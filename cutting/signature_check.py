@@ -39,12 +39,17 @@ CLEAN = "clean"
 FORCES = ("Fc", "Ft")
 
 
-def split_record(fc_n, ft_n, k):
-    """[k, 2] mean Fc, Ft (N) of a record's k equal consecutive parts."""
-    n = len(fc_n)
+def part_edges(n, k):
+    """The k + 1 sample indices that cut a record of n samples into its k packings' equal
+    consecutive parts (the one rule of this module and of :mod:`cutting.split_check`)."""
     if k < 1 or n < k:
         raise SpecError(f"a record of {n} samples cannot hold {k} cut(s)")
-    edges = np.linspace(0, n, k + 1).round().astype(int)
+    return np.linspace(0, n, k + 1).round().astype(int)
+
+
+def split_record(fc_n, ft_n, k):
+    """[k, 2] mean Fc, Ft (N) of a record's k equal consecutive parts."""
+    edges = part_edges(len(fc_n), k)
     return np.array([[float(np.mean(fc_n[a:b])), float(np.mean(ft_n[a:b]))] for a, b in zip(edges, edges[1:])])
 
 

@@ -7,7 +7,7 @@
 A record of a library loop-check joins its K' cuts' steady windows end to end, one packing
 after another (``cutting.synthetic.RECORD_RULE``), and one case's cuts at one feed have steady
 windows of one length.  So the record splits into K'/K consecutive parts of K packings each
-(:func:`cutting.signature_check.split_record` splits it the same way), and a part is what
+(:func:`cutting.signature_check.part_edges`, the rule signature_check reads it by), and a part is what
 :mod:`cutting.synthetic` would have written for a record of those K packings -- the same cuts,
 the same steady windows, white dynamometer noise (its 2 % scale set by the longer record's
 mean force instead of the part's: the difference is a fraction of that 2 %).  Part j of every
@@ -29,12 +29,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from slipcast.errors import SpecError
 from slipcast.io import load_json_file
 
-CLEAN = "clean"
+from .signature_check import CLEAN, part_edges
 
 
 def source_packings(answer, where):
@@ -72,7 +70,7 @@ def split_campaign(src_camp, src_answer, part, packings, out_camp, out_answer):
     files, lengths = {}, {}
     for tid in ans["packing_seeds"]:
         header, lines = _read_history(src_camp / "forces" / f"{tid}.csv")
-        edges = np.linspace(0, len(lines), k_src + 1).round().astype(int)
+        edges = part_edges(len(lines), k_src)
         a, b = edges[part * packings], edges[(part + 1) * packings]
         chunk = lines[a:b]
         t0 = float(chunk[0].split(",", 1)[0])
