@@ -44,7 +44,7 @@ from slipcast.errors import SpecError
 
 from . import gls
 from .library_loop import NOT_CONFIRMED
-from .scores import ERROR_RATIO, PARAM_TOL, mean_mape, spread, tol_text
+from .scores import ERROR_RATIO, PARAM_TOL, first_named, mean_mape, spread, tol_text
 
 #: a "below" case at this fraction of the limit: "below the detection limit" (or not
 #: significant) is the call the limit promises.  Its own design power is stated beside it
@@ -160,7 +160,6 @@ def rows_hash(rows):
 def score(hidden, rep):
     """One campaign's scores from its loop report."""
     found = rep["effects_found"]
-    first = found[0] if found else None
     before, after = mean_mape(rep["baseline"]), mean_mape(rep["after"])
     out = {"found": [f["name"] for f in found], "verdict": rep["verdict"], "before_mape": before,
            "after_mape": after, "errors_from": rep.get("errors_from"), "chi2_per_dof": rep["chi2_per_dof"],
@@ -168,9 +167,7 @@ def score(hidden, rep):
            "detection_limit": rep["detection_limit"]}
     if not hidden:
         return {**out, "false_alarm": bool(found)}
-    (name, truth), = hidden.items()
-    named = bool(first) and first["name"] == name
-    rel = abs(first["value"] - truth) / truth if named and truth else None
+    name, truth, first, named, rel = first_named(hidden, found)
     return {**out, "named": named, "value": first["value"] if first else None, "truth": truth,
             "relative_error": rel, "within_tol": rel is not None and rel <= PARAM_TOL,
             "error_halved": named and after <= ERROR_RATIO * before,

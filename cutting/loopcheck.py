@@ -32,7 +32,7 @@ from pathlib import Path
 from slipcast.cli_util import OneLineParser, count_at_least_one, count_at_least_zero, finite_float, main_guard
 from slipcast.packing import PRESETS
 
-from .scores import PARAM_TOL
+from .scores import PARAM_TOL, first_named
 
 #: the generated material is this much stronger than the nominal one
 CASE_STRENGTH = 1.2
@@ -44,13 +44,11 @@ def score(hidden: dict, rep: dict) -> dict:
     found = rep["effects_found"]
     if not hidden:
         return {"outcome": "false alarm" if found else "correct", "named": [f["name"] for f in found]}
-    (name, truth), = hidden.items()
+    _, truth, first, named, err = first_named(hidden, found)
     if not found:       # "not resolvable" (model scatter above the effect) is a miss too, with its reason
         return {"outcome": "missed", "named": [],
                 "reason": "not resolvable at this scale" if rep.get("not_resolvable") else ""}
-    first = found[0]
-    err = abs(first["value"] - truth) / truth if first["name"] == name and truth else None
-    ok = first["name"] == name and err is not None and err <= PARAM_TOL
+    ok = named and err is not None and err <= PARAM_TOL
     return {"outcome": "correct" if ok else "wrong", "named": [f["name"] for f in found],
             "value": first["value"], "truth": truth, "relative_error": err}
 

@@ -20,6 +20,17 @@ def mean_mape(e):
     return 0.5 * (e["Fc_mape"] + e["Ft_mape"])
 
 
+def first_named(hidden, found):
+    """How a loop's first found effect meets the one *hidden* effect {name: truth}: (name, truth,
+    first found effect or None, named correctly, relative error of its value or None).  One rule
+    for the re-simulating loop-check and the library loop-check."""
+    (name, truth), = hidden.items()
+    first = found[0] if found else None
+    named = first is not None and first["name"] == name
+    rel = abs(first["value"] - truth) / truth if named and truth else None
+    return name, truth, first, named, rel
+
+
 def within_share(estimates, truth):
     """The share of *estimates* within PARAM_TOL of *truth* (the loop-check's "value within")."""
     est = np.asarray(estimates, dtype=float)
