@@ -316,7 +316,30 @@ def table(cases, results, notes, packings, limits):
                      f"{get('below_call')} | {med} | {before:.1f} -> {after:.1f} |")
     lines += ["", "Design detection limits at this K: " + ", ".join(f"{e} {v:.3g}" for e, v in limits.items())]
     lines += [f"- {n}" for n in notes]
+    lines += ["", "The short table (the README's):", ""] + short_table(rows)
     return lines, rows
+
+
+#: the columns of the short table the README shows, after case and campaigns: (json key, for
+#: the clean case or an effect case or both)
+SHORT_COLUMNS = (("over_threshold", "both"), ("named", "effect"), ("within_tol", "effect"),
+                 ("error_halved", "effect"), ("false_alarm", "clean"), ("below_call", "effect"))
+
+
+def short_table(rows):
+    """The README's short table of a loop-check's json rows (``loopcheck.json`` "cases"):
+    k / n per column, "-" where a column does not apply, and the mean MAPE before -> after.
+    tests/test_readme_tables.py holds the README to the committed results with it."""
+    lines = [f"| case | campaigns | over the threshold | named correctly | value within {tol_text()} | "
+             "error after <= half | false alarms | below-limit calls | mean MAPE before -> after |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for d in rows:
+        kind = "effect" if d["hidden"] else "clean"
+        cells = [f"{d[k]['k']} / {d[k]['n']}" if applies in ("both", kind) and k in d else "-"
+                 for k, applies in SHORT_COLUMNS]
+        lines.append(f"| {d['case']} | {d['campaigns']} | " + " | ".join(cells)
+                     + f" | {d['before_mape']:.1f} -> {d['after_mape']:.1f} % |")
+    return lines
 
 
 def main(args, log=print):

@@ -1,0 +1,37 @@
+"""The README's loop-check tables are the committed results, not a copy that went stale:
+each short-table row the committed ``loopcheck.json`` gives (cutting.library_check.short_table)
+stands in the README, and the README's campaign counts for those checks are the json's."""
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from cutting.library_check import short_table
+
+ROOT = Path(__file__).resolve().parents[1]
+#: the loop-checks the README tabulates (folder -> the README's heading phrase before the table)
+CHECKS = {"tiny_k3": "K = 3 on the 12-seed library", "tiny_k1_split": "K = 1 from the same records"}
+
+
+@pytest.mark.parametrize("folder", sorted(CHECKS))
+def test_readme_shows_the_committed_table(folder):
+    readme = (ROOT / "README.md").read_text()
+    rows = json.loads((ROOT / "cutting" / "loopchecks" / folder / "loopcheck.json").read_text())["cases"]
+    start = readme.index(CHECKS[folder])
+    section = readme[start:]
+    for line in short_table(rows)[2:]:
+        assert line in section, f"README ({CHECKS[folder]}...) lacks the committed row: {line}"
+
+
+def test_short_table_marks_what_does_not_apply():
+    rate = lambda k, n: {"k": k, "n": n, "rate": k / n, "se": 0.0}      # noqa: E731
+    clean = {"case": "clean", "hidden": {}, "campaigns": 3, "over_threshold": rate(1, 3),
+             "false_alarm": rate(0, 3), "before_mape": 12.345, "after_mape": 12.345}
+    edge = {"case": "edge_radius=9", "hidden": {"edge_radius": 9.0}, "campaigns": 2,
+            "over_threshold": rate(2, 2), "named": rate(1, 2), "within_tol": rate(0, 2),
+            "error_halved": rate(1, 2), "below_call": rate(0, 2), "before_mape": 50.0, "after_mape": 20.04}
+    head, rule, c, e = short_table([clean, edge])
+    assert c == "| clean | 3 | 1 / 3 | - | - | - | 0 / 3 | - | 12.3 -> 12.3 % |"
+    assert e == "| edge_radius=9 | 2 | 2 / 2 | 1 / 2 | 0 / 2 | 1 / 2 | - | 0 / 2 | 50.0 -> 20.0 % |"
+    assert len(re.findall(r"\|", head)) == len(re.findall(r"\|", c))
