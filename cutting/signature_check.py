@@ -20,6 +20,10 @@ equal parts, one per packing, in the answer file's seed order.  Only the answer 
 (``answers/<case>/c<k>.json``) say which packings a record holds: this is a check of the
 loop-check, never an input of the loop.
 
+A signature is a difference of two arms, so a second table says which side moved: each
+case's measured cuts themselves (the clean case: every clean campaign's cuts) against the
+library's own cuts at that level (the clean case: the baseline arm).
+
 Writes ``signatures.md`` and ``signatures.json`` (atomically) into ``--out`` (default: the
 loop-check folder).
 """
@@ -36,6 +40,8 @@ from slipcast.io import load_json_file
 from . import gls
 
 CLEAN = "clean"
+#: the library arm a clean campaign is cut like
+BASELINE = "baseline"
 FORCES = ("Fc", "Ft")
 
 
@@ -85,13 +91,33 @@ def campaign_differences(effect_cuts, clean_cuts, effect, value):
     return {k: np.array(v) for k, v in sorted(out.items())}
 
 
-def library_differences(model: gls.LibraryModel, effect, feed, level):
-    """[[dFc, dFt] N/mm per model seed]: the library interpolated to *level* minus its baseline
-    (the model's own reading of the signature, :meth:`cutting.gls.LibraryModel.values_at`)."""
+def _by_feed_and_level(cut_values, effect, value):
+    """{(feed, level): [[Fc, Ft] N/mm]} of campaign cuts (:func:`campaign_cuts` values)."""
+    out = {}
+    for feed, _, order, v in cut_values:
+        level = 0.0 if effect == BASELINE else gls.level_of(effect, value, {"cut_order": order})
+        out.setdefault((feed, level), []).append(v)
+    return {k: np.array(v) for k, v in sorted(out.items())}
+
+
+def library_levels(model: gls.LibraryModel, effect, feed, level):
+    """[[Fc, Ft] N/mm per model seed]: the library's own cuts at *level* (interpolated between
+    its arms as the loop reads them; the baseline for BASELINE)."""
+    f = _feed_index(model, feed)
+    return (model.base if effect == BASELINE else model.values_at(effect, level))[:, f, :]
+
+
+def _feed_index(model, feed):
     f = int(np.argmin(np.abs(model.feeds - feed)))
     if abs(model.feeds[f] - feed) > 1e-9:
         raise SpecError(f"feed {feed} mm is not a library feed ({', '.join(f'{x:g}' for x in model.feeds)})")
-    return model.values_at(effect, level)[:, f, :] - model.base[:, f, :]
+    return f
+
+
+def library_differences(model: gls.LibraryModel, effect, feed, level):
+    """[[dFc, dFt] N/mm per model seed]: the library interpolated to *level* minus its baseline
+    (the model's own reading of the signature, :meth:`cutting.gls.LibraryModel.values_at`)."""
+    return library_levels(model, effect, feed, level) - library_levels(model, BASELINE, feed, level)
 
 
 def _mw_p(a, b):
@@ -105,14 +131,15 @@ def _stats(x):
     return {"n": int(len(x)), "mean": float(x.mean()), "se": se, "median": float(np.median(x))}
 
 
-def compare(model, cases):
-    """Rows of the comparison: *cases* {label: (effect, value, {(feed, level): diffs})}."""
+def compare(model, cases, absolute=False):
+    """Rows of the comparison: *cases* {label: (effect, value, {(feed, level): diffs})}
+    (:func:`load_cases`; *absolute*: its absolute cuts, against the library's own)."""
     rows = []
     for label, (effect, value, diffs) in cases.items():
-        if effect not in model.levels:
+        if effect != BASELINE and effect not in model.levels:
             raise SpecError(f"case {label}: the library has no arm of '{effect}'")
         for (feed, level), d in diffs.items():
-            lib = library_differences(model, effect, feed, level)
+            lib = (library_levels if absolute else library_differences)(model, effect, feed, level)
             for j, force in enumerate(FORCES):
                 c, m = _stats(d[:, j]), _stats(lib[:, j])
                 rows.append({"case": label, "feed_mm": feed, "level": float(level), "force": force,
@@ -122,7 +149,7 @@ def compare(model, cases):
     return rows
 
 
-def markdown(rows, model):
+def markdown(rows, model, levels=()):
     lines = ["# The library's signature on the measured packings", "",
              f"Paired differences, N/mm: campaign = an effect campaign's cut minus the clean campaign's cut of "
              f"the same test and packing; library = the arm (interpolated to the level) minus the baseline on "
@@ -135,12 +162,27 @@ def markdown(rows, model):
                      f"{c['mean']:+.2f} +- {c['se']:.2f} ({c['median']:+.2f}) | "
                      f"{m['mean']:+.2f} +- {m['se']:.2f} ({m['median']:+.2f}) | {r['ratio_of_means']:.2f} | "
                      f"{r['mann_whitney_p']:.3g} |")
+    if levels:
+        lines += ["", "## The cuts themselves", "",
+                  "Which side of a signature moved: each case's measured cuts (clean: every clean campaign's) "
+                  f"against the library's own cuts at that level on its {len(model.seeds)} model seeds (clean: "
+                  "the baseline arm), N/mm. mean +- SE (median); Mann-Whitney p two-sided.", "",
+                  "| case | h mm | level | force | campaign n | campaign | library | campaign / library | p |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for r in levels:
+            c, m = r["campaign"], r["library"]
+            lines.append(f"| {r['case']} | {r['feed_mm']:g} | {r['level']:g} | {r['force']} | {c['n']} | "
+                         f"{c['mean']:.2f} +- {c['se']:.2f} ({c['median']:.2f}) | "
+                         f"{m['mean']:.2f} +- {m['se']:.2f} ({m['median']:.2f}) | {r['ratio_of_means']:.2f} | "
+                         f"{r['mann_whitney_p']:.3g} |")
     return lines
 
 
-def load_cases(loopcheck):
+def load_cases(loopcheck, absolute=False):
     """{label: (effect, value, {(feed, level): diffs})} of every single-effect case of a
-    loop-check folder with a clean twin of the same campaign index."""
+    loop-check folder with a clean twin of the same campaign index.  *absolute*: the cuts
+    themselves, {(feed, level): [[Fc, Ft] N/mm]}, every case and the clean one (as the
+    library's baseline, level 0) on all of its campaigns, paired or not."""
     from . import measured
     from .synthetic import parse_hidden
     loopcheck = Path(loopcheck)
@@ -153,13 +195,16 @@ def load_cases(loopcheck):
         return campaign_cuts(measured.load(camp_root / case / c), answer), answer
     clean = {}
     out = {}
+    if absolute:
+        cleans = [cuts(CLEAN, c.name)[0] for c in sorted(p for p in (camp_root / CLEAN).iterdir() if p.is_dir())]
+        out[CLEAN] = (BASELINE, 0.0, _by_feed_and_level([c for cc in cleans for c in cc.values()], BASELINE, 0.0))
     for case_dir in sorted(p for p in camp_root.iterdir() if p.is_dir() and p.name != CLEAN):
         diffs = {}
         effect = value = None
         for cdir in sorted(p for p in case_dir.iterdir() if p.is_dir()):
-            if not (camp_root / CLEAN / cdir.name).is_dir():
+            if not absolute and not (camp_root / CLEAN / cdir.name).is_dir():
                 continue
-            if cdir.name not in clean:
+            if not absolute and cdir.name not in clean:
                 clean[cdir.name] = cuts(CLEAN, cdir.name)[0]
             eff_cuts, answer = cuts(case_dir.name, cdir.name)
             hidden = answer.get("hidden_effects") or {}
@@ -167,7 +212,9 @@ def load_cases(loopcheck):
                 raise SpecError(f"{ans_root / case_dir.name / (cdir.name + '.json')}: 'hidden_effects' must hold one "
                                 f"effect (got {hidden})")
             (effect, value), = parse_hidden([f"{k}={v}" for k, v in hidden.items()], "hidden_effects").items()
-            for k, d in campaign_differences(eff_cuts, clean[cdir.name], effect, value).items():
+            found = (_by_feed_and_level(eff_cuts.values(), effect, value) if absolute
+                     else campaign_differences(eff_cuts, clean[cdir.name], effect, value))
+            for k, d in found.items():
                 diffs.setdefault(k, []).extend(d)
         if diffs:
             label = f"{effect}={value:g}"
@@ -189,10 +236,12 @@ def _main(argv=None):
     _, lib_rows = load_library(args.library)
     model = gls.LibraryModel.from_rows(lib_rows)
     rows = compare(model, load_cases(args.loopcheck))           # everything read and computed first
-    lines = markdown(rows, model)
+    levels = compare(model, load_cases(args.loopcheck, absolute=True), absolute=True)
+    lines = markdown(rows, model, levels)
     out = Path(args.out or args.loopcheck)
     atomic_write_json(out / "signatures.json", {"library": str(args.library), "loopcheck": str(args.loopcheck),
-                                                "model_seeds": list(model.seeds), "rows": rows})
+                                                "model_seeds": list(model.seeds), "rows": rows,
+                                                "levels": levels})
     atomic_write_text(out / "signatures.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0

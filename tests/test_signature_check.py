@@ -63,6 +63,28 @@ def test_the_measured_packings_signature_is_read_back_against_the_librarys(tmp_p
     assert len([ln for ln in lines if ln.startswith("| edge_radius=60 |")]) == 4
 
 
+def test_the_cuts_themselves_say_which_side_of_the_signature_moved(tmp_path):
+    """The toy's measured packings are the library's but for their own share (0.3 sin s in Fc):
+    the absolute view pairs the clean cuts with the baseline arm and the edge cuts with the
+    edge arm, feed by feed, every clean campaign counted."""
+    model = gls.LibraryModel.from_rows(_rows())
+    cases = signature_check.load_cases(_loopcheck(tmp_path, 0.5), absolute=True)
+    assert set(cases) == {"clean", "edge_radius=60"}
+    rows = signature_check.compare(model, cases, absolute=True)
+    for r in rows:
+        assert r["campaign"]["n"] == 6
+        f, packings = r["feed_mm"], [s for s in range(1, 13) if (s - 1) % 6 // 3 == (0 if r["feed_mm"] == 0.03 else 1)]
+        bump = 0.0 if r["case"] == "clean" else 0.5 * np.mean([1 + 0.2 * np.sin(3 * s) for s in packings])
+        if r["force"] == "Fc":
+            expect, lib = 30 * f + 0.3 * np.mean(np.sin(packings)) + bump, 30 * f + (r["case"] != "clean")
+        else:
+            expect, lib = 0.5 + 0.2 * np.mean(np.cos(packings)) + 3 * bump, 0.5 + 3 * (r["case"] != "clean")
+        assert r["campaign"]["mean"] == pytest.approx(expect, abs=0.01)
+        assert r["library"]["mean"] == pytest.approx(lib, abs=0.1)
+    lines = signature_check.markdown([], model, rows)
+    assert len([ln for ln in lines if ln.startswith("| clean |")]) == 4
+
+
 def test_a_record_splits_into_its_packings_in_order():
     fc = np.r_[np.full(10, 1.0), np.full(10, 2.0), np.full(10, 4.0)]
     parts = signature_check.split_record(fc, -fc, 3)
