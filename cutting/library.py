@@ -272,18 +272,35 @@ def load(folder, bond=None, check=True):
     return design, rows
 
 
-def paired_differences(rows, arm, baseline=BASELINE):
-    """{feed: (dFc array, dFt array)} of *arm* - baseline on the seeds both hold (N/mm)."""
+def paired_values(rows, arm, baseline=BASELINE):
+    """{feed: (arm [n, 2], baseline [n, 2])}: (Fc, Ft) N/mm of *arm* and the baseline on the
+    seeds both hold, seed by seed."""
     base = {(r["feed_mm"], r["seed"]): r for r in rows if r["arm"] == baseline}
     out = {}
     for r in rows:
         if r["arm"] != arm or (r["feed_mm"], r["seed"]) not in base:
             continue
         b = base[(r["feed_mm"], r["seed"])]
-        dc, dt = out.setdefault(r["feed_mm"], ([], []))
-        dc.append(r["Fc_N_per_mm"] - b["Fc_N_per_mm"])
-        dt.append(r["Ft_N_per_mm"] - b["Ft_N_per_mm"])
-    return {f: (np.array(c), np.array(t)) for f, (c, t) in sorted(out.items())}
+        a_, b_ = out.setdefault(r["feed_mm"], ([], []))
+        a_.append([r["Fc_N_per_mm"], r["Ft_N_per_mm"]])
+        b_.append([b["Fc_N_per_mm"], b["Ft_N_per_mm"]])
+    return {f: (np.array(a_).reshape(-1, 2), np.array(b_).reshape(-1, 2)) for f, (a_, b_) in sorted(out.items())}
+
+
+def paired_differences(rows, arm, baseline=BASELINE):
+    """{feed: (dFc array, dFt array)} of *arm* - baseline on the seeds both hold (N/mm)."""
+    return {f: tuple((a_ - b_).T) for f, (a_, b_) in paired_values(rows, arm, baseline).items()}
+
+
+def pairing_gain(arm_values, base_values):
+    """(correlation of the arm with the baseline over their common seeds, variance of the paired
+    difference / variance of an unpaired one): what the common random numbers buy for one force
+    (1 - 2 r sa sb / (sa^2 + sb^2); below 1 pairing helps, near 1 each cut is its own draw)."""
+    a_, b_ = np.asarray(arm_values, float), np.asarray(base_values, float)
+    if len(a_) < 3 or a_.std() == 0 or b_.std() == 0:
+        return float("nan"), float("nan")
+    r = float(np.corrcoef(a_, b_)[0, 1])
+    return r, float(np.var(a_ - b_, ddof=1) / (np.var(a_, ddof=1) + np.var(b_, ddof=1)))
 
 
 def summarise(rows):
@@ -301,9 +318,12 @@ def summarise(rows):
                 d[f"{k}_sd_N_per_mm"] = float(v.std(ddof=1)) if len(v) > 1 else float("nan")
                 d[f"{k}_within_se_N_per_mm"] = float(np.sqrt(np.nanmean([r[f"{k}_se_N_per_mm"] ** 2 for r in sel])))
             if arm != BASELINE:
-                pd_ = paired_differences(rows, arm).get(feed)
+                pv = paired_values(rows, arm).get(feed)
+                pd_ = None if pv is None else tuple((pv[0] - pv[1]).T)
                 if pd_ is not None and len(pd_[0]) > 0:
-                    for k, v in zip(("Fc", "Ft"), pd_):
+                    for j, (k, v) in enumerate(zip(("Fc", "Ft"), pd_)):
+                        d[f"{k}_r_with_baseline"], d[f"d{k}_paired_over_unpaired_var"] = pairing_gain(
+                            pv[0][:, j], pv[1][:, j])
                         d[f"d{k}_N_per_mm"] = float(v.mean())
                         d[f"d{k}_se_N_per_mm"] = float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else float("nan")
                         d[f"d{k}_paired_sd_N_per_mm"] = float(v.std(ddof=1)) if len(v) > 1 else float("nan")

@@ -152,16 +152,20 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
     lines = [f"# Effect library {folder}", "",
              f"{len(rows)} cuts: preset {design.preset}, feeds {list(design.feeds_mm)} mm, "
              f"{design.speed_m_min:g} m/min, {design.duration_ms:g} ms, seeds {list(design.seeds)}.", "",
-             "| arm | h mm | n | Fc N/mm | Ft N/mm | seed SD Fc / Ft | paired dFc | paired dFt | paired SD dFc / dFt |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| arm | h mm | n | Fc N/mm | Ft N/mm | seed SD Fc / Ft | paired dFc | paired dFt | paired SD dFc / dFt | "
+             "r with baseline Fc / Ft | paired / unpaired variance Fc / Ft |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in library.summarise(rows):
         def pm(k):
             return (f"{r[k + '_N_per_mm']:+.2f} +- {r[k + '_se_N_per_mm']:.2f}" if k + "_N_per_mm" in r else "")
         paired = (f"{r.get('dFc_paired_sd_N_per_mm', math.nan):.2f} / {r.get('dFt_paired_sd_N_per_mm', math.nan):.2f}"
                   if "dFc_N_per_mm" in r else "")
+        gain = (f"{r['Fc_r_with_baseline']:+.2f} / {r['Ft_r_with_baseline']:+.2f} | "
+                f"{r['dFc_paired_over_unpaired_var']:.2f} / {r['dFt_paired_over_unpaired_var']:.2f}"
+                if "Fc_r_with_baseline" in r else " | ")
         lines.append(f"| {r['arm']} | {r['feed_mm']:g} | {r['n']} | {r['Fc_mean_N_per_mm']:.2f} | "
                      f"{r['Ft_mean_N_per_mm']:.2f} | {r['Fc_sd_N_per_mm']:.2f} / {r['Ft_sd_N_per_mm']:.2f} | "
-                     f"{pm('dFc')} | {pm('dFt')} | {paired} |")
+                     f"{pm('dFc')} | {pm('dFt')} | {paired} | {gain} |")
     if per_seed:
         lines += per_seed_table(rows)
     lines += ["", f"Packings a test's record must join for a mean within {TARGET_RSE:.0%} relative standard error "

@@ -560,3 +560,13 @@ def test_the_per_seed_table_shows_each_cut_and_the_median_paired_difference(tmp_
     library.write(SMOKE_DESIGN, rows, tmp_path / "lib")
     assert library_report._main([str(tmp_path / "lib"), "--packings", "1", "--no-projection", "--per-seed"]) == 0
     assert "median paired d" in capsys.readouterr().out
+
+
+def test_pairing_gain_says_what_the_common_seeds_buy():
+    rng = np.random.default_rng(5)
+    base = rng.gamma(2.0, 1.0, 400)
+    r, ratio = library.pairing_gain(base * 1.5 + 0.2, base)         # the arm moves with its packing
+    assert r == pytest.approx(1.0) and ratio < 0.1
+    r, ratio = library.pairing_gain(rng.gamma(2.0, 1.0, 400), base)  # each cut its own draw
+    assert abs(r) < 0.15 and ratio == pytest.approx(1.0, abs=0.15)
+    assert all(np.isnan(library.pairing_gain([1.0, 2.0], [1.0, 3.0])))
