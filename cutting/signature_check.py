@@ -131,12 +131,15 @@ def _stats(x):
     return {"n": int(len(x)), "mean": float(x.mean()), "se": se, "median": float(np.median(x))}
 
 
-def compare(model, cases, absolute=False):
+def compare(model, cases, absolute=False, skip_missing=False):
     """Rows of the comparison: *cases* {label: (effect, value, {(feed, level): diffs})}
-    (:func:`load_cases`; *absolute*: its absolute cuts, against the library's own)."""
+    (:func:`load_cases`; *absolute*: its absolute cuts, against the library's own).  A case
+    whose effect the library has no arm of is an error, or left out with *skip_missing*."""
     rows = []
     for label, (effect, value, diffs) in cases.items():
         if effect != BASELINE and effect not in model.levels:
+            if skip_missing:
+                continue
             raise SpecError(f"case {label}: the library has no arm of '{effect}'")
         for (feed, level), d in diffs.items():
             lib = (library_levels if absolute else library_differences)(model, effect, feed, level)
@@ -232,17 +235,37 @@ def _main(argv=None):
     ap.add_argument("--library", required=True, help="the effect library the loop-check ran on")
     ap.add_argument("--loopcheck", required=True, help="a library loop-check folder (campaigns/, answers/)")
     ap.add_argument("--out", default=None, help="where signatures.md/.json go (default: the loop-check folder)")
+    ap.add_argument("--cuts-only", action="store_true",
+                    help="only the cuts themselves, for the cases the library has arms of (e.g. a baseline-only "
+                         "library); writes cuts.md/.json")
+    ap.add_argument("--model-seeds", default=None, metavar="FIRST-LAST",
+                    help="the library's seeds from FIRST to LAST only (default: all its complete seeds)")
     args = ap.parse_args(argv)
     _, lib_rows = load_library(args.library)
-    model = gls.LibraryModel.from_rows(lib_rows)
-    rows = compare(model, load_cases(args.loopcheck))           # everything read and computed first
-    levels = compare(model, load_cases(args.loopcheck, absolute=True), absolute=True)
+    seeds = None
+    if args.model_seeds is not None:
+        try:
+            lo, hi = (int(x) for x in args.model_seeds.split("-"))
+        except ValueError:
+            raise SpecError(f"--model-seeds: expected FIRST-LAST, two integers (got {args.model_seeds!r})") from None
+        seeds = tuple(sorted({int(r["seed"]) for r in lib_rows if lo <= int(r["seed"]) <= hi}))
+        if len(seeds) < 2:
+            raise SpecError(f"--model-seeds {args.model_seeds}: {len(seeds)} of the library's seeds in that range "
+                            f"(at least 2 needed)")
+    model = gls.LibraryModel.from_rows(lib_rows, seeds=seeds)
+    # everything read and computed first
+    rows = [] if args.cuts_only else compare(model, load_cases(args.loopcheck))
+    levels = compare(model, load_cases(args.loopcheck, absolute=True), absolute=True, skip_missing=args.cuts_only)
     lines = markdown(rows, model, levels)
+    if args.cuts_only:
+        lines = ["# The cuts themselves against the library's", "",
+                 f"Library {args.library}, model seeds {model.seeds[0]}-{model.seeds[-1]} ({len(model.seeds)}); "
+                 f"measured cuts of {args.loopcheck}.", ""] + lines[lines.index("## The cuts themselves") + 2:]
     out = Path(args.out or args.loopcheck)
-    atomic_write_json(out / "signatures.json", {"library": str(args.library), "loopcheck": str(args.loopcheck),
-                                                "model_seeds": list(model.seeds), "rows": rows,
-                                                "levels": levels})
-    atomic_write_text(out / "signatures.md", "\n".join(lines) + "\n")
+    name = "cuts" if args.cuts_only else "signatures"
+    atomic_write_json(out / f"{name}.json", {"library": str(args.library), "loopcheck": str(args.loopcheck),
+                                             "model_seeds": list(model.seeds), "rows": rows, "levels": levels})
+    atomic_write_text(out / f"{name}.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
 

@@ -122,3 +122,24 @@ def test_the_committed_k3_loop_check_against_its_library(tmp_path):
     edge60 = [r for r in out if r["case"] == "edge_radius=60"]
     assert len(edge60) == 4 and all(r["campaign"]["n"] % 6 == 0 and r["campaign"]["n"] >= 18 for r in edge60)
     assert all(r["library"]["n"] == len(model.seeds) for r in out)
+
+
+def test_cuts_only_against_a_baseline_library_and_a_seed_range(tmp_path, capsys):
+    """A baseline-only library (as cutting/libraries/tiny_baseline): only the clean case has an
+    arm to meet, and --model-seeds takes a range of the library's seeds."""
+    design = library.LibraryDesign(feeds_mm=DESIGN.feeds_mm, arms=(library.Arm("baseline"),), seeds=DESIGN.seeds)
+    rows = [r for r in _rows() if r["arm"] == "baseline"]
+    for r in rows:
+        r.update({"unit": "", "Fc_se_N_per_mm": 0.1, "Ft_se_N_per_mm": 0.1, "window_um": 100.0,
+                  "cracks_tensile": 0, "cracks_shear": 0, "n_chips": 1})
+    library.write(design, rows, tmp_path / "lib")
+    lc = _loopcheck(tmp_path / "lc", 1.0)
+    args = ["--library", str(tmp_path / "lib"), "--loopcheck", str(lc), "--cuts-only", "--out", str(tmp_path / "lib")]
+    assert signature_check.main(args + ["--model-seeds", "1001-1004"]) == 0
+    text = (tmp_path / "lib" / "cuts.md").read_text()
+    assert "model seeds 1001-1004 (4)" in text
+    assert len([ln for ln in text.splitlines() if ln.startswith("| clean |")]) == 4
+    assert "edge_radius" not in text and not (tmp_path / "lib" / "signatures.md").exists()
+    capsys.readouterr()
+    assert signature_check.main(args + ["--model-seeds", "1001-x"]) == 2
+    assert "--model-seeds" in capsys.readouterr().err
