@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library
 
 setup: $(STAMP)
 $(STAMP):
@@ -81,6 +81,15 @@ LIBRARY_SEEDS ?= 12
 effect-library: setup
 	$(PY) -m cutting library --preset tiny --seeds $(LIBRARY_SEEDS) --arms $(LIBRARY_ARMS) --params $(LIBRARY_PARAMS) \
 	  --out cutting/libraries/tiny
+
+# the baseline arm alone on 24 model seeds, 1001-1024 (its first 12 rows are the tiny library's own):
+# is the tiny library's 12-seed baseline a low draw?  Then the measured clean cuts of the K = 3
+# loop-check against the new seeds 1013-1024 only (cuts.md; docs/loop.md section 5). 24 cuts.
+baseline-library: setup
+	$(PY) -m cutting library --preset tiny --seeds 24 --arms baseline --params $(LIBRARY_PARAMS) \
+	  --out cutting/libraries/tiny_baseline
+	$(PY) -m cutting.signature_check --library cutting/libraries/tiny_baseline --loopcheck cutting/loopchecks/tiny_k3 \
+	  --cuts-only --model-seeds 1013-1024 --out cutting/libraries/tiny_baseline
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)
