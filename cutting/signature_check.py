@@ -159,12 +159,7 @@ def markdown(rows, model, levels=()):
              f"each of its {len(model.seeds)} model seeds. mean +- SE (median); Mann-Whitney p two-sided.", "",
              "| case | h mm | level | force | campaign n | campaign | library | campaign / library | p |",
              "|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        c, m = r["campaign"], r["library"]
-        lines.append(f"| {r['case']} | {r['feed_mm']:g} | {r['level']:g} | d{r['force']} | {c['n']} | "
-                     f"{c['mean']:+.2f} +- {c['se']:.2f} ({c['median']:+.2f}) | "
-                     f"{m['mean']:+.2f} +- {m['se']:.2f} ({m['median']:+.2f}) | {r['ratio_of_means']:.2f} | "
-                     f"{r['mann_whitney_p']:.3g} |")
+    lines += [_row(r, "d", "+") for r in rows]
     if levels:
         lines += ["", "## The cuts themselves", "",
                   "Which side of a signature moved: each case's measured cuts (clean: every clean campaign's) "
@@ -172,13 +167,17 @@ def markdown(rows, model, levels=()):
                   "the baseline arm), N/mm. mean +- SE (median); Mann-Whitney p two-sided.", "",
                   "| case | h mm | level | force | campaign n | campaign | library | campaign / library | p |",
                   "|---|---|---|---|---|---|---|---|---|"]
-        for r in levels:
-            c, m = r["campaign"], r["library"]
-            lines.append(f"| {r['case']} | {r['feed_mm']:g} | {r['level']:g} | {r['force']} | {c['n']} | "
-                         f"{c['mean']:.2f} +- {c['se']:.2f} ({c['median']:.2f}) | "
-                         f"{m['mean']:.2f} +- {m['se']:.2f} ({m['median']:.2f}) | {r['ratio_of_means']:.2f} | "
-                         f"{r['mann_whitney_p']:.3g} |")
+        lines += [_row(r) for r in levels]
     return lines
+
+
+def _row(r, prefix="", sign=""):
+    """One table row of a :func:`compare` row (*prefix* "d", *sign* "+": a difference)."""
+    c, m = r["campaign"], r["library"]
+    return (f"| {r['case']} | {r['feed_mm']:g} | {r['level']:g} | {prefix}{r['force']} | {c['n']} | "
+            f"{c['mean']:{sign}.2f} +- {c['se']:.2f} ({c['median']:{sign}.2f}) | "
+            f"{m['mean']:{sign}.2f} +- {m['se']:.2f} ({m['median']:{sign}.2f}) | {r['ratio_of_means']:.2f} | "
+            f"{r['mann_whitney_p']:.3g} |")
 
 
 def load_cases(loopcheck, absolute=False):
