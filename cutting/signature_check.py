@@ -38,11 +38,13 @@ from slipcast.errors import SpecError
 from slipcast.io import load_json_file
 
 from . import gls
+from .library import BASELINE          # the library arm a clean campaign is cut like
 
 CLEAN = "clean"
-#: the library arm a clean campaign is cut like
-BASELINE = "baseline"
 FORCES = ("Fc", "Ft")
+#: both tables' columns
+TABLE_HEAD = ["| case | h mm | level | force | campaign n | campaign | library | campaign / library | p |",
+              "|---|---|---|---|---|---|---|---|---|"]
 
 
 def part_edges(n, k):
@@ -156,19 +158,19 @@ def markdown(rows, model, levels=()):
     lines = ["# The library's signature on the measured packings", "",
              f"Paired differences, N/mm: campaign = an effect campaign's cut minus the clean campaign's cut of "
              f"the same test and packing; library = the arm (interpolated to the level) minus the baseline on "
-             f"each of its {len(model.seeds)} model seeds. mean +- SE (median); Mann-Whitney p two-sided.", "",
-             "| case | h mm | level | force | campaign n | campaign | library | campaign / library | p |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    lines += [_row(r, "d", "+") for r in rows]
+             f"each of its {len(model.seeds)} model seeds. mean +- SE (median); Mann-Whitney p two-sided.", ""]
+    lines += TABLE_HEAD + [_row(r, "d", "+") for r in rows]
     if levels:
-        lines += ["", "## The cuts themselves", "",
-                  "Which side of a signature moved: each case's measured cuts (clean: every clean campaign's) "
-                  f"against the library's own cuts at that level on its {len(model.seeds)} model seeds (clean: "
-                  "the baseline arm), N/mm. mean +- SE (median); Mann-Whitney p two-sided.", "",
-                  "| case | h mm | level | force | campaign n | campaign | library | campaign / library | p |",
-                  "|---|---|---|---|---|---|---|---|---|"]
-        lines += [_row(r) for r in levels]
+        lines += ["", "## The cuts themselves", ""] + levels_section(levels, model)
     return lines
+
+
+def levels_section(levels, model):
+    """The text and table of the cuts themselves (:func:`compare` rows with *absolute*)."""
+    return (["Which side of a signature moved: each case's measured cuts (clean: every clean campaign's) "
+             f"against the library's own cuts at that level on its {len(model.seeds)} model seeds (clean: "
+             "the baseline arm), N/mm. mean +- SE (median); Mann-Whitney p two-sided.", ""]
+            + TABLE_HEAD + [_row(r) for r in levels])
 
 
 def _row(r, prefix="", sign=""):
@@ -255,11 +257,12 @@ def _main(argv=None):
     # everything read and computed first
     rows = [] if args.cuts_only else compare(model, load_cases(args.loopcheck))
     levels = compare(model, load_cases(args.loopcheck, absolute=True), absolute=True, skip_missing=args.cuts_only)
-    lines = markdown(rows, model, levels)
     if args.cuts_only:
         lines = ["# The cuts themselves against the library's", "",
                  f"Library {args.library}, model seeds {model.seeds[0]}-{model.seeds[-1]} ({len(model.seeds)}); "
-                 f"measured cuts of {args.loopcheck}.", ""] + lines[lines.index("## The cuts themselves") + 2:]
+                 f"measured cuts of {args.loopcheck}.", ""] + levels_section(levels, model)
+    else:
+        lines = markdown(rows, model, levels)
     out = Path(args.out or args.loopcheck)
     name = "cuts" if args.cuts_only else "signatures"
     atomic_write_json(out / f"{name}.json", {"library": str(args.library), "loopcheck": str(args.loopcheck),
