@@ -182,49 +182,60 @@ def _row(r, prefix="", sign=""):
             f"{r['mann_whitney_p']:.3g} |")
 
 
-def load_cases(loopcheck, absolute=False):
-    """{label: (effect, value, {(feed, level): diffs})} of every single-effect case of a
-    loop-check folder with a clean twin of the same campaign index.  *absolute*: the cuts
-    themselves, {(feed, level): [[Fc, Ft] N/mm]}, every case and the clean one (as the
-    library's baseline, level 0) on all of its campaigns, paired or not."""
+def read_loopcheck(loopcheck):
+    """{case: {campaign: (cuts, answer, answer_path)}}: every campaign of a loop-check folder
+    read once (:func:`campaign_cuts` of each, its answer file's dict and path); clean first."""
     from . import measured
-    from .synthetic import parse_hidden
     loopcheck = Path(loopcheck)
     camp_root, ans_root = loopcheck / "campaigns", loopcheck / "answers"
     if not (camp_root / CLEAN).is_dir():
         raise SpecError(f"{camp_root / CLEAN}: no clean campaigns to pair with (not a library loop-check folder?)")
+    out = {}
+    for case_dir in [camp_root / CLEAN] + sorted(p for p in camp_root.iterdir() if p.is_dir() and p.name != CLEAN):
+        out[case_dir.name] = {}
+        for cdir in sorted(p for p in case_dir.iterdir() if p.is_dir()):
+            path = ans_root / case_dir.name / f"{cdir.name}.json"
+            answer = load_json_file(path, f"answer file of {cdir}")
+            out[case_dir.name][cdir.name] = (campaign_cuts(measured.load(cdir), answer), answer, path)
+    return out
 
-    def cuts(case, c):
-        answer = load_json_file(ans_root / case / f"{c}.json", f"answer file of {camp_root / case / c}")
-        return campaign_cuts(measured.load(camp_root / case / c), answer), answer
-    clean = {}
+
+def load_cases(loopcheck, absolute=False):
+    """{label: (effect, value, {(feed, level): diffs})} of every single-effect case of a
+    loop-check folder (a path, or :func:`read_loopcheck`'s result) with a clean twin of the
+    same campaign index.  *absolute*: the cuts themselves, {(feed, level): [[Fc, Ft] N/mm]},
+    every case and the clean one (as the library's baseline, level 0) on all of its
+    campaigns, paired or not."""
+    from .synthetic import parse_hidden
+    read = loopcheck if isinstance(loopcheck, dict) else read_loopcheck(loopcheck)
+    clean = {c: cuts for c, (cuts, _, _) in read[CLEAN].items()}
     out = {}
     if absolute:
-        cleans = [cuts(CLEAN, c.name)[0] for c in sorted(p for p in (camp_root / CLEAN).iterdir() if p.is_dir())]
-        out[CLEAN] = (BASELINE, 0.0, _by_feed_and_level([c for cc in cleans for c in cc.values()], BASELINE, 0.0))
-    for case_dir in sorted(p for p in camp_root.iterdir() if p.is_dir() and p.name != CLEAN):
+        out[CLEAN] = (BASELINE, 0.0, _by_feed_and_level([v for cc in clean.values() for v in cc.values()],
+                                                        BASELINE, 0.0))
+    for case, campaigns in read.items():
+        if case == CLEAN:
+            continue
         diffs = {}
         effect = value = None
-        for cdir in sorted(p for p in case_dir.iterdir() if p.is_dir()):
-            if not absolute and not (camp_root / CLEAN / cdir.name).is_dir():
+        for c, (eff_cuts, answer, path) in campaigns.items():
+            if not absolute and c not in clean:
                 continue
-            if not absolute and cdir.name not in clean:
-                clean[cdir.name] = cuts(CLEAN, cdir.name)[0]
-            eff_cuts, answer = cuts(case_dir.name, cdir.name)
             hidden = answer.get("hidden_effects") or {}
             if len(hidden) != 1:
-                raise SpecError(f"{ans_root / case_dir.name / (cdir.name + '.json')}: 'hidden_effects' must hold one "
+                raise SpecError(f"{path}: 'hidden_effects' must hold one "
                                 f"effect (got {hidden})")
             (effect, value), = parse_hidden([f"{k}={v}" for k, v in hidden.items()], "hidden_effects").items()
             found = (_by_feed_and_level(eff_cuts.values(), effect, value) if absolute
-                     else campaign_differences(eff_cuts, clean[cdir.name], effect, value))
+                     else campaign_differences(eff_cuts, clean[c], effect, value))
             for k, d in found.items():
                 diffs.setdefault(k, []).extend(d)
         if diffs:
             label = f"{effect}={value:g}"
             out[label] = (effect, value, {k: np.array(v) for k, v in sorted(diffs.items())})
     if not out:
-        raise SpecError(f"{loopcheck}: no effect case with a clean campaign of the same index")
+        raise SpecError("no effect case with a clean campaign of the same index"
+                        + ("" if isinstance(loopcheck, dict) else f" in {loopcheck}"))
     return out
 
 
@@ -255,8 +266,9 @@ def _main(argv=None):
                             f"(at least 2 needed)")
     model = gls.LibraryModel.from_rows(lib_rows, seeds=seeds)
     # everything read and computed first
-    rows = [] if args.cuts_only else compare(model, load_cases(args.loopcheck))
-    levels = compare(model, load_cases(args.loopcheck, absolute=True), absolute=True, skip_missing=args.cuts_only)
+    read = read_loopcheck(args.loopcheck)          # every campaign read once, for both tables
+    rows = [] if args.cuts_only else compare(model, load_cases(read))
+    levels = compare(model, load_cases(read, absolute=True), absolute=True, skip_missing=args.cuts_only)
     if args.cuts_only:
         lines = ["# The cuts themselves against the library's", "",
                  f"Library {args.library}, model seeds {model.seeds[0]}-{model.seeds[-1]} ({len(model.seeds)}); "

@@ -143,3 +143,19 @@ def test_cuts_only_against_a_baseline_library_and_a_seed_range(tmp_path, capsys)
     capsys.readouterr()
     assert signature_check.main(args + ["--model-seeds", "1001-x"]) == 2
     assert "--model-seeds" in capsys.readouterr().err
+
+
+def test_one_read_of_the_folder_serves_both_views(tmp_path):
+    """The CLI reads the campaigns once and builds the paired and the absolute cases from that
+    read; each equals what a read of its own would give."""
+    root = _loopcheck(tmp_path, 0.5)
+    read = signature_check.read_loopcheck(root)
+    assert list(read)[0] == "clean" and set(read) == {"clean", "edge_radius_60"}
+    for absolute in (False, True):
+        shared, own = signature_check.load_cases(read, absolute), signature_check.load_cases(root, absolute)
+        assert shared.keys() == own.keys()
+        for label in own:
+            assert shared[label][:2] == own[label][:2]
+            assert shared[label][2].keys() == own[label][2].keys()
+            for k in own[label][2]:
+                np.testing.assert_array_equal(shared[label][2][k], own[label][2][k])
