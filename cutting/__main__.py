@@ -25,6 +25,7 @@ from .bounds import DEFAULT_MAX_STEPS
 from .cut import FC_MEAN, FT_MEAN
 from .spec_build import cut_spec, RESULT_FILES
 from .tool import DEFAULT_FRICTION
+from .uncertainty import COVARIANCE_RULES
 
 
 def _add_common(p):
@@ -83,6 +84,9 @@ def _parser():
                     help="effect library folder (cutting library): the noise-aware test on paired library cuts")
     lp.add_argument("--confirm-seeds", type=count_at_least_zero, default=0,
                     help="with --library: re-cut the found effect in DEM on this many model seeds (0: no)")
+    lp.add_argument("--measured-covariance", choices=COVARIANCE_RULES, default=COVARIANCE_RULES[0],
+                    help="each test's measured covariance: its own record's batch means (default), or one noise "
+                         "level per cutting condition shared by its tests (docs/loop.md section 3)")
     lb = sub.add_parser("library", help="the effect library: arms x feeds x shared model seeds, cut once")
     _add_common(lb)
     lb.add_argument("--seeds", type=count_at_least_one, default=4, help="model packing seeds (from 1001; at least 3)")
@@ -154,7 +158,8 @@ def _loop(args, out):
     plan = pipeline.plan(args.experiments, args.preset, params=args.params, seed=args.seed,
                          duration_ms=args.duration_ms, timestep_safety=args.timestep_safety,
                          max_steps=args.max_steps, scatter_seeds=args.scatter_seeds, train=args.train,
-                         library=args.library, confirm_seeds=args.confirm_seeds)
+                         library=args.library, confirm_seeds=args.confirm_seeds,
+                         covariance=args.measured_covariance)
     check_outputs(out)
     rep = pipeline.execute(plan, out)["report"]
     print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "

@@ -38,6 +38,8 @@ class Pipeline:
     #: of re-simulating candidates; confirm_seeds: its DEM confirmation cuts
     library: str | None = None
     confirm_seeds: int = 0
+    #: how each test's measured covariance is taken (cutting.uncertainty.COVARIANCE_RULES)
+    covariance: str = "own"
 
     @property
     def tests(self):
@@ -45,12 +47,21 @@ class Pipeline:
 
 
 def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep_safety=None, max_steps=None,
-         scatter_seeds=loop.SCATTER_SEEDS, train=None, log=print, library=None, confirm_seeds=0) -> Pipeline:
+         scatter_seeds=loop.SCATTER_SEEDS, train=None, log=print, library=None, confirm_seeds=0,
+         covariance="own") -> Pipeline:
     """Load and check the campaign folder *experiments* and every reference cut (and the
     effect *library*, every row against the current code, every test within its feeds);
-    run nothing.  *train*: comma-separated test ids used for updating (default all)."""
+    run nothing.  *train*: comma-separated test ids used for updating (default all).
+    *covariance*: each test's own batch-means covariance, or "pooled" over its condition
+    (:func:`cutting.uncertainty.pooled_covariances`)."""
+    from .uncertainty import COVARIANCE_RULES, pooled_covariances
+    from slipcast.errors import SpecError
+    if covariance not in COVARIANCE_RULES:
+        raise SpecError(f"--measured-covariance: '{covariance}' is not one of {', '.join(COVARIANCE_RULES)}")
     camp = measured.load(experiments)
     means = measured.measured_means(camp)
+    if covariance == "pooled":
+        means = pooled_covariances(camp["tests"], means)
     source = str(Path(experiments) / "tests.csv")
     train_ids = {t["test_id"] for t in select(camp["tests"], train, source, option="--train")} if train else None
     dem = dict(params=params, duration_ms=duration_ms, timestep_safety=timestep_safety, source=source,
@@ -76,7 +87,7 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
         except SpecError as exc:                           # name the campaign the test is in
             raise SpecError(f"{source}: {exc}") from None
     return Pipeline(str(experiments), camp, means, sim, preset, seed, dem, scatter_seeds, train_ids, log,
-                    library, confirm_seeds)
+                    library, confirm_seeds, covariance)
 
 
 def execute(p: Pipeline, out, **loop_options) -> dict:
@@ -99,7 +110,8 @@ def execute(p: Pipeline, out, **loop_options) -> dict:
     rep["dem_cuts"] = p.simulate.count["runs"] + scatter_cuts
     rep["wall_s"] = time.time() - t0
     rep["settings"] = {"preset": p.preset, "seed": p.seed, "duration_ms": p.dem["duration_ms"],
-                       "timestep_safety": p.dem["timestep_safety"], "experiments": p.experiments}
+                       "timestep_safety": p.dem["timestep_safety"], "experiments": p.experiments,
+                       "measured_covariance": p.covariance}
     rep["history_checks"] = (loop.history_checks(p.campaign["histories"], p.dem["steady_only"])
                              if p.campaign["histories"] else {})
     loop.write_report(rep, out, p.tests, p.means)
@@ -112,7 +124,8 @@ def _execute_on_library(p: Pipeline, out, t0) -> dict:
     rep = library_loop.run(p.tests, p.means, p.library, train_ids=p.train_ids, confirm_seeds=p.confirm_seeds,
                            log=p.log)
     rep["wall_s"] = time.time() - t0
-    rep["settings"] = {"preset": p.preset, "experiments": p.experiments, "library": p.library}
+    rep["settings"] = {"preset": p.preset, "experiments": p.experiments, "library": p.library,
+                       "measured_covariance": p.covariance}
     rep["history_checks"] = (loop.history_checks(p.campaign["histories"], p.dem["steady_only"])
                              if p.campaign["histories"] else {})
     library_loop.write_report(rep, out, p.tests)

@@ -59,3 +59,54 @@ def mean_with_covariance(fc, ft):
     return {"Fc_N": float(fc.mean()), "Ft_N": float(ft.mean()), "Fc_se_N": float(math.sqrt(cov[0, 0])),
             "Ft_se_N": float(math.sqrt(cov[1, 1])), "cov_N2": cov.tolist(), "batches": nb,
             "tau_samples": tau, "short": short}
+
+
+# --------------------------------------------------------------------------- pooled errors
+#: the measured-covariance rules of the test: each record's own batch means, or one noise level
+#: per cutting condition shared by its tests (:func:`pooled_covariances`)
+COVARIANCE_RULES = ("own", "pooled")
+#: the test conditions a noise level is shared over: all of tests.csv's but the order of the
+#: cut (a worn tool's record is still pooled with the sharp one's: the scatter of a mean force
+#: is the fracture's, which the feed, speed and tool angles set)
+POOL_KEYS = ("feed_mm", "speed_m_min", "rake_deg", "clearance_deg")
+
+
+def pooled_covariances(tests, means):
+    """*means* ({test_id: measured_means entry}) with each test's ``cov_N2`` replaced by its
+    condition's pooled one; the record's own kept as ``cov_N2_own``.
+
+    Why: a cutting force is right-skewed (a record that caught a large chip has a high mean
+    *and* a wide scatter), so a record's own error grows with its mean, and weighting tests by
+    their own inverse variance pulls a fit towards the low records -- on the K = 3 loop-check
+    a 60 um edge then reads as 24-31 um (docs/loop.md section 3).  Pooled, the tests of one
+    condition (:data:`POOL_KEYS`) share one noise level per unit of record length and width:
+    sum_i nu_i C_i T_i / b_i^2 over sum_i nu_i, nu_i = batches - 1 degrees of freedom, T_i the
+    steady window's length, b_i the width of cut; each test's covariance is that times
+    b_i^2 / T_i (the variance of a mean falls as the record grows).  A test with declared
+    errors only (no history, no window) keeps its own; so does a condition of one test."""
+    out = {tid: dict(m) for tid, m in means.items()}
+    groups = {}
+    for t in tests:
+        m = means[t["test_id"]]
+        if "window_s" not in m or "error_batches" not in m:
+            continue
+        groups.setdefault(tuple(float(t[k]) for k in POOL_KEYS), []).append(t)
+    for members in groups.values():
+        if len(members) < 2:
+            continue
+        num, den = np.zeros((2, 2)), 0.0
+        for t in members:
+            m = means[t["test_id"]]
+            nu = float(m["error_batches"]) - 1.0
+            length = float(m["window_s"][1]) - float(m["window_s"][0])
+            num += nu * np.asarray(m["cov_N2"], dtype=float) * length / float(t["width_mm"]) ** 2
+            den += nu
+        unit = num / den
+        for t in members:
+            m = out[t["test_id"]]
+            length = float(m["window_s"][1]) - float(m["window_s"][0])
+            m["cov_N2_own"] = m["cov_N2"]
+            m["cov_N2"] = (unit * float(t["width_mm"]) ** 2 / length).tolist()
+            m["Fc_std_N_of_mean"], m["Ft_std_N_of_mean"] = (math.sqrt(m["cov_N2"][0][0]),
+                                                            math.sqrt(m["cov_N2"][1][1]))
+    return out

@@ -1,0 +1,158 @@
+"""The test's call on a loop-check's campaigns under each measured-covariance rule: no DEM cut.
+
+    python3 -m cutting.covariance_check --library cutting/libraries/tiny \\
+        --loopcheck cutting/loopchecks/tiny_k3 [--out DIR]
+
+For every campaign of a library loop-check folder (``campaigns/``, ``answers/``) the noise-aware
+test (:func:`cutting.gls.test_campaign`, threshold from its own seed-split null) is run twice:
+with each record's own batch-means covariance (the loop's default) and with the pooled one
+(:func:`cutting.uncertainty.pooled_covariances`).  Per case and rule it counts what the test
+alone decides -- over the threshold, named first, value within 25 %, false alarms, "below the
+limit" calls -- and the median estimate.  The loop-check's other columns (the error after, the
+DEM gate) need the confirmation cuts and are not here: a call here is the test's, before any
+DEM cut could refuse it.  Writes covariance.md/.json (default: into the loop-check folder).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from slipcast.cli_util import main_guard
+from slipcast.errors import SpecError
+from slipcast.io import load_json_file
+
+from . import gls
+from .scores import PARAM_TOL, first_named, tol_text
+from .signature_check import CLEAN
+from .uncertainty import COVARIANCE_RULES, pooled_covariances
+
+
+def campaign_means(folder, rule):
+    """(tests, means) of one campaign folder under a covariance *rule* (COVARIANCE_RULES)."""
+    from . import measured
+    if rule not in COVARIANCE_RULES:
+        raise SpecError(f"covariance rule '{rule}': expected one of {', '.join(COVARIANCE_RULES)}")
+    camp = measured.load(folder)
+    means = measured.measured_means(camp)
+    return camp["tests"], (pooled_covariances(camp["tests"], means) if rule == "pooled" else means)
+
+
+def call(model, tests, means, calibration):
+    """{found: [names over the threshold, strongest first], value of each candidate, evidence,
+    threshold, calls}: the test's own decision on one campaign."""
+    res = gls.test_campaign(model, tests, means, calibration=calibration, rng=np.random.default_rng(0))
+    cands = res["candidates"]
+    return {"found": [c["name"] for c in cands if c["evidence"] > res["threshold"]],
+            "first": ({"name": cands[0]["name"], "value": cands[0]["value"]}
+                      if cands and cands[0]["evidence"] > res["threshold"] else None),
+            "values": {c["name"]: c["value"] for c in cands},
+            "evidence": {c["name"]: c["evidence"] for c in cands},
+            "calls": {c["name"]: c["call"] for c in cands}, "threshold": res["threshold"],
+            "chi2_per_dof": res["chi2_per_dof"]}
+
+
+def score(hidden, c):
+    """One campaign's columns from :func:`call`'s result *c* and its answer's hidden effects."""
+    if not hidden:
+        return {"over": bool(c["found"]), "false_alarm": bool(c["found"])}
+    name, truth, first, named, rel = first_named(hidden, [c["first"]] if c["first"] else [])
+    return {"over": name in c["found"], "named": named, "within": rel is not None and rel <= PARAM_TOL,
+            "below": not c["found"] and c["calls"].get(name) == "below the detection limit",
+            "estimate": c["values"].get(name), "truth": truth}
+
+
+def check(model, loopcheck, cases=None, log=print):
+    """{case: {rule: [per-campaign rows]}} of every campaign of *loopcheck* (of its case
+    folders *cases* only, if given; clean always)."""
+    loopcheck = Path(loopcheck)
+    camp_root, ans_root = loopcheck / "campaigns", loopcheck / "answers"
+    if not (camp_root / CLEAN).is_dir():
+        raise SpecError(f"{camp_root / CLEAN}: no clean campaigns (not a library loop-check folder?)")
+    calibrations = {}
+    out = {}
+    case_dirs = sorted(p for p in camp_root.iterdir() if p.is_dir() and p.name != CLEAN)
+    if cases:
+        unknown = sorted(set(cases) - {p.name for p in case_dirs} - {CLEAN})
+        if unknown:
+            raise SpecError(f"--cases: no case folder {', '.join(unknown)} in {camp_root}")
+        case_dirs = [p for p in case_dirs if p.name in cases]
+    for case_dir in [camp_root / CLEAN] + case_dirs:
+        for cdir in sorted(p for p in case_dir.iterdir() if p.is_dir()):
+            answer = load_json_file(ans_root / case_dir.name / f"{cdir.name}.json", f"answer file of {cdir}")
+            hidden = answer.get("hidden_effects") or {}
+            if len(hidden) > 1:
+                raise SpecError(f"{ans_root / case_dir.name / (cdir.name + '.json')}: more than one hidden "
+                                f"effect ({hidden}); this check scores single-effect cases")
+            for rule in COVARIANCE_RULES:
+                tests, means = campaign_means(cdir, rule)
+                key = tuple((t["test_id"], float(t["feed_mm"]), float(t["width_mm"])) for t in tests)
+                if key not in calibrations:                  # the split null depends on the design only
+                    calibrations[key] = gls.calibrate(model, tests)
+                c = call(model, tests, means, calibrations[key])
+                row = {"campaign": cdir.name, **score(hidden, c), "found": c["found"],
+                       "threshold": c["threshold"], "chi2_per_dof": c["chi2_per_dof"]}
+                out.setdefault(case_dir.name, {}).setdefault(rule, []).append(row)
+            log(f"[covariance_check] {case_dir.name}/{cdir.name}: "
+                + "; ".join(f"{r}: {out[case_dir.name][r][-1].get('estimate', out[case_dir.name][r][-1]['found'])}"
+                            for r in COVARIANCE_RULES))
+    return out
+
+
+def _count(rows, key):
+    return f"{sum(bool(r.get(key)) for r in rows)} / {len(rows)}"
+
+
+def table(result):
+    """Markdown lines: one row per case and rule."""
+    lines = ["| case | rule | campaigns | over the threshold | named first | value within " + tol_text()
+             + " | false alarms | below-limit calls | median estimate (truth) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for case, by_rule in result.items():
+        for rule in COVARIANCE_RULES:
+            rows = by_rule[rule]
+            if case == CLEAN:
+                cells = [_count(rows, "over"), "-", "-", _count(rows, "false_alarm"), "-", "-"]
+            else:
+                est = [r["estimate"] for r in rows if r["estimate"] is not None]
+                med = f"{np.median(est):.3g} ({rows[0]['truth']:g})" if est else "-"
+                cells = [_count(rows, "over"), _count(rows, "named"), _count(rows, "within"), "-",
+                         _count(rows, "below"), med]
+            lines.append(f"| {case} | {rule} | {len(rows)} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _main(argv=None):
+    from slipcast.cli_util import OneLineParser
+    from slipcast.io import atomic_write_json, atomic_write_text
+    from .library import load as load_library
+    ap = OneLineParser(prog="cutting.covariance_check")
+    ap.add_argument("--library", required=True, help="the effect library the loop-check ran on")
+    ap.add_argument("--loopcheck", required=True, help="a library loop-check folder (campaigns/, answers/)")
+    ap.add_argument("--out", default=None, help="where covariance.md/.json go (default: the loop-check folder)")
+    ap.add_argument("--cases", nargs="+", default=None, metavar="FOLDER",
+                    help="case folders under campaigns/ to check (default all; clean always)")
+    args = ap.parse_args(argv)
+    _, rows = load_library(args.library)
+    model = gls.LibraryModel.from_rows(rows)
+    result = check(model, args.loopcheck, args.cases)             # everything computed before anything is written
+    lines = ["# The test's calls under each measured-covariance rule", "",
+             f"Library {args.library} ({len(model.seeds)} model seeds); campaigns of {args.loopcheck}. "
+             "`own`: each record's batch-means covariance; `pooled`: one noise level per cutting "
+             "condition (cutting.uncertainty.pooled_covariances). The test alone, before any DEM "
+             "confirmation: `python3 -m cutting.covariance_check --library "
+             f"{args.library} --loopcheck {args.loopcheck}"
+             + (f" --cases {' '.join(args.cases)}" if args.cases else "") + "`.", ""] + table(result)
+    out = Path(args.out or args.loopcheck)
+    atomic_write_json(out / "covariance.json", {"library": str(args.library), "loopcheck": str(args.loopcheck),
+                                                "cases": result})
+    atomic_write_text(out / "covariance.md", "\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+main = main_guard(_main, "cutting.covariance_check")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,47 @@
+"""The test's calls under each measured-covariance rule (cutting.covariance_check): on the
+committed K = 3 loop-check (DEM-made campaigns, the tiny library), no DEM cut."""
+import json
+from pathlib import Path
+
+from cutting import covariance_check
+from cutting.library import load as load_library
+from cutting.library_check import rows_hash
+
+ROOT = Path(__file__).resolve().parents[1]
+K3 = ROOT / "cutting" / "loopchecks" / "tiny_k3"
+LIB = ROOT / "cutting" / "libraries" / "tiny"
+
+
+def test_the_own_rule_is_the_loops_test_and_both_rules_are_tabled(tmp_path, capsys):
+    """Under the own rule the check's estimate of the hidden effect is the value the committed
+    loop-check's own loop found (the same test on the same records; results scored under this
+    library's rows only); both rules get a row per case, and the files are written."""
+    current = rows_hash(load_library(LIB)[1])
+    assert covariance_check.main(["--library", str(LIB), "--loopcheck", str(K3), "--out", str(tmp_path)]) == 0
+    res = json.loads((tmp_path / "covariance.json").read_text())["cases"]
+    checked = 0
+    for case, by_rule in res.items():
+        assert set(by_rule) == {"own", "pooled"} and len(by_rule["own"]) == len(by_rule["pooled"])
+        for row in by_rule["own"]:
+            stored = json.loads((K3 / "results" / case / f"{row['campaign']}.json").read_text())
+            if stored.get("named") and stored["identity"]["library_rows"] == current:
+                assert row["named"] and row["estimate"] == stored["value"], (case, row, stored["value"])
+                checked += 1
+    assert checked >= 4
+    md = (tmp_path / "covariance.md").read_text()
+    assert "| edge_radius_60 | own |" in md and "| edge_radius_60 | pooled |" in md
+
+
+def test_a_folder_without_clean_campaigns_is_one_line_and_writes_nothing(tmp_path, capsys):
+    (tmp_path / "campaigns").mkdir()
+    assert covariance_check.main(["--library", str(LIB), "--loopcheck", str(tmp_path), "--out",
+                                  str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "clean" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_an_unknown_case_is_named(tmp_path, capsys):
+    assert covariance_check.main(["--library", str(LIB), "--loopcheck", str(K3), "--out", str(tmp_path / "o"),
+                                  "--cases", "edge_radius_61"]) == 2
+    assert "edge_radius_61" in capsys.readouterr().err and not (tmp_path / "o").exists()
