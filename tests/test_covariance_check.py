@@ -45,3 +45,36 @@ def test_an_unknown_case_is_named(tmp_path, capsys):
     assert covariance_check.main(["--library", str(LIB), "--loopcheck", str(K3), "--out", str(tmp_path / "o"),
                                   "--cases", "edge_radius_61"]) == 2
     assert "edge_radius_61" in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+def test_the_loop_cli_takes_the_pooled_rule_and_says_so(tmp_path, monkeypatch):
+    """`cutting loop --library ... --measured-covariance pooled` on the shipped DEM-made example:
+    no cut started, the report names the rule, and the tests of one condition carry one noise
+    level per unit record length and width (their own errors differ)."""
+    from slipcast import launcher
+    from cutting.__main__ import main
+    from cutting import measured
+
+    def no_simulation(*a, **k):
+        raise AssertionError("the library loop started a simulation")
+    monkeypatch.setattr(launcher, "run", no_simulation)
+    example = ROOT / "examples" / "synthetic_tiny"
+    assert main(["loop", "--preset", "tiny", "--experiments", str(example), "--library", str(LIB),
+                 "--measured-covariance", "pooled", "--out", str(tmp_path / "loop")]) == 0
+    rep = json.loads((tmp_path / "loop" / "loop_report.json").read_text())
+    assert rep["settings"]["measured_covariance"] == "pooled"
+    camp = measured.load(example)
+    own = measured.measured_means(camp)
+    per = {t["test_id"]: t for t in camp["tests"]}
+    unit, own_unit = {}, {}
+    for row in rep["per_test"]:
+        t, m = per[row["test_id"]], own[row["test_id"]]
+        scale = (m["window_s"][1] - m["window_s"][0]) / float(t["width_mm"]) ** 2
+        key = (t["feed_mm"], t["speed_m_min"], t["rake_deg"], t["clearance_deg"])
+        unit.setdefault(key, []).append(row["Fc_se_N_measured"] ** 2 * scale)
+        own_unit.setdefault(key, []).append(m["Fc_std_N_of_mean"] ** 2 * scale)
+    shared = [k for k, v in unit.items() if len(v) > 1]
+    assert shared
+    for k in shared:
+        assert max(unit[k]) - min(unit[k]) <= 1e-9 * max(unit[k])
+    assert any(max(own_unit[k]) - min(own_unit[k]) > 0.01 * max(own_unit[k]) for k in shared)
