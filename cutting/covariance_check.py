@@ -125,24 +125,28 @@ def table(result):
 def _main(argv=None):
     from slipcast.cli_util import OneLineParser
     from slipcast.io import atomic_write_json, atomic_write_text
-    from .library import load as load_library
+    from .library import load as load_library, seeds_in_range
     ap = OneLineParser(prog="cutting.covariance_check")
     ap.add_argument("--library", required=True, help="the effect library the loop-check ran on")
     ap.add_argument("--loopcheck", required=True, help="a library loop-check folder (campaigns/, answers/)")
     ap.add_argument("--out", default=None, help="where covariance.md/.json go (default: the loop-check folder)")
     ap.add_argument("--cases", nargs="+", default=None, metavar="FOLDER",
                     help="case folders under campaigns/ to check (default all; clean always)")
+    ap.add_argument("--model-seeds", default=None, metavar="FIRST-LAST",
+                    help="the library's seeds from FIRST to LAST only (default: all its complete seeds)")
     args = ap.parse_args(argv)
     _, rows = load_library(args.library)
-    model = gls.LibraryModel.from_rows(rows)
+    model = gls.LibraryModel.from_rows(
+        rows, seeds=None if args.model_seeds is None else seeds_in_range(rows, args.model_seeds))
     result = check(model, args.loopcheck, args.cases)             # everything computed before anything is written
     lines = ["# The test's calls under each measured-covariance rule", "",
-             f"Library {args.library} ({len(model.seeds)} model seeds); campaigns of {args.loopcheck}. "
+             f"Library {args.library} ({len(model.seeds)} model seeds, {model.seeds[0]}-{model.seeds[-1]}); campaigns of {args.loopcheck}. "
              "`own`: each record's batch-means covariance; `pooled`: one noise level per cutting "
              "condition (cutting.uncertainty.pooled_covariances). The test alone, before any DEM "
              "confirmation: `python3 -m cutting.covariance_check --library "
              f"{args.library} --loopcheck {args.loopcheck}"
-             + (f" --cases {' '.join(args.cases)}" if args.cases else "") + "`.", ""] + table(result)
+             + (f" --cases {' '.join(args.cases)}" if args.cases else "")
+             + (f" --model-seeds {args.model_seeds}" if args.model_seeds else "") + "`.", ""] + table(result)
     out = Path(args.out or args.loopcheck)
     atomic_write_json(out / "covariance.json", {"library": str(args.library), "loopcheck": str(args.loopcheck),
                                                 "cases": result})

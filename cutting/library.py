@@ -272,6 +272,19 @@ def load(folder, bond=None, check=True):
     return design, rows
 
 
+def seeds_in_range(rows, text, option="--model-seeds"):
+    """The library's seeds from FIRST to LAST of *text* ("FIRST-LAST"), sorted; at least two
+    (a model scatter needs them), else one line naming *option*."""
+    try:
+        lo, hi = (int(x) for x in str(text).split("-"))
+    except ValueError:
+        raise SpecError(f"{option}: expected FIRST-LAST, two integers (got {text!r})") from None
+    seeds = tuple(sorted({int(r["seed"]) for r in rows if lo <= int(r["seed"]) <= hi}))
+    if len(seeds) < 2:
+        raise SpecError(f"{option} {text}: {len(seeds)} of the library's seeds in that range (at least 2 needed)")
+    return seeds
+
+
 def paired_values(rows, arm, baseline=BASELINE):
     """{feed: (arm [n, 2], baseline [n, 2])}: (Fc, Ft) N/mm of *arm* and the baseline on the
     seeds both hold, seed by seed."""

@@ -242,7 +242,7 @@ def load_cases(loopcheck, absolute=False):
 def _main(argv=None):
     from slipcast.cli_util import OneLineParser
     from slipcast.io import atomic_write_json, atomic_write_text
-    from .library import load as load_library
+    from .library import load as load_library, seeds_in_range
     ap = OneLineParser(prog="cutting.signature_check")
     ap.add_argument("--library", required=True, help="the effect library the loop-check ran on")
     ap.add_argument("--loopcheck", required=True, help="a library loop-check folder (campaigns/, answers/)")
@@ -254,16 +254,7 @@ def _main(argv=None):
                     help="the library's seeds from FIRST to LAST only (default: all its complete seeds)")
     args = ap.parse_args(argv)
     _, lib_rows = load_library(args.library)
-    seeds = None
-    if args.model_seeds is not None:
-        try:
-            lo, hi = (int(x) for x in args.model_seeds.split("-"))
-        except ValueError:
-            raise SpecError(f"--model-seeds: expected FIRST-LAST, two integers (got {args.model_seeds!r})") from None
-        seeds = tuple(sorted({int(r["seed"]) for r in lib_rows if lo <= int(r["seed"]) <= hi}))
-        if len(seeds) < 2:
-            raise SpecError(f"--model-seeds {args.model_seeds}: {len(seeds)} of the library's seeds in that range "
-                            f"(at least 2 needed)")
+    seeds = None if args.model_seeds is None else seeds_in_range(lib_rows, args.model_seeds)
     model = gls.LibraryModel.from_rows(lib_rows, seeds=seeds)
     # everything read and computed first
     read = read_loopcheck(args.loopcheck)          # every campaign read once, for both tables

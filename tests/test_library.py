@@ -570,3 +570,12 @@ def test_pairing_gain_says_what_the_common_seeds_buy():
     r, ratio = library.pairing_gain(rng.gamma(2.0, 1.0, 400), base)  # each cut its own draw
     assert abs(r) < 0.15 and ratio == pytest.approx(1.0, abs=0.15)
     assert all(np.isnan(library.pairing_gain([1.0, 2.0], [1.0, 3.0])))
+
+
+def test_a_seed_range_picks_the_librarys_seeds_in_it_or_is_named():
+    rows = [{"seed": s} for s in (1001, 1002, 1003, 1013, 1014)]
+    assert library.seeds_in_range(rows, "1002-1013") == (1002, 1003, 1013)
+    with pytest.raises(SpecError, match="--model-seeds: expected FIRST-LAST"):
+        library.seeds_in_range(rows, "1001-x")
+    with pytest.raises(SpecError, match="1 of the library's seeds"):
+        library.seeds_in_range(rows, "1014-1020")
