@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library
 
 setup: $(STAMP)
 $(STAMP):
@@ -90,6 +90,23 @@ baseline-library: setup
 	  --out cutting/libraries/tiny_baseline
 	$(PY) -m cutting.signature_check --library cutting/libraries/tiny_baseline --loopcheck cutting/loopchecks/tiny_k3 \
 	  --cuts-only --model-seeds 1013-1024 --out cutting/libraries/tiny_baseline
+
+# the 60 um edge arm on the baseline library's 24 model seeds, 1001-1024 (docs/preregistered.md
+# test 3): is the low reading of a 60 um edge the 12-seed library's draw of that arm?  Its rows
+# start from the baseline library's and the tiny library's 60 um rows (same spec hashes: kept),
+# so 24 cuts are new; then the test's calls on both loop-checks with the 12 and the 24 seeds.
+edge60-library: setup
+	@test -f cutting/libraries/tiny_edge60/library.csv || (mkdir -p cutting/libraries/tiny_edge60 && \
+	  (cat cutting/libraries/tiny_baseline/library.csv; grep '^edge_radius=60,' cutting/libraries/tiny/library.csv) \
+	  > cutting/libraries/tiny_edge60/library.csv.tmp && mv cutting/libraries/tiny_edge60/library.csv.tmp \
+	  cutting/libraries/tiny_edge60/library.csv)
+	$(PY) -m cutting library --preset tiny --seeds 24 --arms baseline,edge_radius=60 --params $(LIBRARY_PARAMS) \
+	  --out cutting/libraries/tiny_edge60
+	for lc in tiny_k3 tiny_k1_split; do \
+	  $(PY) -m cutting.covariance_check --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/$$lc \
+	    --cases edge_radius_60 --model-seeds 1001-1012 --out cutting/libraries/tiny_edge60/$$lc-seeds12 && \
+	  $(PY) -m cutting.covariance_check --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/$$lc \
+	    --cases edge_radius_60 --out cutting/libraries/tiny_edge60/$$lc-seeds24 || exit 1; done
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)
