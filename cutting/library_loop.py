@@ -73,9 +73,14 @@ def gate_variance(var_record_N2, var_cut_N2, n_seeds):
     return np.asarray(var_record_N2, float) + np.asarray(var_cut_N2, float) / n_seeds
 
 
+def force_rows(idx):
+    """The rows of tests *idx* in a force vector [Fc_0, Ft_0, Fc_1, Ft_1, ...]."""
+    return [k for i in idx for k in (2 * i, 2 * i + 1)]
+
+
 def weighted_sse(pred, y, var, idx):
     """Sum over tests *idx* of (pred - y)^2 / var for Fc and Ft (dimensionless)."""
-    rows = [k for i in idx for k in (2 * i, 2 * i + 1)]
+    rows = force_rows(idx)
     r = np.asarray(pred, float)[rows] - np.asarray(y, float)[rows]
     return float((r ** 2 / np.asarray(var, float)[rows]).sum())
 
@@ -89,7 +94,7 @@ def mape(pred, y, idx):
 
 def _strength_fit(y, mu, Ci, g, idx):
     """GLS strength change a on the forces of tests *idx* only."""
-    rows = [k for i in idx for k in (2 * i, 2 * i + 1)]
+    rows = force_rows(idx)
     Cs = np.linalg.inv(np.linalg.inv(Ci)[np.ix_(rows, rows)])
     gs, rs = g[rows], (y - mu)[rows]
     den = float(gs @ Cs @ gs)
