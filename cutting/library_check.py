@@ -252,14 +252,14 @@ def keep_notes(model, tests, packings, confirm_seeds, cases):
     """One note per effect case: the DEM-confirmation gate's keep rate, resampled from the
     library (:func:`cutting.library_report.keep_rate`), at the library levels either side of
     the case's value: "named correctly" is to be read against over the threshold x that."""
-    from .library_report import halving_rate, keep_rate
+    from .library_report import gate_rates
     out = []
     for label, hidden, _, _ in cases:
         for e, v in hidden.items():
             levels = sorted({lv for w, lv in model.bracket(e, v * model.per_cut(e, tests))
                              if w > 0 and lv in model.levels[e]})
-            rates = [keep_rate(model, tests, e, lv, packings, confirm_seeds)[0] for lv in levels]
-            halved = [halving_rate(model, tests, e, lv, packings, confirm_seeds)[0] for lv in levels]
+            both = [gate_rates(model, tests, e, lv, packings, confirm_seeds) for lv in levels]
+            rates, halved = [k[0] for k, _, _ in both], [h[0] for _, h, _ in both]
             if rates:
                 lv_text = " / ".join(f"{lv:g}" for lv in levels)
                 out.append(f"{label}: the DEM confirmation ({confirm_seeds} model seeds) keeps the effect true at "

@@ -255,6 +255,36 @@ def _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, cl
     return note, gen()
 
 
+def _gate_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed):
+    """(keep rate, halving rate, note) over one set of :func:`_confirmation_draws`: the gate's
+    verdict (:func:`keep_rate`) and the error halving (:func:`halving_rate`) of every draw."""
+    from .library_loop import confirms, gate_variance, mape, weighted_sse
+    note, it = _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed)
+    idx = range(len(tests))
+    record_arm = None if clean else model.values_at(effect, level)
+    var = gate_variance(gls.per_cut_variance(model, tests, record_arm) / packings,
+                        gls.per_cut_variance(model, tests), confirm_seeds)
+
+    def err(p, y):
+        return {"weighted_sse": weighted_sse(p, y, var, idx)}
+    kept = halved = 0
+    for after, before, y in it:
+        kept += confirms(err(after, y), err(before, y))
+        halved += mean_mape(mape(after, y, idx)) <= ERROR_RATIO * mean_mape(mape(before, y, idx))
+    return kept / draws, halved / draws, note
+
+
+def _binomial(rate, draws):
+    return rate, math.sqrt(rate * (1 - rate) / draws)
+
+
+def gate_rates(model, tests, effect, level, packings, confirm_seeds, draws=KEEP_DRAWS, rng_seed=0):
+    """((keep rate, SE), (halving rate, SE), note) of a true effect at library *level*, from one
+    set of draws: :func:`keep_rate` and :func:`halving_rate` at once."""
+    kept, halved, note = _gate_draws(model, tests, effect, level, packings, confirm_seeds, False, draws, rng_seed)
+    return _binomial(kept, draws), _binomial(halved, draws), note
+
+
 def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False, draws=KEEP_DRAWS, rng_seed=0):
     """(rate, binomial SE, note): how often the loop's DEM-confirmation gate
     (:func:`cutting.library_loop.confirms`: the noise-weighted squared error, all tests
@@ -269,17 +299,8 @@ def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False,
     Not modelled: the strength update (s = 1 in both arms) and the estimate's own error (the
     gate sees the effect at its true level), so for a true effect this is the gate's rate at
     best; a wear land is put on every test at the level, not grown with the cut order."""
-    from .library_loop import confirms, gate_variance, weighted_sse
-    note, it = _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed)
-    idx = range(len(tests))
-    record_arm = None if clean else model.values_at(effect, level)
-    var = gate_variance(gls.per_cut_variance(model, tests, record_arm) / packings,
-                        gls.per_cut_variance(model, tests), confirm_seeds)
-
-    def err(p, y):
-        return {"weighted_sse": weighted_sse(p, y, var, idx)}
-    rate = sum(confirms(err(after, y), err(before, y)) for after, before, y in it) / draws
-    return rate, math.sqrt(rate * (1 - rate) / draws), note
+    kept, _, note = _gate_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed)
+    return (*_binomial(kept, draws), note)
 
 
 def halving_rate(model, tests, effect, level, packings, confirm_seeds, draws=KEEP_DRAWS, rng_seed=0):
@@ -289,12 +310,8 @@ def halving_rate(model, tests, effect, level, packings, confirm_seeds, draws=KEE
     the record's own scatter and the model seeds' set a floor under the error after, so this
     is about the best that column can do (the effect at its true value; the real loop fits its
     estimate and strength to the same record, which may do a little better)."""
-    from .library_loop import mape
-    _, it = _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, False, draws, rng_seed)
-    idx = range(len(tests))
-    rate = sum(mean_mape(mape(after, y, idx)) <= ERROR_RATIO * mean_mape(mape(before, y, idx))
-               for after, before, y in it) / draws
-    return rate, math.sqrt(rate * (1 - rate) / draws)
+    return _binomial(_gate_draws(model, tests, effect, level, packings, confirm_seeds, False, draws, rng_seed)[1],
+                     draws)
 
 
 def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS):
@@ -314,10 +331,9 @@ def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS):
     for K in packings:
         for e in model.candidates:
             for lv in model.levels[e]:
-                (t, _, n1), (c, _, n2) = (keep_rate(model, tests, e, lv, K, confirm_seeds, clean=cl, draws=draws)
-                                          for cl in (False, True))
+                (t, _), (h, _), n1 = gate_rates(model, tests, e, lv, K, confirm_seeds, draws=draws)
+                c, _, n2 = keep_rate(model, tests, e, lv, K, confirm_seeds, clean=True, draws=draws)
                 notes |= {f"K = {K}: {n}" for n in (n1, n2) if n}
-                h = halving_rate(model, tests, e, lv, K, confirm_seeds, draws=draws)[0]
                 lines.append(f"| {K} | {e}={lv:g} {library.ARM_UNIT.get(e, '')} | {t:.2f} | {c:.2f} | {h:.2f} |")
     return lines + [f"({n})" for n in sorted(notes)]
 
