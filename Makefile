@@ -63,9 +63,10 @@ loop-check: setup
 # three packings are three K = 1 campaigns; no new measured cut, only the confirmation cuts on
 # the model seeds, one seed each): cases clean, edge_radius=60 (above the K = 1 limit of 54 um),
 # edge_radius=6.3 (below it)
+SPLIT_ARGS = --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
+  --campaigns 12 --cases clean edge_radius=60 edge_radius=6.3 --confirm-seeds 1 --out cutting/loopchecks/tiny_k1_split
 loop-check-split: setup
-	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
-	  --campaigns 12 --cases clean edge_radius=60 edge_radius=6.3 --confirm-seeds 1 --out cutting/loopchecks/tiny_k1_split
+	$(PY) -m cutting.loopcheck $(SPLIT_ARGS)
 
 # the effect library of the tiny preset with its calibrated set (paired arms x feeds x model seeds
 # 1001...; 2-3 min a cut on one core here, cached by spec hash, extended rather than re-cut): docs/loop.md
@@ -102,6 +103,7 @@ edge60-library: setup
 	  cutting/libraries/tiny_edge60/library.csv)
 	$(PY) -m cutting library --preset tiny --seeds 24 --arms baseline,edge_radius=60 --params $(LIBRARY_PARAMS) \
 	  --out cutting/libraries/tiny_edge60
+	$(PY) -m cutting.loopcheck $(SPLIT_ARGS) --campaigns-only
 	for lc in tiny_k3 tiny_k1_split; do \
 	  $(PY) -m cutting.covariance_check --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/$$lc \
 	    --cases edge_radius_60 --model-seeds 1001-1012 --out cutting/libraries/tiny_edge60/$$lc-seeds12 && \

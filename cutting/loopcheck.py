@@ -77,6 +77,8 @@ def _main(argv=None):
     ap.add_argument("--split-from", default=None,
                     help="a library loop-check folder at a multiple of --packings: its records split into "
                          "campaigns of --packings packings, no new measured cut (--library; cutting.split_check)")
+    ap.add_argument("--campaigns-only", action="store_true",
+                    help="with --split-from: write the derived campaign folders and run nothing (no loop, no cut)")
     ap.add_argument("--table-only", action="store_true",
                     help="run nothing: the table of the stored results that still hold (--library)")
     ap.add_argument("--backend", choices=["local", "dask"], default="local",
@@ -86,6 +88,9 @@ def _main(argv=None):
     args = ap.parse_args(argv)
     from slipcast import launcher
     launcher.use_backend(args.backend, args.scheduler)
+    if args.campaigns_only and not args.split_from:
+        from slipcast.errors import SpecError
+        raise SpecError("--campaigns-only needs --split-from (the campaigns it derives)")
     if args.split_from and not args.library:
         from slipcast.errors import SpecError
         raise SpecError("--split-from needs --library (the library the split campaigns are scored on)")

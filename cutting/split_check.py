@@ -22,7 +22,8 @@ the model seeds.  What it does not: the derived check and its source are not ind
 each other (the same packings), and their packing draws are the source's.
 
 The derived campaign folders (``campaigns/``, ``answers/`` under --out) are regenerated from the
-source on every run (so they need not be committed); each result's identity holds its source
+source on every run (so they need not be committed; ``--campaigns-only`` writes them and runs
+nothing, for the checks that read a split check's campaigns, e.g. :mod:`cutting.covariance_check`); each result's identity holds its source
 campaign's cut hashes and the part, so a changed source is re-scored, an unchanged one is kept.
 """
 from __future__ import annotations
@@ -135,6 +136,17 @@ def main(args, log=print):
                             f"of {src}'s records")
         n_parts = k_src // args.packings
         plan_parts[label] = [(c, j) for c in idx for j in range(n_parts)][:args.campaigns]
+    if getattr(args, "campaigns_only", False):
+        out = Path(args.out)
+        check_outputs(out)
+        for label, _, _, _ in cases:
+            tag = label.replace("=", "_")
+            for c_new, (c_src, part) in enumerate(plan_parts[label]):
+                split_campaign(src / "campaigns" / tag / f"c{c_src}", src / "answers" / tag / f"c{c_src}.json",
+                               part, args.packings, out / "campaigns" / tag / f"c{c_new}",
+                               out / "answers" / tag / f"c{c_new}.json")
+            log(f"[splitcheck] {label}: {len(plan_parts[label])} campaign folder(s) written, no loop run")
+        return 0
     if args.confirm_seeds > 0:
         notes = notes + lc.keep_notes(model, rows, args.packings, args.confirm_seeds, cases)
     notes = notes + lc.estimate_notes(model, rows, args.packings, cases)

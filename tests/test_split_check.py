@@ -102,3 +102,32 @@ def test_bad_sources_are_named(tmp_path):
     with pytest.raises(SpecError, match="no campaign of case 'edge_radius=30'"):
         split_check.main(_args(lib, src, tmp_path / "k1", cases=["clean", "edge_radius=30"]), log=lambda m: None)
     assert not (tmp_path / "k1").exists()                                      # nothing written
+
+
+def test_campaigns_only_writes_every_part_and_runs_no_loop(tmp_path, monkeypatch):
+    """--campaigns-only: the derived campaign folders and answers of every case, each the part
+    split_campaign writes, and no loop run, no result, no table."""
+    from test_library_check import _library
+    lib = _library(tmp_path)
+    src = _source(tmp_path / "k3")
+
+    def no_loop(*a, **k):
+        raise AssertionError("--campaigns-only ran the loop")
+    monkeypatch.setattr(pipeline, "execute", no_loop)
+    out = tmp_path / "k1"
+    assert split_check.main(_args(lib, src, out, campaigns_only=True), log=lambda m: None) == 0
+    for case in ("clean", "edge_radius_60"):
+        got = sorted(p.name for p in (out / "campaigns" / case).iterdir())
+        assert got == sorted(f"c{i}" for i in range(6))
+        for c in range(2):
+            for j in range(3):
+                ans = json.loads((out / "answers" / case / f"c{3 * c + j}.json").read_text())
+                assert ans["packing_seeds"]["D1"] == [c * 6 + j + 1] and ans["split_from"]["part"] == j
+    assert not (out / "results").exists() and not (out / "loopcheck.json").exists()
+
+
+def test_campaigns_only_without_a_source_is_one_line(tmp_path, capsys):
+    from cutting import loopcheck
+    assert loopcheck.main(["--library", "x", "--campaigns-only", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--split-from" in err and not (tmp_path / "o").exists()
