@@ -23,6 +23,7 @@ from slipcast.errors import SpecError
 from slipcast.io import load_json_file
 
 from . import gls
+from .scale import ASINH, LINEAR, SCALES, transform_campaign, transform_model
 from .scores import PARAM_TOL, first_named, tol_text
 from .signature_check import CLEAN
 from .uncertainty import COVARIANCE_RULES, pooled_covariances
@@ -62,9 +63,13 @@ def score(hidden, c):
             "estimate": c["values"].get(name), "truth": truth}
 
 
-def check(model, loopcheck, cases=None, log=print):
+def check(model, loopcheck, cases=None, log=print, scale=LINEAR):
     """{case: {rule: [per-campaign rows]}} of every campaign of *loopcheck* (of its case
-    folders *cases* only, if given; clean always)."""
+    folders *cases* only, if given; clean always), the test run on *scale*
+    (:mod:`cutting.scale`: both the library and every record transformed alike)."""
+    if scale not in SCALES:
+        raise SpecError(f"--scale '{scale}': expected one of {', '.join(SCALES)}")
+    test_model = transform_model(model) if scale == ASINH else model
     loopcheck = Path(loopcheck)
     camp_root, ans_root = loopcheck / "campaigns", loopcheck / "answers"
     if not (camp_root / CLEAN).is_dir():
@@ -86,10 +91,12 @@ def check(model, loopcheck, cases=None, log=print):
                                 f"effect ({hidden}); this check scores single-effect cases")
             for rule in COVARIANCE_RULES:
                 tests, means = campaign_means(cdir, rule)
+                if scale == ASINH:
+                    tests, means = transform_campaign(model, tests, means)
                 key = tuple((t["test_id"], float(t["feed_mm"]), float(t["width_mm"])) for t in tests)
                 if key not in calibrations:                  # the split null depends on the design only
-                    calibrations[key] = gls.calibrate(model, tests)
-                c = call(model, tests, means, calibrations[key])
+                    calibrations[key] = gls.calibrate(test_model, tests)
+                c = call(test_model, tests, means, calibrations[key])
                 row = {"campaign": cdir.name, **score(hidden, c), "found": c["found"],
                        "threshold": c["threshold"], "chi2_per_dof": c["chi2_per_dof"]}
                 out.setdefault(case_dir.name, {}).setdefault(rule, []).append(row)
@@ -132,13 +139,15 @@ def _main(argv=None):
     ap.add_argument("--out", default=None, help="where covariance.md/.json go (default: the loop-check folder)")
     ap.add_argument("--cases", nargs="+", default=None, metavar="FOLDER",
                     help="case folders under campaigns/ to check (default all; clean always)")
+    ap.add_argument("--scale", choices=SCALES, default=LINEAR,
+                    help="the scale the test runs on (cutting.scale; default linear, the loop's)")
     ap.add_argument("--model-seeds", default=None, metavar="FIRST-LAST",
                     help="the library's seeds from FIRST to LAST only (default: all its complete seeds)")
     args = ap.parse_args(argv)
     _, rows = load_library(args.library)
     model = gls.LibraryModel.from_rows(
         rows, seeds=None if args.model_seeds is None else seeds_in_range(rows, args.model_seeds))
-    result = check(model, args.loopcheck, args.cases)             # everything computed before anything is written
+    result = check(model, args.loopcheck, args.cases, scale=args.scale)             # everything computed before anything is written
     lines = ["# The test's calls under each measured-covariance rule", "",
              f"Library {args.library} ({len(model.seeds)} model seeds, {model.seeds[0]}-{model.seeds[-1]}); campaigns of {args.loopcheck}. "
              "`own`: each record's batch-means covariance; `pooled`: one noise level per cutting "
@@ -146,10 +155,13 @@ def _main(argv=None):
              "confirmation: `python3 -m cutting.covariance_check --library "
              f"{args.library} --loopcheck {args.loopcheck}"
              + (f" --cases {' '.join(args.cases)}" if args.cases else "")
-             + (f" --model-seeds {args.model_seeds}" if args.model_seeds else "") + "`.", ""] + table(result)
+             + (f" --model-seeds {args.model_seeds}" if args.model_seeds else "")
+             + (f" --scale {args.scale}" if args.scale != LINEAR else "") + "`."
+             + (" The test on the asinh scale (cutting.scale), library and records alike." if args.scale != LINEAR else ""),
+             ""] + table(result)
     out = Path(args.out or args.loopcheck)
     atomic_write_json(out / "covariance.json", {"library": str(args.library), "loopcheck": str(args.loopcheck),
-                                                "cases": result})
+                                                "scale": args.scale, "cases": result})
     atomic_write_text(out / "covariance.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0

@@ -99,6 +99,10 @@ class LibraryModel:
     base: np.ndarray
     levels: dict           # effect -> sorted array of levels (excluding the origin)
     arms: dict             # effect -> array [level, s, f, k]
+    #: [s, f, k] d(value)/d ln(strength) per seed, used without a strength arm; None: the
+    #: value itself (a force proportional to the strength).  A model on another scale
+    #: (cutting.scale) sets it to that scale's derivative.
+    strength_slope: np.ndarray = None
 
     @classmethod
     def from_rows(cls, rows, seeds=None):
@@ -132,7 +136,9 @@ class LibraryModel:
     def subset(self, seeds):
         idx = [self.seeds.index(s) for s in seeds]
         return dataclasses.replace(self, seeds=tuple(seeds), base=self.base[idx],
-                                   arms={e: a[:, idx] for e, a in self.arms.items()})
+                                   arms={e: a[:, idx] for e, a in self.arms.items()},
+                                   strength_slope=None if self.strength_slope is None
+                                   else self.strength_slope[idx])
 
     @property
     def candidates(self):
@@ -247,13 +253,20 @@ def predict(model, tests, effect=None, value=0.0):
 
 def strength_direction(model, tests):
     """g = dF/d ln s of every force (N): the strength arm's paired mean difference / ln(level)
-    per library strength level, or the baseline force itself (F proportional to s) without one."""
+    per library strength level, or without one the model's *strength_slope* (default the
+    baseline force itself: F proportional to s)."""
     if STRENGTH_EFFECT in model.levels:
         lv = model.levels[STRENGTH_EFFECT][-1]
         Q1 = contributions(model, tests, STRENGTH_EFFECT, lv - LEVEL_ORIGIN.get(STRENGTH_EFFECT, 0.0))
         Q0 = contributions(model, tests)
         return (Q1.sum(axis=0).mean(axis=0) - Q0.sum(axis=0).mean(axis=0)) / math.log(lv)
-    return predict(model, tests)[0]
+    if model.strength_slope is None:
+        return predict(model, tests)[0]
+    slope = model.strength_slope.mean(axis=0)                  # [f, k]
+    g = np.zeros(2 * len(tests))
+    for i, t in enumerate(tests):
+        g[2 * i:2 * i + 2] = float(t["width_mm"]) * (model.feed_weights(t) @ slope)
+    return g
 
 
 def measured_vector(tests, measured):

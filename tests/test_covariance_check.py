@@ -3,6 +3,8 @@ committed K = 3 loop-check (DEM-made campaigns, the tiny library), no DEM cut.""
 import json
 from pathlib import Path
 
+import pytest
+
 from cutting import covariance_check
 from cutting.library import load as load_library
 from cutting.library_check import rows_hash
@@ -78,3 +80,25 @@ def test_the_loop_cli_takes_the_pooled_rule_and_says_so(tmp_path, monkeypatch):
     for k in shared:
         assert max(unit[k]) - min(unit[k]) <= 1e-9 * max(unit[k])
     assert any(max(own_unit[k]) - min(own_unit[k]) > 0.01 * max(own_unit[k]) for k in shared)
+
+
+def test_the_asinh_scale_runs_the_same_check_and_says_so(tmp_path):
+    """`--scale asinh` (cutting.scale): the check runs on the transformed library and records,
+    the JSON and the table's command name the scale, and every row of the edge case still
+    carries an estimate in um, inside the scan's range."""
+    assert covariance_check.main(["--library", str(LIB), "--loopcheck", str(K3), "--out", str(tmp_path),
+                                  "--cases", "edge_radius_60", "--scale", "asinh"]) == 0
+    out = json.loads((tmp_path / "covariance.json").read_text())
+    assert out["scale"] == "asinh"
+    rows = out["cases"]["edge_radius_60"]["own"]
+    assert rows and all(0.0 <= r["estimate"] <= 90.0 for r in rows)
+    assert "--scale asinh" in (tmp_path / "covariance.md").read_text()
+
+
+def test_an_unknown_scale_is_one_line_and_writes_nothing(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        covariance_check.main(["--library", str(LIB), "--loopcheck", str(K3), "--out", str(tmp_path / "o"),
+                               "--scale", "log"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "scale" in err and not (tmp_path / "o").exists()

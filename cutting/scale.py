@@ -1,0 +1,106 @@
+"""The noise-aware test on a variance-stabilising scale, the same on both sides: no DEM cut.
+
+A tiny cut's steady mean force is a few fracture events, right-skewed from packing to packing
+(a jammed grain or a large chip lifts one cut to several times the median).  On the linear
+scale of :mod:`cutting.gls` a mean is carried by that tail, on the model's side (the arm's mean
+over its seeds) and on the measured side (a record's mean and its own error).  Here every
+steady mean force F (N per mm of width) becomes
+
+    z = asinh(F / F_ref),
+
+F_ref the library baseline's median of that force (Fc or Ft) at that library feed: log-like
+above F_ref (a tail ten times the median weighs ln 10, not 10), linear near zero, so the few
+slightly negative thrust means of a sharp tool stay on the scale (a log would not take them).
+The library's per-seed values and each measured record's mean are transformed alike; a
+record's covariance is carried by the delta method, dz/dF = 1 / sqrt(F^2 + F_ref^2); the
+strength direction is dz/d ln s (the strength arm transformed, or F dz/dF per seed without
+one).  The transformed campaign is one of unit width (z is per mm already), and
+:func:`cutting.gls.test_campaign` runs on it unchanged, its seed-split null included.
+
+Only tests at library feeds are taken: between feeds a transformed value would mix two
+references.  A record averaging K packings, transformed, is not the mean of K transformed
+cuts (by Jensen its expectation is higher on a concave scale), so the scale matches the
+model's estimand exactly for records of one cut (K = 1); for K > 1 it is an approximation
+(``docs/preregistered.md``, test 4).
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from slipcast.errors import SpecError
+
+LINEAR = "linear"
+ASINH = "asinh"
+SCALES = (LINEAR, ASINH)
+#: a test's feed is a library feed when one feed weight is 1 within this
+FEED_WEIGHT_TOL = 1e-9
+
+
+def reference(model):
+    """F_ref [f, k] (N/mm): the baseline's median over the model's seeds, per feed and force."""
+    ref = np.median(model.base, axis=0)
+    if np.any(ref <= 0):
+        f, k = np.argwhere(ref <= 0)[0]
+        raise SpecError(f"effect library: the baseline's median {'Fc' if k == 0 else 'Ft'} at feed "
+                        f"{model.feeds[f]:g} mm is {ref[f, k]:g} N/mm, not positive: no asinh scale")
+    return ref
+
+
+def to_scale(F, ref):
+    """z = asinh(F / F_ref) (broadcast over the last two axes [f, k])."""
+    return np.arcsinh(np.asarray(F, dtype=float) / ref)
+
+
+def slope(F, ref):
+    """dz/dF at F (per N/mm)."""
+    F = np.asarray(F, dtype=float)
+    return 1.0 / np.sqrt(F ** 2 + ref ** 2)
+
+
+def transform_model(model, ref=None):
+    """The library model on the asinh scale (values dimensionless), its strength slope set."""
+    ref = reference(model) if ref is None else ref
+    return dataclasses.replace(
+        model, base=to_scale(model.base, ref),
+        arms={e: to_scale(a, ref) for e, a in model.arms.items()},
+        strength_slope=model.base * slope(model.base, ref))
+
+
+def _library_feed(model, test):
+    w = model.feed_weights(test)
+    f = int(np.argmax(w))
+    if abs(w[f] - 1.0) > FEED_WEIGHT_TOL:
+        raise SpecError(f"test '{test['test_id']}': feed {float(test['feed_mm']):g} mm is not a library feed "
+                        f"({', '.join(f'{x:g}' for x in model.feeds)} mm); the asinh scale takes tests at "
+                        "library feeds only")
+    return f
+
+
+def transform_campaign(model, tests, measured, ref=None):
+    """(tests of unit width, measured on the scale) from a campaign's tests and measured means
+    ({test_id: {"Fc_N", "Ft_N", "cov_N2"}}, N); *model* is the LINEAR library model."""
+    ref = reference(model) if ref is None else ref
+    out_tests, out = [], {}
+    for t in tests:
+        f = _library_feed(model, t)
+        b = float(t["width_mm"])
+        m = measured[t["test_id"]]
+        F = np.array([m["Fc_N"], m["Ft_N"]], dtype=float) / b            # N/mm
+        J = np.diag(slope(F, ref[f]) / b)                                 # dz/dF_N
+        cov = J @ np.asarray(m["cov_N2"], dtype=float) @ J
+        z = to_scale(F, ref[f])
+        out[t["test_id"]] = {**m, "Fc_N": float(z[0]), "Ft_N": float(z[1]), "cov_N2": cov.tolist()}
+        out_tests.append({**t, "width_mm": 1.0})
+    return out_tests, out
+
+
+def on_scale(scale, model, tests, measured, ref=None):
+    """(model, tests, measured) on *scale* (SCALES); LINEAR returns them unchanged."""
+    if scale not in SCALES:
+        raise SpecError(f"scale '{scale}': expected one of {', '.join(SCALES)}")
+    if scale == LINEAR:
+        return model, tests, measured
+    ref = reference(model) if ref is None else ref
+    return (transform_model(model, ref),) + transform_campaign(model, tests, measured, ref)

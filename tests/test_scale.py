@@ -1,0 +1,150 @@
+"""The test on the asinh scale (cutting.scale): transform, delta method, refusals, and the
+test itself on a heavy-tailed toy.
+
+The toy is neither the loop's picture of an effect nor tests/test_gls.py's toy: its packing
+scatter is lognormal with a rare jam (a Pareto-sized excursion on one cut in five), its edge
+adds thrust as (r / 60 um)^1.3, fading as h^-0.5 and ploughing more on some packings than on
+others (a lognormal factor per cut), and a record's own error grows with its mean (a constant
+coefficient of variation, as a skewed record's batch means do).  Campaigns are one cut per
+test (K = 1, the case the scale matches exactly) on seeds the library never uses.  Pass marks
+are the issue's and the test's own: the estimate within PARAM_TOL of the truth, false alarms
+at most ALPHA plus three binomial standard errors.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from cutting import gls, scale
+from cutting.scores import PARAM_TOL
+from slipcast.errors import SpecError
+
+FEEDS = (0.03, 0.06)
+WIDTH_MM = 2.5
+LIB_SEEDS = 24
+EDGE_LEVELS = (30.0, 60.0)
+#: the toy's record error: one coefficient of variation of a record's mean, from its own history
+RECORD_CV = 0.35
+#: campaigns per case in the statistical test (enough to read a median and a 5 % rate roughly)
+CAMPAIGNS = 20
+
+
+class HeavyToy:
+    """One cut's steady mean forces (N/mm) on packing *seed*: heavy-tailed, fresh per cut."""
+    SEED_SIGMA, JAM_P, JAM_ALPHA = 0.3, 0.2, 1.5
+
+    def __init__(self, rng):
+        self.rng = rng
+
+    def cut(self, h, edge=0.0):
+        lvl = math.exp(self.SEED_SIGMA * self.rng.standard_normal() - self.SEED_SIGMA ** 2 / 2)
+        jam = 1.0 + (self.rng.pareto(self.JAM_ALPHA) if self.rng.random() < self.JAM_P else 0.0)
+        fc = 30.0 * h ** 0.8 * lvl * jam
+        ft = 0.25 * fc * math.exp(0.2 * self.rng.standard_normal())
+        plough = 2.0 * (edge / 60.0) ** 1.3 * (0.03 / h) ** 0.5 * math.exp(0.5 * self.rng.standard_normal())
+        return fc + 0.3 * plough, ft + plough
+
+
+def toy_library(toy):
+    rows = []
+    for s in range(7001, 7001 + LIB_SEEDS):
+        for name, lv in [("baseline", 0.0)] + [(f"edge_radius={l:g}", l) for l in EDGE_LEVELS]:
+            for h in FEEDS:
+                fc, ft = toy.cut(h, edge=lv)
+                rows.append({"arm": name, "effect": "baseline" if lv == 0 else "edge_radius", "level": lv,
+                             "feed_mm": h, "seed": s, "Fc_N_per_mm": fc, "Ft_N_per_mm": ft})
+    return gls.LibraryModel.from_rows(rows)
+
+
+def toy_tests():
+    return [{"test_id": f"H{k}", "feed_mm": h, "width_mm": WIDTH_MM, "cut_order": k + 1}
+            for k, h in enumerate((0.03, 0.06, 0.03, 0.06))]
+
+
+def toy_campaign(toy, tests, edge=0.0):
+    out = {}
+    for t in tests:
+        F = np.array(toy.cut(t["feed_mm"], edge=edge)) * t["width_mm"]
+        out[t["test_id"]] = {"Fc_N": F[0], "Ft_N": F[1], "cov_N2": np.diag((RECORD_CV * np.abs(F)) ** 2)}
+    return out
+
+
+def test_the_scale_is_asinh_of_the_baseline_median_and_takes_negative_thrust():
+    model = toy_library(HeavyToy(np.random.default_rng(3)))
+    ref = scale.reference(model)
+    assert np.allclose(ref, np.median(model.base, axis=0))
+    z = scale.to_scale(np.array([[-0.09, 0.0, 1.0]]).T * np.ones((1, 2)), ref[0])
+    assert np.all(np.isfinite(z)) and np.all(np.diff(z, axis=0) > 0) and np.allclose(z[1], 0.0)
+    zm = scale.transform_model(model)
+    assert np.allclose(np.sinh(zm.base) * ref, model.base)
+    assert np.allclose(np.sinh(zm.arms["edge_radius"]) * ref, model.arms["edge_radius"])
+
+
+def test_the_strength_direction_on_the_scale_is_dz_dlns():
+    model = toy_library(HeavyToy(np.random.default_rng(4)))
+    ref = scale.reference(model)
+    tests = [{**t, "width_mm": 1.0} for t in toy_tests()]
+    g = gls.strength_direction(scale.transform_model(model, ref), tests)
+    d = 1e-6                                                    # a finite difference along ln s
+    fd = ((scale.to_scale(model.base * math.exp(d), ref) - scale.to_scale(model.base, ref)) / d).mean(axis=0)
+    want = np.concatenate([fd[FEEDS.index(t["feed_mm"])] for t in tests])
+    assert np.allclose(g, want, rtol=1e-4)
+    lin = gls.strength_direction(model, toy_tests())            # linear default: F itself
+    assert np.allclose(lin, gls.predict(model, toy_tests())[0])
+
+
+def test_the_delta_method_carries_a_records_covariance():
+    model = toy_library(HeavyToy(np.random.default_rng(5)))
+    t = toy_tests()[1]
+    mean = np.array([2.0, 0.5]) * WIDTH_MM
+    cov = np.array([[0.04 ** 2, 0.5 * 0.04 * 0.01], [0.5 * 0.04 * 0.01, 0.01 ** 2]]) * WIDTH_MM ** 2
+    _, meas = scale.transform_campaign(model, [t], {t["test_id"]: {"Fc_N": mean[0], "Ft_N": mean[1], "cov_N2": cov}})
+    ref = scale.reference(model)[1]
+    draws = np.random.default_rng(6).multivariate_normal(mean, cov, size=40_000) / WIDTH_MM
+    emp = np.cov(scale.to_scale(draws, ref), rowvar=False)
+    got = np.asarray(meas[t["test_id"]]["cov_N2"])
+    # 40 000 draws: a variance to ~1 % (sqrt(2 / n) = 0.7 %); the delta method's own error ~ CV^2 < 1 %
+    assert np.allclose(got, emp, rtol=0.05)
+
+
+def test_a_test_off_the_library_feeds_is_refused_naming_it():
+    model = toy_library(HeavyToy(np.random.default_rng(7)))
+    t = {"test_id": "MID", "feed_mm": 0.045, "width_mm": WIDTH_MM}
+    with pytest.raises(SpecError, match="test 'MID'.*not a library feed"):
+        scale.transform_campaign(model, [t], {"MID": {"Fc_N": 1.0, "Ft_N": 1.0, "cov_N2": np.eye(2)}})
+    with pytest.raises(SpecError, match="scale 'log'"):
+        scale.on_scale("log", model, [t], {})
+
+
+def test_a_baseline_median_not_positive_is_refused():
+    model = toy_library(HeavyToy(np.random.default_rng(8)))
+    model.base[:, 0, 1] = -np.abs(model.base[:, 0, 1])
+    with pytest.raises(SpecError, match="median Ft at feed 0.03 mm"):
+        scale.reference(model)
+
+
+@pytest.fixture(scope="module")
+def heavy():
+    toy = HeavyToy(np.random.default_rng(21))
+    model = scale.transform_model(linear := toy_library(toy))
+    tests = scale.transform_campaign(linear, toy_tests(), toy_campaign(toy, toy_tests()))[0]
+    return toy, linear, model, tests, gls.calibrate(model, tests)
+
+
+def _campaign(heavy, rep, edge):
+    toy, linear, model, _, cal = heavy
+    toy.rng = np.random.default_rng(40_000 + rep)                # fresh cuts on fresh packings
+    tests, meas = scale.transform_campaign(linear, toy_tests(), toy_campaign(toy, toy_tests(), edge=edge))
+    return gls.test_campaign(model, tests, meas, calibration=cal, null_draws=1000, rng=np.random.default_rng(rep))
+
+
+def test_on_heavy_tailed_one_cut_records_clean_campaigns_alarm_at_most_at_the_design_rate(heavy):
+    alarms = sum(_campaign(heavy, r, 0.0)["effect_found"] is not None for r in range(CAMPAIGNS))
+    assert alarms / CAMPAIGNS <= gls.ALPHA + 3 * math.sqrt(gls.ALPHA * (1 - gls.ALPHA) / CAMPAIGNS)
+
+
+def test_on_heavy_tailed_one_cut_records_the_scale_reads_a_strong_edge_within_tolerance(heavy):
+    truth = 50.0
+    est = [next(c["value"] for c in _campaign(heavy, 100 + r, truth)["candidates"] if c["name"] == "edge_radius")
+           for r in range(CAMPAIGNS)]
+    assert abs(np.median(est) - truth) <= PARAM_TOL * truth, est
