@@ -26,6 +26,7 @@ from .cut import FC_MEAN, FT_MEAN
 from .spec_build import cut_spec, RESULT_FILES
 from .tool import DEFAULT_FRICTION
 from .uncertainty import COVARIANCE_RULES
+from .scale import SCALES
 
 
 def _add_common(p):
@@ -87,6 +88,9 @@ def _parser():
     lp.add_argument("--measured-covariance", choices=COVARIANCE_RULES, default=COVARIANCE_RULES[0],
                     help="each test's measured covariance: its own record's batch means (default), or one noise "
                          "level per cutting condition shared by its tests (docs/loop.md section 3)")
+    lp.add_argument("--scale", choices=SCALES, default=SCALES[0],
+                    help="with --library: the scale the test runs on, linear (default) or asinh of the force over "
+                         "the library baseline's median, library and records alike (cutting.scale)")
     lb = sub.add_parser("library", help="the effect library: arms x feeds x shared model seeds, cut once")
     _add_common(lb)
     lb.add_argument("--seeds", type=count_at_least_one, default=4, help="model packing seeds (from 1001; at least 3)")
@@ -159,7 +163,7 @@ def _loop(args, out):
                          duration_ms=args.duration_ms, timestep_safety=args.timestep_safety,
                          max_steps=args.max_steps, scatter_seeds=args.scatter_seeds, train=args.train,
                          library=args.library, confirm_seeds=args.confirm_seeds,
-                         covariance=args.measured_covariance)
+                         covariance=args.measured_covariance, test_scale=args.scale)
     check_outputs(out)
     rep = pipeline.execute(plan, out)["report"]
     print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "

@@ -143,13 +143,17 @@ def check_seeds(first_seed, campaigns, n_tests, packings):
                         f"({MODEL_SEED_BASE} on): fewer campaigns or packings, or a lower --first-seed")
 
 
-def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design):
+def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, test_scale="linear"):
+    """What a stored result must match to be kept; the test's scale is part of it when it is not
+    the linear one (so results scored before the scale existed keep their identity)."""
     from .library_loop import GATE_RULE
+    from .scale import LINEAR
     from .synthetic import RECORD_RULE
     return {"library_rows": rows_hash, "case": label, "hidden": hidden, "first_seed": seed, "record": RECORD_RULE,
             "gate": GATE_RULE,
             "packings": packings, "confirm_seeds": confirm_seeds, "duration_ms": design.duration_ms,
-            "timestep_safety": design.timestep_safety, "preset": design.preset, "params": design.params}
+            "timestep_safety": design.timestep_safety, "preset": design.preset, "params": design.params,
+            **({"test_scale": test_scale} if test_scale != LINEAR else {})}
 
 
 def rows_hash(rows):
@@ -221,7 +225,8 @@ def run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log)
     else:
         synthetic.generate(rows, design.preset, hidden, camp, answer, quiet=True, log=log, **made)
     plan = pipeline.plan(camp, design.preset, duration_ms=design.duration_ms, timestep_safety=design.timestep_safety,
-                         library=str(lib_dir), confirm_seeds=args.confirm_seeds, log=log)
+                         library=str(lib_dir), confirm_seeds=args.confirm_seeds, log=log,
+                         test_scale=getattr(args, "scale", "linear"))
     rep = pipeline.execute(plan, out / "loops" / case / tag)["report"]
     return {"identity": ident, **score(hidden, rep), "wall_s": rep["wall_s"]}
 
@@ -366,6 +371,10 @@ def main(args, log=print):
     if args.confirm_seeds > 0:
         notes = notes + keep_notes(model, rows, args.packings, args.confirm_seeds, cases)
     notes = notes + estimate_notes(model, rows, args.packings, cases)
+    from .scale import LINEAR
+    if getattr(args, "scale", LINEAR) != LINEAR:
+        notes = notes + [f"The loop's test runs on the {args.scale} scale (cutting.scale: library and records "
+                         "transformed alike; errors in N)."]
     out = Path(args.out)
     check_outputs(out)
     h = rows_hash(lib_rows)
@@ -374,14 +383,16 @@ def main(args, log=print):
         for c in range(args.campaigns):
             seed = campaign_seed(args.first_seed, c, len(rows), args.packings)
             for label, hidden, _, _ in cases:
-                ident = identity(h, label, hidden, seed, args.packings, args.confirm_seeds, design)
+                ident = identity(h, label, hidden, seed, args.packings, args.confirm_seeds, design,
+                                 getattr(args, "scale", "linear"))
 
                 def run(label=label, hidden=hidden, c=c, seed=seed, ident=ident):
                     log(f"[loopcheck] campaign {c + 1}/{args.campaigns}, {label} (seeds from {seed})")
                     return run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log)
                 yield label, c, ident, run
     score_campaigns(jobs(), cases, notes, args.packings, limits, out,
-                    {"campaigns": args.campaigns, "library": str(lib_dir)}, getattr(args, "table_only", False))
+                    {"campaigns": args.campaigns, "library": str(lib_dir),
+                     "test_scale": getattr(args, "scale", "linear")}, getattr(args, "table_only", False))
     return 0
 
 

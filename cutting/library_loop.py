@@ -9,6 +9,8 @@ report what was found, what is below the detection limit, and the error before a
 3. The test (:func:`cutting.gls.test_campaign`): threshold from the null of the library's
    own seed splits, at most ALPHA false alarms per campaign over all candidates; every
    candidate's value, interval, evidence, p-value, detection limit and call.
+   On ``test_scale`` "asinh" (:mod:`cutting.scale`) the test runs on the transformed library
+   and records; the value it names is carried back to the linear model for the errors.
 4. Confirmation in DEM (``confirm_seeds`` > 0): every test cut at the estimated value on
    the model seeds, beside the updated baseline on the same seeds; the errors before and
    after then come from those cuts, not from the library's interpolation.  The effect is
@@ -30,8 +32,11 @@ import math
 
 import numpy as np
 
+from slipcast.errors import SpecError
+
 from . import gls
 from .library import MODEL_SEED_BASE, load as load_library
+from .scale import LINEAR, SCALES, on_scale
 
 #: what the report calls each source of the before/after errors
 FROM_LIBRARY = "library interpolation (paired model, not re-cut)"
@@ -114,18 +119,36 @@ def errors(y, mu, Ci, g, train_idx, all_idx):
     return a, pred, {**mape(pred, y, all_idx), "held_out": mape(held, y, range(len(all_idx)))}
 
 
-def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
-    """The report of the library loop (module docstring)."""
+def _test(model, tests, means, test_scale, log):
+    """(the test's result on *test_scale*, the LINEAR scale's Fixed): the decision, estimate,
+    limits and chi2 come from the scale's test (:mod:`cutting.scale`); the errors before and
+    after, the strength update and the per-test forces are in N, from the linear model."""
+    if test_scale == LINEAR:
+        cal = gls.calibrate(model, tests)
+        log(f"[loop] seed-split null: {len(cal.max_evidence)} splits, inflation {cal.inflation:.2f}")
+        res = gls.test_campaign(model, tests, means, calibration=cal)
+        return res, res.pop("fixed")
+    zmodel, ztests, zmeans = on_scale(test_scale, model, tests, means)
+    cal = gls.calibrate(zmodel, ztests)
+    log(f"[loop] seed-split null on the {test_scale} scale: {len(cal.max_evidence)} splits, "
+        f"inflation {cal.inflation:.2f}")
+    res = gls.test_campaign(zmodel, ztests, zmeans, calibration=cal)
+    res.pop("fixed")
+    return res, gls.Fixed.build(model, tests, gls.measured_vector(tests, means)[1])
+
+
+def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, test_scale=LINEAR):
+    """The report of the library loop (module docstring); *test_scale*: the scale the test
+    runs on (cutting.scale.SCALES)."""
+    if test_scale not in SCALES:
+        raise SpecError(f"--scale '{test_scale}': expected one of {', '.join(SCALES)}")
     design, rows = load_library(library_dir)
     model = gls.LibraryModel.from_rows(rows)
     for t in tests:
         model.feed_weights(t)                         # a test the library cannot predict: one line
     log(f"[loop] library {library_dir}: {len(model.seeds)} paired seeds, feeds {list(model.feeds)}, "
         f"candidates {', '.join(model.candidates)}")
-    cal = gls.calibrate(model, tests)
-    log(f"[loop] seed-split null: {len(cal.max_evidence)} splits, inflation {cal.inflation:.2f}")
-    res = gls.test_campaign(model, tests, means, calibration=cal)
-    fx = res.pop("fixed")
+    res, fx = _test(model, tests, means, test_scale, log)
     y, _ = gls.measured_vector(tests, means)
     idx = list(range(len(tests)))
     train = [i for i, t in enumerate(tests) if train_ids is None or t["test_id"] in train_ids]
@@ -209,7 +232,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print):
             "detection_limit": {c["name"]: c["detection_limit"] for c in cands},
             "candidates": cands, "chi2_per_dof": res["chi2_per_dof"], "chi2_flag": res["chi2_flag"],
             "threshold": res["threshold"], "alpha": res["alpha"], "false_alarm_rate": res["false_alarm_rate"],
-            "null": res["null"], "dem_cuts": dem_cuts, "per_test": per_test,
+            "null": res["null"], "test_scale": test_scale, "dem_cuts": dem_cuts, "per_test": per_test,
             "library_errors": library_errors, "confirmation_runs": runs, "gate": gate,
             "not_confirmed": ({"errors_after": dem_after, "verdict": rejected} if rejected else None),
             "library": {"dir": str(library_dir),
@@ -345,7 +368,9 @@ def write_report(rep, out, tests):
                 row("after (library interpolation)", rep["library_errors"]["after"])]
                if rep.get("library_errors") else []), "",
              f"Threshold {rep['threshold']:.2f} ({null_source(rep)}); chi2/dof {rep['chi2_per_dof']:.2f}"
-             + (f" -- {rep['chi2_flag']}" if rep["chi2_flag"] else ""), "",
+             + (f" -- {rep['chi2_flag']}" if rep["chi2_flag"] else "")
+             + (f"; the test on the {rep['test_scale']} scale (cutting.scale: evidence, limits and chi2/dof "
+                "there, errors in N)" if rep.get("test_scale", LINEAR) != LINEAR else ""), "",
              "| candidate | value | 95 % interval | evidence | p | detection limit | call |",
              "|---|---|---|---|---|---|---|"]
     for c in rep["candidates"]:

@@ -32,6 +32,7 @@ from pathlib import Path
 from slipcast.cli_util import OneLineParser, count_at_least_one, count_at_least_zero, finite_float, main_guard
 from slipcast.packing import PRESETS
 
+from .scale import LINEAR, SCALES
 from .scores import PARAM_TOL, first_named
 
 #: the generated material is this much stronger than the nominal one
@@ -74,6 +75,8 @@ def _main(argv=None):
                     help="first measured packing seed (--library; campaigns take disjoint seeds from it)")
     ap.add_argument("--confirm-seeds", type=count_at_least_zero, default=2,
                     help="model seeds of the DEM confirmation cuts (--library)")
+    ap.add_argument("--scale", choices=SCALES, default=LINEAR,
+                    help="the scale of the loop's test (--library; cutting.scale): linear (default) or asinh")
     ap.add_argument("--split-from", default=None,
                     help="a library loop-check folder at a multiple of --packings: its records split into "
                          "campaigns of --packings packings, no new measured cut (--library; cutting.split_check)")
@@ -94,6 +97,9 @@ def _main(argv=None):
     if args.split_from and not args.library:
         from slipcast.errors import SpecError
         raise SpecError("--split-from needs --library (the library the split campaigns are scored on)")
+    if args.scale != LINEAR and not args.library:
+        from slipcast.errors import SpecError
+        raise SpecError(f"--scale {args.scale} needs --library (the test on a scale runs on an effect library)")
     if args.library:
         from . import library_check, split_check
         return (split_check if args.split_from else library_check).main(args)

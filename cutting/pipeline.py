@@ -40,6 +40,8 @@ class Pipeline:
     confirm_seeds: int = 0
     #: how each test's measured covariance is taken (cutting.uncertainty.COVARIANCE_RULES)
     covariance: str = "own"
+    #: the scale the library loop's test runs on (cutting.scale.SCALES)
+    test_scale: str = "linear"
 
     @property
     def tests(self):
@@ -48,16 +50,22 @@ class Pipeline:
 
 def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep_safety=None, max_steps=None,
          scatter_seeds=loop.SCATTER_SEEDS, train=None, log=print, library=None, confirm_seeds=0,
-         covariance="own") -> Pipeline:
+         covariance="own", test_scale="linear") -> Pipeline:
     """Load and check the campaign folder *experiments* and every reference cut (and the
     effect *library*, every row against the current code, every test within its feeds);
     run nothing.  *train*: comma-separated test ids used for updating (default all).
     *covariance*: each test's own batch-means covariance, or "pooled" over its condition
-    (:func:`cutting.uncertainty.pooled_covariances`)."""
+    (:func:`cutting.uncertainty.pooled_covariances`).  *test_scale*: the scale of the library
+    loop's test (:mod:`cutting.scale`; only with *library*)."""
+    from .scale import LINEAR, SCALES
     from .uncertainty import COVARIANCE_RULES, pooled_covariances
     from slipcast.errors import SpecError
     if covariance not in COVARIANCE_RULES:
         raise SpecError(f"--measured-covariance: '{covariance}' is not one of {', '.join(COVARIANCE_RULES)}")
+    if test_scale not in SCALES:
+        raise SpecError(f"--scale: '{test_scale}' is not one of {', '.join(SCALES)}")
+    if test_scale != LINEAR and not library:
+        raise SpecError(f"--scale {test_scale}: the test on a scale runs on an effect library; give --library")
     camp = measured.load(experiments)
     means = measured.measured_means(camp)
     if covariance == "pooled":
@@ -87,7 +95,7 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
         except SpecError as exc:                           # name the campaign the test is in
             raise SpecError(f"{source}: {exc}") from None
     return Pipeline(str(experiments), camp, means, sim, preset, seed, dem, scatter_seeds, train_ids, log,
-                    library, confirm_seeds, covariance)
+                    library, confirm_seeds, covariance, test_scale)
 
 
 def execute(p: Pipeline, out, **loop_options) -> dict:
@@ -122,10 +130,10 @@ def _execute_on_library(p: Pipeline, out, t0) -> dict:
     """The loop on the effect library (cutting.library_loop): no reference cuts of its own."""
     from . import library_loop
     rep = library_loop.run(p.tests, p.means, p.library, train_ids=p.train_ids, confirm_seeds=p.confirm_seeds,
-                           log=p.log)
+                           log=p.log, test_scale=p.test_scale)
     rep["wall_s"] = time.time() - t0
     rep["settings"] = {"preset": p.preset, "experiments": p.experiments, "library": p.library,
-                       "measured_covariance": p.covariance}
+                       "measured_covariance": p.covariance, "test_scale": p.test_scale}
     rep["history_checks"] = (loop.history_checks(p.campaign["histories"], p.dem["steady_only"])
                              if p.campaign["histories"] else {})
     library_loop.write_report(rep, out, p.tests)

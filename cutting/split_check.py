@@ -150,6 +150,9 @@ def main(args, log=print):
     if args.confirm_seeds > 0:
         notes = notes + lc.keep_notes(model, rows, args.packings, args.confirm_seeds, cases)
     notes = notes + lc.estimate_notes(model, rows, args.packings, cases)
+    if getattr(args, "scale", "linear") != "linear":
+        notes = notes + [f"The loop's test runs on the {args.scale} scale (cutting.scale: library and records "
+                         "transformed alike; errors in N)."]
     notes = [f"split from {src}: each of its K = {k_src} records gives {n_parts} campaign(s) of K = "
              f"{args.packings} (cutting.split_check); no measured cut is new"] + notes
     out = Path(args.out)
@@ -164,7 +167,8 @@ def main(args, log=print):
                 c_src, part = plan_parts[label][c_new]
                 tag = label.replace("=", "_")
                 src_camp, src_answer = src / "campaigns" / tag / f"c{c_src}", src / "answers" / tag / f"c{c_src}.json"
-                ident = lc.identity(h, label, hidden, None, args.packings, args.confirm_seeds, design)
+                ident = lc.identity(h, label, hidden, None, args.packings, args.confirm_seeds, design,
+                                    getattr(args, "scale", "linear"))
                 ident.update(split_from=str(src_camp), part=part,
                              source_run_dirs=load_json_file(src_answer, "answer file").get("run_dirs"))
 
@@ -176,11 +180,13 @@ def main(args, log=print):
                                    out / "answers" / tag / f"c{c_new}.json")
                     plan = pipeline.plan(camp, design.preset, duration_ms=design.duration_ms,
                                          timestep_safety=design.timestep_safety, library=str(lib_dir),
-                                         confirm_seeds=args.confirm_seeds, log=log)
+                                         confirm_seeds=args.confirm_seeds, log=log,
+                                         test_scale=getattr(args, "scale", "linear"))
                     rep = pipeline.execute(plan, out / "loops" / tag / f"c{c_new}")["report"]
                     return {"identity": ident, **lc.score(hidden, rep)}
                 yield label, c_new, ident, run
     lc.score_campaigns(jobs(), cases, notes, args.packings, limits, out,
-                       {"campaigns": args.campaigns, "library": str(lib_dir), "split_from": str(src)},
+                       {"campaigns": args.campaigns, "library": str(lib_dir), "split_from": str(src),
+                        "test_scale": getattr(args, "scale", "linear")},
                        getattr(args, "table_only", False))
     return 0

@@ -148,3 +148,45 @@ def test_on_heavy_tailed_one_cut_records_the_scale_reads_a_strong_edge_within_to
     est = [next(c["value"] for c in _campaign(heavy, 100 + r, truth)["candidates"] if c["name"] == "edge_radius")
            for r in range(CAMPAIGNS)]
     assert abs(np.median(est) - truth) <= PARAM_TOL * truth, est
+
+
+def test_the_library_loop_runs_its_test_on_the_scale_and_its_errors_in_newtons(tmp_path, monkeypatch):
+    """`cutting loop --library ... --scale asinh` on the shipped DEM-made example, no cut: the
+    report's candidates are the scale's test (the same evidence as the test run by hand on the
+    transformed library and records), its errors and per-test forces stay in N (the linear
+    run's measured forces), and the report says which scale."""
+    import json
+    from pathlib import Path
+    from slipcast import launcher
+    from cutting.__main__ import main
+    from cutting import measured
+    from cutting.library import load as load_library
+
+    def no_simulation(*a, **k):
+        raise AssertionError("the library loop started a simulation")
+    monkeypatch.setattr(launcher, "run", no_simulation)
+    root = Path(__file__).resolve().parents[1]
+    example, lib = root / "examples" / "synthetic_tiny", root / "cutting" / "libraries" / "tiny"
+    for s in scale.SCALES:
+        assert main(["loop", "--preset", "tiny", "--experiments", str(example), "--library", str(lib),
+                     "--scale", s, "--out", str(tmp_path / s)]) == 0
+    lin, z = (json.loads((tmp_path / s / "loop_report.json").read_text()) for s in scale.SCALES)
+    assert z["settings"]["test_scale"] == z["test_scale"] == scale.ASINH and lin["test_scale"] == scale.LINEAR
+    camp = measured.load(example)
+    model = gls.LibraryModel.from_rows(load_library(lib)[1])
+    zm, zt, zmeans = scale.on_scale(scale.ASINH, model, camp["tests"], measured.measured_means(camp))
+    by_hand = gls.test_campaign(zm, zt, zmeans, calibration=gls.calibrate(zm, zt))
+    assert {c["name"]: round(c["evidence"], 9) for c in z["candidates"]} == \
+        {c["name"]: round(c["evidence"], 9) for c in by_hand["candidates"]}
+    assert [r["Fc_N_measured"] for r in z["per_test"]] == [r["Fc_N_measured"] for r in lin["per_test"]]
+    assert "asinh scale" in (tmp_path / scale.ASINH / "loop_report.md").read_text()
+
+
+def test_the_scale_without_a_library_is_one_line(tmp_path, capsys):
+    from pathlib import Path
+    from cutting.__main__ import main
+    example = Path(__file__).resolve().parents[1] / "examples" / "synthetic_tiny"
+    assert main(["loop", "--preset", "tiny", "--experiments", str(example), "--scale", "asinh",
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--scale asinh" in err and not (tmp_path / "o").exists()
