@@ -36,7 +36,7 @@ from slipcast.errors import SpecError
 
 from . import gls
 from .library import MODEL_SEED_BASE, load as load_library
-from .scale import LINEAR, SCALES, on_scale
+from .scale import LINEAR, SCALES, back_to_newtons, on_scale, seed_location
 
 #: what the report calls each source of the before/after errors
 FROM_LIBRARY = "library interpolation (paired model, not re-cut)"
@@ -106,35 +106,42 @@ def _strength_fit(y, mu, Ci, g, idx):
     return float(gs @ Cs @ rs) / den if den > 0 else 0.0
 
 
-def errors(y, mu, Ci, g, train_idx, all_idx):
-    """Errors with a fitted on the training tests, and leave-one-out held-out errors."""
+def _identity(v):
+    return v
+
+
+def errors(y, mu, Ci, g, train_idx, all_idx, to_newtons=_identity, y_newtons=None):
+    """Errors with a fitted on the training tests, and leave-one-out held-out errors.  *y*, *mu*,
+    *Ci*, *g* are on the test's scale; the errors are of the predictions *to_newtons* maps
+    into N against the measured forces *y_newtons* (default: the scale is N, *y* itself)."""
+    y_n = y if y_newtons is None else y_newtons
     a = _strength_fit(y, mu, Ci, g, train_idx)
-    pred = mu + a * g
+    pred = to_newtons(mu + a * g)
     held = []
     for i in all_idx:
         others = [j for j in train_idx if j != i] or [j for j in all_idx if j != i]
         ai = _strength_fit(y, mu, Ci, g, others)
-        held.append((mu + ai * g)[2 * i:2 * i + 2])
+        held.append(to_newtons(mu + ai * g)[2 * i:2 * i + 2])
     held = np.concatenate(held) if held else np.array([])
-    return a, pred, {**mape(pred, y, all_idx), "held_out": mape(held, y, range(len(all_idx)))}
+    return a, pred, {**mape(pred, y_n, all_idx), "held_out": mape(held, y_n, range(len(all_idx)))}
 
 
 def _test(model, tests, means, test_scale, log):
-    """(the test's result on *test_scale*, the LINEAR scale's Fixed): the decision, estimate,
-    limits and chi2 come from the scale's test (:mod:`cutting.scale`); the errors before and
-    after, the strength update and the per-test forces are in N, from the linear model."""
+    """(the test's result, its Fixed, the measured vector on its scale, the map of a prediction
+    on that scale back to N): on *test_scale* (:mod:`cutting.scale`) the decision, estimate,
+    limits, chi2/dof and the strength fit are the scale's; the forces reported (predictions,
+    errors) are that scale's location mapped back to N."""
     if test_scale == LINEAR:
         cal = gls.calibrate(model, tests)
         log(f"[loop] seed-split null: {len(cal.max_evidence)} splits, inflation {cal.inflation:.2f}")
         res = gls.test_campaign(model, tests, means, calibration=cal)
-        return res, res.pop("fixed")
+        return res, res.pop("fixed"), gls.measured_vector(tests, means)[0], _identity
     zmodel, ztests, zmeans = on_scale(test_scale, model, tests, means)
     cal = gls.calibrate(zmodel, ztests)
     log(f"[loop] seed-split null on the {test_scale} scale: {len(cal.max_evidence)} splits, "
         f"inflation {cal.inflation:.2f}")
     res = gls.test_campaign(zmodel, ztests, zmeans, calibration=cal)
-    res.pop("fixed")
-    return res, gls.Fixed.build(model, tests, gls.measured_vector(tests, means)[1])
+    return res, res.pop("fixed"), gls.measured_vector(ztests, zmeans)[0], back_to_newtons(model, tests)
 
 
 def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, test_scale=LINEAR):
@@ -148,16 +155,16 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
         model.feed_weights(t)                         # a test the library cannot predict: one line
     log(f"[loop] library {library_dir}: {len(model.seeds)} paired seeds, feeds {list(model.feeds)}, "
         f"candidates {', '.join(model.candidates)}")
-    res, fx = _test(model, tests, means, test_scale, log)
-    y, _ = gls.measured_vector(tests, means)
+    res, fx, y_t, to_n = _test(model, tests, means, test_scale, log)
+    y, C_meas_N = gls.measured_vector(tests, means)
     idx = list(range(len(tests)))
     train = [i for i, t in enumerate(tests) if train_ids is None or t["test_id"] in train_ids]
     Ci0 = fx.inv0[0]
-    a0, pred0, before = errors(y, fx.mu0, Ci0, fx.g, train, idx)
-    raw = mape(fx.mu0, y, train)
+    a0, pred0, before = errors(y_t, fx.mu0, Ci0, fx.g, train, idx, to_n, y)
+    raw = mape(to_n(fx.mu0), y, train)
     kept = lowers_both(before, raw)
     if not kept:
-        before = {**mape(fx.mu0, y, idx), "held_out": mape(fx.mu0, y, idx)}
+        before = {**mape(to_n(fx.mu0), y, idx), "held_out": mape(to_n(fx.mu0), y, idx)}
         a0 = 0.0
     strength_note = (f"strength scale {math.exp(a0):.3f} kept: it lowers the training error of Fc and Ft" if kept
                      else "strength update rejected (it did not lower the training error of Fc and of Ft, each): s = 1")
@@ -166,13 +173,13 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     if found:
         xs, mus, _, invs = fx.grids[found["name"]]
         k = int(np.argmin(np.abs(xs - found["value"])))
-        a1, _, after = errors(y, mus[k], invs[k][0], fx.g, train, idx)
+        a1, _, after = errors(y_t, mus[k], invs[k][0], fx.g, train, idx, to_n, y)
     source = FROM_LIBRARY
     dem_cuts, runs, library_errors = 0, {}, None
-    pred1 = a1 * fx.g + (mus[k] if found else fx.mu0)
-    Cm = fx.C0 - fx.C_meas                       # the model's covariance at the baseline
-    before_pred = fx.mu0 + a0 * fx.g
-    se_meas, se_model = np.sqrt(np.diag(fx.C_meas)), np.sqrt(np.clip(np.diag(Cm), 0.0, None))
+    pred1 = to_n(a1 * fx.g + (mus[k] if found else fx.mu0))
+    Cm = gls.predict(model, tests)[1]            # the model mean's covariance at the baseline (N^2)
+    before_pred = to_n(fx.mu0 + a0 * fx.g)
+    se_meas, se_model = np.sqrt(np.diag(C_meas_N)), np.sqrt(np.clip(np.diag(Cm), 0.0, None))
     per_test = []
     for i, t in enumerate(tests):
         r = {"test_id": t["test_id"], "feed_mm": t["feed_mm"]}
@@ -184,9 +191,11 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
         per_test.append(r)
     if found and confirm_seeds > 0:
         library_errors = {"baseline": before, "after": after}
-        var = gate_variance(np.diag(fx.C_meas), gls.per_cut_variance(model, tests), confirm_seeds)
+        var = gate_variance(np.diag(C_meas_N), gls.per_cut_variance(model, tests), confirm_seeds)
         before, after, dem_cuts, runs = confirm(tests, means, found, a0, a1, design, confirm_seeds, train, log,
-                                                rows=rows, var=var)
+                                                rows=rows, var=var,
+                                                location=_seed_mean if test_scale == LINEAR
+                                                else seed_location(model, tests))
         source = FROM_DEM
     cands = res["candidates"]
     rejected, gate = None, None
@@ -240,13 +249,19 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
                                                                    "design": design.to_json()}}
 
 
-def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, *, var, rows=()):
+def _seed_mean(i, V):
+    return np.mean(np.asarray(V, dtype=float), axis=0)
+
+
+def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, *, var, rows=(), location=_seed_mean):
     """Errors before (updated baseline) and after (effect at its estimate) from DEM cuts of
     every test on the first *n_seeds* model seeds (paired; the training errors with the
     gate's ``weighted_sse`` under the forces' variances *var* [2n]), the number of new cuts and the
     run directories cut ({arm: [dir]}).  A cut whose spec hash is a
     library row's (the baseline at s = 1, an effect at a library level) is that row: the
-    library holds its result, so it is not cut again; tests at the same conditions share a cut."""
+    library holds its result, so it is not cut again; tests at the same conditions share a cut.
+    *location*(i, V [seeds, 2] N/mm) -> [2]: how test i's cuts over the seeds make one prediction
+    (the mean; on the asinh scale its location, :func:`cutting.scale.seed_location`)."""
     from slipcast import launcher
     from slipcast.results import read_summary
     from .campaign import effect_spec
@@ -278,9 +293,8 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, *, var, ro
         n += fresh
         pred = []
         for i, t in enumerate(tests):
-            vals = [held[sp.hash] for sp in sps[i * n_seeds:(i + 1) * n_seeds]]
-            pred += [float(np.mean([v[0] for v in vals])) * t["width_mm"],
-                     float(np.mean([v[1] for v in vals])) * t["width_mm"]]
+            fc, ft = location(i, [held[sp.hash] for sp in sps[i * n_seeds:(i + 1) * n_seeds]])
+            pred += [float(fc) * t["width_mm"], float(ft) * t["width_mm"]]
         out[arm] = {**mape(np.array(pred), y, range(len(tests))), "held_out": None,
                     "train": {**mape(np.array(pred), y, train),
                               "weighted_sse": weighted_sse(pred, y, var, train)}}

@@ -104,3 +104,26 @@ def on_scale(scale, model, tests, measured, ref=None):
         return model, tests, measured
     ref = reference(model) if ref is None else ref
     return (transform_model(model, ref),) + transform_campaign(model, tests, measured, ref)
+
+
+def back_to_newtons(model, tests, ref=None):
+    """The map from a prediction on the scale (z [2n], the tests' Fc and Ft) back to forces in N:
+    F = b F_ref sinh(z), the force whose transform the prediction is -- the model's location on
+    this scale (for a skewed force near its median, not its mean).  *model* is the LINEAR one."""
+    ref = reference(model) if ref is None else ref
+    scale_N = np.concatenate([float(t["width_mm"]) * ref[_library_feed(model, t)] for t in tests])
+
+    def to_newtons(z):
+        return scale_N * np.sinh(np.asarray(z, dtype=float))
+    return to_newtons
+
+
+def seed_location(model, tests, ref=None):
+    """f(i, V [seeds, 2] in N/mm) -> [2] N/mm: the location of test *i*'s cuts over seeds on this
+    scale, F_ref sinh(mean asinh(V / F_ref)) (what a mean over seeds is on the linear scale)."""
+    ref = reference(model) if ref is None else ref
+    refs = [ref[_library_feed(model, t)] for t in tests]
+
+    def location(i, V):
+        return refs[i] * np.sinh(np.mean(np.arcsinh(np.asarray(V, dtype=float) / refs[i]), axis=0))
+    return location

@@ -190,3 +190,17 @@ def test_the_scale_without_a_library_is_one_line(tmp_path, capsys):
                  "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--scale asinh" in err and not (tmp_path / "o").exists()
+
+
+def test_a_prediction_on_the_scale_maps_back_to_the_force_it_transforms():
+    model = toy_library(HeavyToy(np.random.default_rng(9)))
+    tests = toy_tests()
+    meas = toy_campaign(HeavyToy(np.random.default_rng(10)), tests)
+    zt, zmeans = scale.transform_campaign(model, tests, meas)
+    y_n = gls.measured_vector(tests, meas)[0]
+    assert np.allclose(scale.back_to_newtons(model, tests)(gls.measured_vector(zt, zmeans)[0]), y_n)
+    loc = scale.seed_location(model, tests)
+    assert np.allclose(loc(1, [[2.0, 0.5]] * 3), [2.0, 0.5])
+    V = np.exp(np.random.default_rng(11).normal(0.0, 1.0, size=(4000, 2)))   # lognormal, median 1, mean 1.65
+    got = loc(0, V)
+    assert np.all(got > np.median(V, axis=0)) and np.all(got < V.mean(axis=0))
