@@ -23,7 +23,7 @@ from slipcast.errors import SpecError
 from slipcast.io import load_json_file
 
 from . import gls
-from .scale import ASINH, LINEAR, SCALES, transform_campaign, transform_model
+from .scale import ASINH, LINEAR, SCALES, on_scale, transform_model
 from .scores import PARAM_TOL, first_named, tol_text
 from .signature_check import CLEAN
 from .uncertainty import COVARIANCE_RULES, pooled_covariances
@@ -90,9 +90,8 @@ def check(model, loopcheck, cases=None, log=print, scale=LINEAR):
                 raise SpecError(f"{ans_root / case_dir.name / (cdir.name + '.json')}: more than one hidden "
                                 f"effect ({hidden}); this check scores single-effect cases")
             for rule in COVARIANCE_RULES:
-                tests, means = campaign_means(cdir, rule)
-                if scale == ASINH:
-                    tests, means = transform_campaign(model, tests, means)
+                tests, means = campaign_means(cdir, "own")
+                _, tests, means = on_scale(scale, model, tests, means, rule=rule)     # pooled on the test's scale
                 key = tuple((t["test_id"], float(t["feed_mm"]), float(t["width_mm"])) for t in tests)
                 if key not in calibrations:                  # the split null depends on the design only
                     calibrations[key] = gls.calibrate(test_model, tests)

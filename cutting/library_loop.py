@@ -126,7 +126,7 @@ def errors(y, mu, Ci, g, train_idx, all_idx, to_newtons=_identity, y_newtons=Non
     return a, pred, {**mape(pred, y_n, all_idx), "held_out": mape(held, y_n, range(len(all_idx)))}
 
 
-def _test(model, tests, means, test_scale, log):
+def _test(model, tests, means, test_scale, log, covariance="own"):
     """(the test's result, its Fixed, the measured vector on its scale, the map of a prediction
     on that scale back to N): on *test_scale* (:mod:`cutting.scale`) the decision, estimate,
     limits, chi2/dof and the strength fit are the scale's; the forces reported (predictions,
@@ -136,7 +136,7 @@ def _test(model, tests, means, test_scale, log):
         log(f"[loop] seed-split null: {len(cal.max_evidence)} splits, inflation {cal.inflation:.2f}")
         res = gls.test_campaign(model, tests, means, calibration=cal)
         return res, res.pop("fixed"), gls.measured_vector(tests, means)[0], _identity
-    zmodel, ztests, zmeans = on_scale(test_scale, model, tests, means)
+    zmodel, ztests, zmeans = on_scale(test_scale, model, tests, means, rule=covariance)
     cal = gls.calibrate(zmodel, ztests)
     log(f"[loop] seed-split null on the {test_scale} scale: {len(cal.max_evidence)} splits, "
         f"inflation {cal.inflation:.2f}")
@@ -144,9 +144,13 @@ def _test(model, tests, means, test_scale, log):
     return res, res.pop("fixed"), gls.measured_vector(ztests, zmeans)[0], back_to_newtons(model, tests)
 
 
-def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, test_scale=LINEAR):
+def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, test_scale=LINEAR,
+        covariance="own"):
     """The report of the library loop (module docstring); *test_scale*: the scale the test
-    runs on (cutting.scale.SCALES)."""
+    runs on (cutting.scale.SCALES).  On the linear scale *means* carry the covariance rule
+    already (the pipeline pooled them); on another, *means* hold each record's own covariance
+    and *covariance* "pooled" pools it on that scale (the per-test errors reported in N are then
+    the records' own)."""
     if test_scale not in SCALES:
         raise SpecError(f"--scale '{test_scale}': expected one of {', '.join(SCALES)}")
     design, rows = load_library(library_dir)
@@ -155,7 +159,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
         model.feed_weights(t)                         # a test the library cannot predict: one line
     log(f"[loop] library {library_dir}: {len(model.seeds)} paired seeds, feeds {list(model.feeds)}, "
         f"candidates {', '.join(model.candidates)}")
-    res, fx, y_t, to_n = _test(model, tests, means, test_scale, log)
+    res, fx, y_t, to_n = _test(model, tests, means, test_scale, log, covariance)
     y, C_meas_N = gls.measured_vector(tests, means)
     idx = list(range(len(tests)))
     train = [i for i, t in enumerate(tests) if train_ids is None or t["test_id"] in train_ids]

@@ -68,7 +68,7 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
         raise SpecError(f"--scale {test_scale}: the test on a scale runs on an effect library; give --library")
     camp = measured.load(experiments)
     means = measured.measured_means(camp)
-    if covariance == "pooled":
+    if covariance == "pooled" and test_scale == LINEAR:    # on another scale the loop pools there
         means = pooled_covariances(camp["tests"], means)
     source = str(Path(experiments) / "tests.csv")
     train_ids = {t["test_id"] for t in select(camp["tests"], train, source, option="--train")} if train else None
@@ -130,7 +130,7 @@ def _execute_on_library(p: Pipeline, out, t0) -> dict:
     """The loop on the effect library (cutting.library_loop): no reference cuts of its own."""
     from . import library_loop
     rep = library_loop.run(p.tests, p.means, p.library, train_ids=p.train_ids, confirm_seeds=p.confirm_seeds,
-                           log=p.log, test_scale=p.test_scale)
+                           log=p.log, test_scale=p.test_scale, covariance=p.covariance)
     rep["wall_s"] = time.time() - t0
     rep["settings"] = {"preset": p.preset, "experiments": p.experiments, "library": p.library,
                        "measured_covariance": p.covariance, "test_scale": p.test_scale}

@@ -96,14 +96,23 @@ def transform_campaign(model, tests, measured, ref=None):
     return out_tests, out
 
 
-def on_scale(scale, model, tests, measured, ref=None):
-    """(model, tests, measured) on *scale* (SCALES); LINEAR returns them unchanged."""
+def on_scale(scale, model, tests, measured, ref=None, rule="own"):
+    """(model, tests, measured) on *scale* (SCALES); LINEAR returns them unchanged.  *measured*
+    holds each record's OWN covariance; *rule* "pooled" pools it per condition on the scale
+    the test runs on (:func:`cutting.uncertainty.pooled_covariances`): in N on the linear scale,
+    on z here (each record's covariance carried to z first, then one level per condition and
+    unit record length -- pooled in N and then carried by each record's own slope, a low
+    record would get the large error)."""
+    from .uncertainty import COVARIANCE_RULES, pooled_covariances
     if scale not in SCALES:
         raise SpecError(f"scale '{scale}': expected one of {', '.join(SCALES)}")
+    if rule not in COVARIANCE_RULES:
+        raise SpecError(f"covariance rule '{rule}': expected one of {', '.join(COVARIANCE_RULES)}")
     if scale == LINEAR:
-        return model, tests, measured
+        return model, tests, (pooled_covariances(tests, measured) if rule == "pooled" else measured)
     ref = reference(model) if ref is None else ref
-    return (transform_model(model, ref),) + transform_campaign(model, tests, measured, ref)
+    ztests, zmeans = transform_campaign(model, tests, measured, ref)
+    return transform_model(model, ref), ztests, (pooled_covariances(ztests, zmeans) if rule == "pooled" else zmeans)
 
 
 def back_to_newtons(model, tests, ref=None):

@@ -204,3 +204,27 @@ def test_a_prediction_on_the_scale_maps_back_to_the_force_it_transforms():
     V = np.exp(np.random.default_rng(11).normal(0.0, 1.0, size=(4000, 2)))   # lognormal, median 1, mean 1.65
     got = loc(0, V)
     assert np.all(got > np.median(V, axis=0)) and np.all(got < V.mean(axis=0))
+
+
+def test_the_pooled_rule_pools_on_the_scale_the_test_runs_on():
+    """Two records of one condition, one high (a large chip) and one low, each with its own error
+    growing with its mean: pooled on z they share one z-variance per unit record length; pooled
+    in N first and then carried by each record's own slope, the low record would get the larger
+    z-error -- the weighting pooling is meant to remove."""
+    from cutting.uncertainty import pooled_covariances
+    model = toy_library(HeavyToy(np.random.default_rng(12)))
+    tests = [{"test_id": k, "feed_mm": 0.06, "width_mm": WIDTH_MM, "speed_m_min": 120.0, "rake_deg": 5.0,
+              "clearance_deg": 7.0, "cut_order": n} for n, k in enumerate(("HI", "LO"), 1)]
+    means = {}
+    for t, F in zip(tests, (8.0, 1.0)):
+        F_N = np.array([F, 0.3 * F]) * WIDTH_MM
+        means[t["test_id"]] = {"Fc_N": F_N[0], "Ft_N": F_N[1], "cov_N2": np.diag((RECORD_CV * F_N) ** 2).tolist(),
+                               "window_s": [0.0, 1e-4], "error_batches": 8}
+    _, zt, pooled_z = scale.on_scale(scale.ASINH, model, tests, means, rule="pooled")
+    var = {k: np.diag(np.asarray(m["cov_N2"])) for k, m in pooled_z.items()}
+    assert np.allclose(var["HI"], var["LO"])
+    _, via_n = scale.transform_campaign(model, tests, pooled_covariances(tests, means))
+    v_n = {k: np.diag(np.asarray(m["cov_N2"])) for k, m in via_n.items()}
+    assert np.all(v_n["LO"] > 2 * v_n["HI"])
+    _, _, own = scale.on_scale(scale.ASINH, model, tests, means)
+    assert not np.allclose(np.diag(np.asarray(own["HI"]["cov_N2"])), var["HI"])
