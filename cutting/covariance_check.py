@@ -63,12 +63,16 @@ def score(hidden, c):
             "estimate": c["values"].get(name), "truth": truth}
 
 
-def check(model, loopcheck, cases=None, log=print, scale=LINEAR):
+def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings=1):
     """{case: {rule: [per-campaign rows]}} of every campaign of *loopcheck* (of its case
     folders *cases* only, if given; clean always), the test run on *scale*
-    (:mod:`cutting.scale`: both the library and every record transformed alike)."""
+    (:mod:`cutting.scale`: both the library and every record transformed alike); with
+    *record_packings* K > 1 the model is one of records averaging K packings
+    (:meth:`cutting.gls.LibraryModel.grouped`)."""
     if scale not in SCALES:
         raise SpecError(f"--scale '{scale}': expected one of {', '.join(SCALES)}")
+    if record_packings != 1:
+        model = model.grouped(record_packings)
     test_model = transform_model(model) if scale == ASINH else model
     loopcheck = Path(loopcheck)
     camp_root, ans_root = loopcheck / "campaigns", loopcheck / "answers"
@@ -129,7 +133,7 @@ def table(result):
 
 
 def _main(argv=None):
-    from slipcast.cli_util import OneLineParser
+    from slipcast.cli_util import OneLineParser, count_at_least_one
     from slipcast.io import atomic_write_json, atomic_write_text
     from .library import load as load_library, seeds_in_range
     ap = OneLineParser(prog="cutting.covariance_check")
@@ -140,13 +144,16 @@ def _main(argv=None):
                     help="case folders under campaigns/ to check (default all; clean always)")
     ap.add_argument("--scale", choices=SCALES, default=LINEAR,
                     help="the scale the test runs on (cutting.scale; default linear, the loop's)")
+    ap.add_argument("--record-packings", type=count_at_least_one, default=1, metavar="K",
+                    help="model the records as averages of K packings: the library's seeds in disjoint "
+                         "groups of K (gls.LibraryModel.grouped; default 1, single cuts)")
     ap.add_argument("--model-seeds", default=None, metavar="FIRST-LAST",
                     help="the library's seeds from FIRST to LAST only (default: all its complete seeds)")
     args = ap.parse_args(argv)
     _, rows = load_library(args.library)
     model = gls.LibraryModel.from_rows(
         rows, seeds=None if args.model_seeds is None else seeds_in_range(rows, args.model_seeds))
-    result = check(model, args.loopcheck, args.cases, scale=args.scale)             # everything computed before anything is written
+    result = check(model, args.loopcheck, args.cases, scale=args.scale, record_packings=args.record_packings)             # everything computed before anything is written
     lines = ["# The test's calls under each measured-covariance rule", "",
              f"Library {args.library} ({len(model.seeds)} model seeds, {model.seeds[0]}-{model.seeds[-1]}); campaigns of {args.loopcheck}. "
              "`own`: each record's batch-means covariance; `pooled`: one noise level per cutting "
@@ -155,12 +162,14 @@ def _main(argv=None):
              f"{args.library} --loopcheck {args.loopcheck}"
              + (f" --cases {' '.join(args.cases)}" if args.cases else "")
              + (f" --model-seeds {args.model_seeds}" if args.model_seeds else "")
-             + (f" --scale {args.scale}" if args.scale != LINEAR else "") + "`."
+             + (f" --scale {args.scale}" if args.scale != LINEAR else "")
+             + (f" --record-packings {args.record_packings}" if args.record_packings != 1 else "") + "`."
              + (" The test on the asinh scale (cutting.scale), library and records alike." if args.scale != LINEAR else ""),
              ""] + table(result)
     out = Path(args.out or args.loopcheck)
     atomic_write_json(out / "covariance.json", {"library": str(args.library), "loopcheck": str(args.loopcheck),
-                                                "scale": args.scale, "cases": result})
+                                                "scale": args.scale, "record_packings": args.record_packings,
+                                                "cases": result})
     atomic_write_text(out / "covariance.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0

@@ -140,6 +140,29 @@ class LibraryModel:
                                    strength_slope=None if self.strength_slope is None
                                    else self.strength_slope[idx])
 
+    def grouped(self, k):
+        """The model of a record that averages *k* packings: the seeds in disjoint groups of k
+        (seed order; the last S mod k seeds left out), each group one pseudo-seed named by its
+        first seed, its value at every arm and feed the mean of its k seeds' forces -- paired
+        across arms as the seeds are.  On the linear scale the mean is unchanged and only the
+        scatter is a record's; on a non-linear scale (:mod:`cutting.scale`) the group is what a
+        record of k packings is, where the mean of single cuts is not."""
+        k = int(k)
+        if k < 1:
+            raise SpecError(f"record packings {k}: must be >= 1")
+        n = len(self.seeds) // k
+        if n < MIN_MODEL_SEEDS:
+            raise SpecError(f"effect library: {len(self.seeds)} paired seeds make {n} group(s) of {k}; "
+                            f"the paired test needs at least {MIN_MODEL_SEEDS}")
+
+        def mean_of_groups(a, axis):
+            a = np.moveaxis(a, axis, 0)[:n * k]
+            return np.moveaxis(a.reshape((n, k) + a.shape[1:]).mean(axis=1), 0, axis)
+        return dataclasses.replace(
+            self, seeds=tuple(self.seeds[j * k] for j in range(n)), base=mean_of_groups(self.base, 0),
+            arms={e: mean_of_groups(a, 1) for e, a in self.arms.items()},
+            strength_slope=None if self.strength_slope is None else mean_of_groups(self.strength_slope, 0))
+
     @property
     def candidates(self):
         return [e for e in self.levels if e != STRENGTH_EFFECT]

@@ -228,3 +228,17 @@ def test_the_pooled_rule_pools_on_the_scale_the_test_runs_on():
     assert np.all(v_n["LO"] > 2 * v_n["HI"])
     _, _, own = scale.on_scale(scale.ASINH, model, tests, means)
     assert not np.allclose(np.diag(np.asarray(own["HI"]["cov_N2"])), var["HI"])
+
+
+def test_a_model_of_k_packing_records_groups_the_seeds_in_their_order():
+    model = toy_library(HeavyToy(np.random.default_rng(13)))
+    g = model.grouped(3)
+    assert g.seeds == model.seeds[0:24:3] and g.base.shape == (8,) + model.base.shape[1:]
+    assert np.allclose(g.base[1], model.base[3:6].mean(axis=0))
+    assert np.allclose(g.arms["edge_radius"][:, 2], model.arms["edge_radius"][:, 6:9].mean(axis=1))
+    assert np.allclose(gls.predict(g, toy_tests())[0], gls.predict(model, toy_tests())[0])   # linear mean kept
+    # on the scale the group's z is a record's: above the mean of its single cuts' z (concave above F_ref)
+    ref = scale.reference(model)
+    assert scale.to_scale(g.base, ref).mean() > scale.to_scale(model.base, ref).mean()
+    with pytest.raises(SpecError, match="8 paired seeds make 2 group"):
+        model.grouped(3).grouped(3)
