@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library scale-check
 
 setup: $(STAMP)
 $(STAMP):
@@ -109,6 +109,26 @@ edge60-library: setup
 	    --cases edge_radius_60 --model-seeds 1001-1012 --out cutting/libraries/tiny_edge60/$$lc-seeds12 && \
 	  $(PY) -m cutting.covariance_check --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/$$lc \
 	    --cases edge_radius_60 --out cutting/libraries/tiny_edge60/$$lc-seeds24 || exit 1; done
+
+# the test on the asinh scale (cutting.scale; tests 4-8 of docs/preregistered.md): no DEM cut,
+# the committed libraries and loop-check records only, a few minutes
+SCALE_CHECK = $(PY) -m cutting.covariance_check --scale asinh
+scale-check: setup
+	$(PY) -m cutting.loopcheck $(SPLIT_ARGS) --campaigns-only
+	$(SCALE_CHECK) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/tiny_k1_split \
+	  --cases edge_radius_60 edge_radius_6.3 --out cutting/libraries/tiny_edge60/tiny_k1_split-asinh
+	$(SCALE_CHECK) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/tiny_k3 \
+	  --cases edge_radius_60 edge_radius_6.3 --out cutting/libraries/tiny_edge60/tiny_k3-asinh
+	$(SCALE_CHECK) --library cutting/libraries/tiny --loopcheck cutting/loopchecks/tiny_k1_split \
+	  --cases edge_radius_60 edge_radius_6.3 --out cutting/libraries/tiny/checks/tiny_k1_split-asinh
+	$(SCALE_CHECK) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/tiny_k1_split \
+	  --cases edge_radius_60 edge_radius_6.3 --model-seeds 1001-1012 \
+	  --out cutting/libraries/tiny_edge60/tiny_k1_split-asinh-seeds12
+	$(SCALE_CHECK) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/tiny_k3 \
+	  --record-packings 3 --out cutting/libraries/tiny_edge60/tiny_k3-asinh-grouped3
+	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
+	  --campaigns 12 --cases clean edge_radius=60 edge_radius=6.3 --confirm-seeds 0 --scale asinh \
+	  --out cutting/loopchecks/tiny_k1_asinh_split
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)
