@@ -37,6 +37,7 @@ from slipcast.errors import SpecError
 from . import gls
 from .library import MODEL_SEED_BASE, load as load_library
 from .scale import LINEAR, SCALES, back_to_newtons, on_scale, seed_location
+from .uncertainty import pooled_covariances
 
 #: what the report calls each source of the before/after errors
 FROM_LIBRARY = "library interpolation (paired model, not re-cut)"
@@ -152,7 +153,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     and *covariance* "pooled" pools it on that scale (the per-test errors reported in N are then
     the records' own)."""
     if test_scale not in SCALES:
-        raise SpecError(f"--scale '{test_scale}': expected one of {', '.join(SCALES)}")
+        raise SpecError(f"test scale '{test_scale}': expected one of {', '.join(SCALES)}")
     design, rows = load_library(library_dir)
     model = gls.LibraryModel.from_rows(rows)
     for t in tests:
@@ -161,6 +162,8 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
         f"candidates {', '.join(model.candidates)}")
     res, fx, y_t, to_n = _test(model, tests, means, test_scale, log, covariance)
     y, C_meas_N = gls.measured_vector(tests, means)
+    if test_scale != LINEAR and covariance == "pooled":     # the gate and the report in N: pooled in N,
+        C_meas_N = gls.measured_vector(tests, pooled_covariances(tests, means))[1]   # as on the linear scale
     idx = list(range(len(tests)))
     train = [i for i, t in enumerate(tests) if train_ids is None or t["test_id"] in train_ids]
     Ci0 = fx.inv0[0]
@@ -181,9 +184,10 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     source = FROM_LIBRARY
     dem_cuts, runs, library_errors = 0, {}, None
     pred1 = to_n(a1 * fx.g + (mus[k] if found else fx.mu0))
-    Cm = gls.predict(model, tests)[1]            # the model mean's covariance at the baseline (N^2)
+    se_t = np.sqrt(np.clip(np.diag(fx.C0 - fx.C_meas), 0.0, None))   # the model mean's, on the test's scale
     before_pred = to_n(fx.mu0 + a0 * fx.g)
-    se_meas, se_model = np.sqrt(np.diag(C_meas_N)), np.sqrt(np.clip(np.diag(Cm), 0.0, None))
+    se_meas = np.sqrt(np.diag(C_meas_N))
+    se_model = np.abs(to_n(fx.mu0 + se_t) - to_n(fx.mu0 - se_t)) / 2     # in N (linear: se_t itself)
     per_test = []
     for i, t in enumerate(tests):
         r = {"test_id": t["test_id"], "feed_mm": t["feed_mm"]}

@@ -92,6 +92,9 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
             for t in camp["tests"]:
                 model.feed_weights(t)
             gls.measured_vector(camp["tests"], means)      # every test's error usable
+            if test_scale != LINEAR:                       # every test at a library feed, F_ref > 0
+                from .scale import on_scale
+                on_scale(test_scale, model, camp["tests"], means)
         except SpecError as exc:                           # name the campaign the test is in
             raise SpecError(f"{source}: {exc}") from None
     return Pipeline(str(experiments), camp, means, sim, preset, seed, dem, scatter_seeds, train_ids, log,

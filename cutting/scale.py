@@ -36,6 +36,9 @@ ASINH = "asinh"
 SCALES = (LINEAR, ASINH)
 #: a test's feed is a library feed when one feed weight is 1 within this
 FEED_WEIGHT_TOL = 1e-9
+#: what a transformed record keeps besides its z means and covariance: what the pooled rule
+#: reads (its other, N-valued, entries would be mislabelled on the scale)
+CARRIED_KEYS = ("window_s", "error_batches")
 
 
 def reference(model):
@@ -91,7 +94,8 @@ def transform_campaign(model, tests, measured, ref=None):
         J = np.diag(slope(F, ref[f]) / b)                                 # dz/dF_N
         cov = J @ np.asarray(m["cov_N2"], dtype=float) @ J
         z = to_scale(F, ref[f])
-        out[t["test_id"]] = {**m, "Fc_N": float(z[0]), "Ft_N": float(z[1]), "cov_N2": cov.tolist()}
+        out[t["test_id"]] = {**{k: m[k] for k in CARRIED_KEYS if k in m},
+                             "Fc_N": float(z[0]), "Ft_N": float(z[1]), "cov_N2": cov.tolist()}
         out_tests.append({**t, "width_mm": 1.0})
     return out_tests, out
 

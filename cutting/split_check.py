@@ -152,7 +152,7 @@ def main(args, log=print):
     notes = notes + lc.estimate_notes(model, rows, args.packings, cases)
     if getattr(args, "scale", "linear") != "linear":
         notes = notes + [f"The loop's test runs on the {args.scale} scale (cutting.scale: library and records "
-                         "transformed alike; errors in N)."]
+                         "transformed alike; errors in N); the design limits above are the linear scale's."]
     notes = [f"split from {src}: each of its K = {k_src} records gives {n_parts} campaign(s) of K = "
              f"{args.packings} (cutting.split_check); no measured cut is new"] + notes
     out = Path(args.out)
