@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library scale-check
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library scale-check loop-check-asinh
 
 setup: $(STAMP)
 $(STAMP):
@@ -129,6 +129,13 @@ scale-check: setup
 	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
 	  --campaigns 12 --cases clean edge_radius=60 edge_radius=6.3 --confirm-seeds 0 --scale asinh \
 	  --out cutting/loopchecks/tiny_k1_asinh_split
+
+# the K = 1 split loop-check with the test on the asinh scale AND its DEM gate (one confirmation
+# seed): the confirmation cuts are new (about 2-4 per campaign that passes the threshold)
+loop-check-asinh: setup
+	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
+	  --campaigns 12 --cases clean edge_radius=60 edge_radius=6.3 --confirm-seeds 1 --scale asinh \
+	  --out cutting/loopchecks/tiny_k1_asinh_gate_split
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)
