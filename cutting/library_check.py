@@ -375,8 +375,8 @@ def main(args, log=print):
     if getattr(args, "scale", LINEAR) != LINEAR:
         notes = notes + [f"The loop's test runs on the {args.scale} scale (cutting.scale: library and records "
                          "transformed alike; errors in N); the design limits above are the linear scale's."
-                         + (f" Its model is of single cuts, not of records of K = {args.packings} packings: on a "
-                            "non-linear scale such a record reads high (docs/preregistered.md, tests 4 and 8)."
+                         + (f" A record of K = {args.packings} packings is modelled by {args.packings}-seed groups "
+                            "of the library (gls.LibraryModel.grouped; docs/preregistered.md, test 8)."
                             if args.packings > 1 else "")]
     out = Path(args.out)
     check_outputs(out)

@@ -36,7 +36,7 @@ from slipcast.errors import SpecError
 
 from . import gls
 from .library import MODEL_SEED_BASE, load as load_library
-from .scale import LINEAR, SCALES, back_to_newtons, on_scale, seed_location
+from .scale import LINEAR, SCALES, back_to_newtons, on_scale, record_packings, seed_location
 from .uncertainty import pooled_covariances
 
 #: what the report calls each source of the before/after errors
@@ -127,7 +127,16 @@ def errors(y, mu, Ci, g, train_idx, all_idx, to_newtons=_identity, y_newtons=Non
     return a, pred, {**mape(pred, y_n, all_idx), "held_out": mape(held, y_n, range(len(all_idx)))}
 
 
-def _test(model, tests, means, test_scale, log, covariance="own"):
+def library_windows(rows):
+    """{feed_mm: the baseline cuts' mean steady window (um)} of a library's rows."""
+    by_feed = {}
+    for r in rows:
+        if r["arm"] == "baseline" and r.get("window_um") not in (None, ""):
+            by_feed.setdefault(float(r["feed_mm"]), []).append(float(r["window_um"]))
+    return {f: float(np.mean(v)) for f, v in by_feed.items()}
+
+
+def _test(model, tests, means, test_scale, log, covariance="own", record_packings=1):
     """(the test's result, its Fixed, the measured vector on its scale, the map of a prediction
     on that scale back to N): on *test_scale* (:mod:`cutting.scale`) the decision, estimate,
     limits, chi2/dof and the strength fit are the scale's; the forces reported (predictions,
@@ -137,6 +146,10 @@ def _test(model, tests, means, test_scale, log, covariance="own"):
         log(f"[loop] seed-split null: {len(cal.max_evidence)} splits, inflation {cal.inflation:.2f}")
         res = gls.test_campaign(model, tests, means, calibration=cal)
         return res, res.pop("fixed"), gls.measured_vector(tests, means)[0], _identity
+    if record_packings > 1:                 # a record of K packings, not a single cut (gls.LibraryModel.grouped)
+        model = model.grouped(record_packings)
+        log(f"[loop] records of {record_packings} library-length cuts: the model's {len(model.seeds)} groups of "
+            f"{record_packings} seeds")
     zmodel, ztests, zmeans = on_scale(test_scale, model, tests, means, rule=covariance)
     cal = gls.calibrate(zmodel, ztests)
     log(f"[loop] seed-split null on the {test_scale} scale: {len(cal.max_evidence)} splits, "
@@ -160,7 +173,8 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
         model.feed_weights(t)                         # a test the library cannot predict: one line
     log(f"[loop] library {library_dir}: {len(model.seeds)} paired seeds, feeds {list(model.feeds)}, "
         f"candidates {', '.join(model.candidates)}")
-    res, fx, y_t, to_n = _test(model, tests, means, test_scale, log, covariance)
+    k_rec = 1 if test_scale == LINEAR else record_packings(tests, means, library_windows(rows))
+    res, fx, y_t, to_n = _test(model, tests, means, test_scale, log, covariance, k_rec)
     y, C_meas_N = gls.measured_vector(tests, means)
     if test_scale != LINEAR and covariance == "pooled":     # the gate and the report in N: pooled in N,
         C_meas_N = gls.measured_vector(tests, pooled_covariances(tests, means))[1]   # as on the linear scale
@@ -203,7 +217,8 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
         before, after, dem_cuts, runs = confirm(tests, means, found, a0, a1, design, confirm_seeds, train, log,
                                                 rows=rows, var=var,
                                                 location=_seed_mean if test_scale == LINEAR
-                                                else seed_location(model, tests))
+                                                else seed_location(model.grouped(k_rec) if k_rec > 1 else model,
+                                                                   tests))
         source = FROM_DEM
     cands = res["candidates"]
     rejected, gate = None, None
@@ -249,7 +264,8 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
             "detection_limit": {c["name"]: c["detection_limit"] for c in cands},
             "candidates": cands, "chi2_per_dof": res["chi2_per_dof"], "chi2_flag": res["chi2_flag"],
             "threshold": res["threshold"], "alpha": res["alpha"], "false_alarm_rate": res["false_alarm_rate"],
-            "null": res["null"], "test_scale": test_scale, "dem_cuts": dem_cuts, "per_test": per_test,
+            "null": res["null"], "test_scale": test_scale, "record_packings": k_rec, "dem_cuts": dem_cuts,
+            "per_test": per_test,
             "library_errors": library_errors, "confirmation_runs": runs, "gate": gate,
             "not_confirmed": ({"errors_after": dem_after, "verdict": rejected} if rejected else None),
             "library": {"dir": str(library_dir),

@@ -140,3 +140,39 @@ def seed_location(model, tests, ref=None):
     def location(i, V):
         return refs[i] * np.sinh(np.mean(np.arcsinh(np.asarray(V, dtype=float) / refs[i]), axis=0))
     return location
+
+
+#: a record's steady length counts as a whole number of library cut windows within this
+#: fraction of one window (the windows of one feed agree to < 0.1 um across seeds; a record's
+#: window is found from its own history, so it can differ by part of an entry taper)
+RECORD_WINDOWS_TOL = 0.25
+
+
+def record_packings(tests, measured, window_um, source="the campaign"):
+    """K, the number of library-length cuts each test's record joins: its steady window's length
+    of travel (window_s x the cutting speed) over the library baseline's mean window at the test's
+    feed (*window_um*: {feed_mm: um}).  The campaign states its record length, not its packings;
+    on a non-linear scale a record of K packings is modelled by K-seed groups
+    (:meth:`cutting.gls.LibraryModel.grouped`), so K must be a whole number and one for all tests."""
+    if not window_um:
+        raise SpecError(f"{source}: the effect library records no cut windows (window_um): the packings a "
+                        "record averages cannot be counted on the asinh scale")
+    ks = {}
+    for t in tests:
+        m = measured[t["test_id"]]
+        if "window_s" not in m:
+            raise SpecError(f"{source}: test '{t['test_id']}' has no force history (declared averages only): "
+                            "its record length, and so the packings it averages, are unknown on the asinh scale")
+        feed = min(window_um, key=lambda f: abs(float(f) - float(t["feed_mm"])))
+        length_um = (float(m["window_s"][1]) - float(m["window_s"][0])) * float(t["speed_m_min"]) / 60.0 * 1e6
+        ratio = length_um / float(window_um[feed])
+        k = max(1, int(round(ratio)))
+        if abs(ratio - k) > RECORD_WINDOWS_TOL:
+            raise SpecError(f"{source}: test '{t['test_id']}': its steady record ({length_um:.0f} um of travel) is "
+                            f"{ratio:.2f} library cut windows ({float(window_um[feed]):.0f} um at {feed:g} mm), not a "
+                            "whole number: the record cannot be modelled as whole cuts on the asinh scale")
+        ks[t["test_id"]] = k
+    if len(set(ks.values())) > 1:
+        raise SpecError(f"{source}: the tests' records join different numbers of library-length cuts ({ks}); "
+                        "the asinh scale models one record length per campaign")
+    return next(iter(ks.values())) if ks else 1

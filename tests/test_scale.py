@@ -172,9 +172,14 @@ def test_the_library_loop_runs_its_test_on_the_scale_and_its_errors_in_newtons(t
                      "--scale", s, "--out", str(tmp_path / s)]) == 0
     lin, z = (json.loads((tmp_path / s / "loop_report.json").read_text()) for s in scale.SCALES)
     assert z["settings"]["test_scale"] == z["test_scale"] == scale.ASINH and lin["test_scale"] == scale.LINEAR
+    from cutting.library_loop import library_windows
     camp = measured.load(example)
-    model = gls.LibraryModel.from_rows(load_library(lib)[1])
-    zm, zt, zmeans = scale.on_scale(scale.ASINH, model, camp["tests"], measured.measured_means(camp))
+    rows = load_library(lib)[1]
+    own = measured.measured_means(camp)
+    k = scale.record_packings(camp["tests"], own, library_windows(rows))
+    model = gls.LibraryModel.from_rows(rows)
+    model = model.grouped(k) if k > 1 else model
+    zm, zt, zmeans = scale.on_scale(scale.ASINH, model, camp["tests"], own)
     by_hand = gls.test_campaign(zm, zt, zmeans, calibration=gls.calibrate(zm, zt))
     assert {c["name"]: round(c["evidence"], 9) for c in z["candidates"]} == \
         {c["name"]: round(c["evidence"], 9) for c in by_hand["candidates"]}
@@ -242,3 +247,34 @@ def test_a_model_of_k_packing_records_groups_the_seeds_in_their_order():
     assert scale.to_scale(g.base, ref).mean() > scale.to_scale(model.base, ref).mean()
     with pytest.raises(SpecError, match="8 paired seeds make 2 group"):
         model.grouped(3).grouped(3)
+
+
+def test_a_records_packings_are_counted_from_its_length_and_refused_when_not_whole():
+    tests = [{"test_id": "A", "feed_mm": 0.03, "speed_m_min": 120.0}, {"test_id": "B", "feed_mm": 0.06,
+                                                                      "speed_m_min": 120.0}]
+    windows = {0.03: 200.0, 0.06: 116.0}                        # um of travel per library cut
+    at = lambda um: {"window_s": [0.0, um * 1e-6 / 2.0]}        # noqa: E731  (120 m/min = 2 m/s)
+    assert scale.record_packings(tests, {"A": at(600.0), "B": at(348.0)}, windows) == 3
+    assert scale.record_packings(tests, {"A": at(190.0), "B": at(116.0)}, windows) == 1
+    with pytest.raises(SpecError, match="test 'A'.*2.50 library cut windows"):
+        scale.record_packings(tests, {"A": at(500.0), "B": at(348.0)}, windows)
+    with pytest.raises(SpecError, match="different numbers"):
+        scale.record_packings(tests, {"A": at(600.0), "B": at(116.0)}, windows)
+    with pytest.raises(SpecError, match="test 'B' has no force history"):
+        scale.record_packings(tests, {"A": at(600.0), "B": {}}, windows)
+
+
+def test_the_loop_on_the_scale_models_a_three_packing_record_by_three_seed_groups(tmp_path, monkeypatch):
+    """The shipped example's records join three library-length cuts: on the asinh scale the loop
+    says so and tests them against 3-seed groups (the tiny library's 12 seeds: 4 groups)."""
+    import json
+    from pathlib import Path
+    from slipcast import launcher
+    from cutting.__main__ import main
+    monkeypatch.setattr(launcher, "run", lambda *a, **k: (_ for _ in ()).throw(AssertionError("a cut started")))
+    root = Path(__file__).resolve().parents[1]
+    assert main(["loop", "--preset", "tiny", "--experiments", str(root / "examples" / "synthetic_tiny"),
+                 "--library", str(root / "cutting" / "libraries" / "tiny"), "--scale", "asinh",
+                 "--out", str(tmp_path / "z")]) == 0
+    rep = json.loads((tmp_path / "z" / "loop_report.json").read_text())
+    assert rep["record_packings"] == 3 and rep["null"]["splits"] == 6          # C(4, 2) splits of 4 groups
