@@ -10,7 +10,8 @@ report what was found, what is below the detection limit, and the error before a
    own seed splits, at most ALPHA false alarms per campaign over all candidates; every
    candidate's value, interval, evidence, p-value, detection limit and call.
    On ``test_scale`` "asinh" (:mod:`cutting.scale`) the test runs on the transformed library
-   and records; the value it names is carried back to the linear model for the errors.
+   and records (a record of K packings against K-seed groups); the predictions and errors are
+   the scale's location mapped back to N.
 4. Confirmation in DEM (``confirm_seeds`` > 0): every test cut at the estimated value on
    the model seeds, beside the updated baseline on the same seeds; the errors before and
    after then come from those cuts, not from the library's interpolation.  The effect is
@@ -136,20 +137,17 @@ def library_windows(rows):
     return {f: float(np.mean(v)) for f, v in by_feed.items()}
 
 
-def _test(model, tests, means, test_scale, log, covariance="own", record_packings=1):
+def _test(model, tests, means, test_scale, log, covariance="own"):
     """(the test's result, its Fixed, the measured vector on its scale, the map of a prediction
     on that scale back to N): on *test_scale* (:mod:`cutting.scale`) the decision, estimate,
     limits, chi2/dof and the strength fit are the scale's; the forces reported (predictions,
-    errors) are that scale's location mapped back to N."""
+    errors) are that scale's location mapped back to N.  *model*: the records' model (on a
+    non-linear scale already grouped to the records' packings)."""
     if test_scale == LINEAR:
         cal = gls.calibrate(model, tests)
         log(f"[loop] seed-split null: {len(cal.max_evidence)} splits, inflation {cal.inflation:.2f}")
         res = gls.test_campaign(model, tests, means, calibration=cal)
         return res, res.pop("fixed"), gls.measured_vector(tests, means)[0], _identity
-    if record_packings > 1:                 # a record of K packings, not a single cut (gls.LibraryModel.grouped)
-        model = model.grouped(record_packings)
-        log(f"[loop] records of {record_packings} library-length cuts: the model's {len(model.seeds)} groups of "
-            f"{record_packings} seeds")
     zmodel, ztests, zmeans = on_scale(test_scale, model, tests, means, rule=covariance)
     cal = gls.calibrate(zmodel, ztests)
     log(f"[loop] seed-split null on the {test_scale} scale: {len(cal.max_evidence)} splits, "
@@ -163,8 +161,8 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     """The report of the library loop (module docstring); *test_scale*: the scale the test
     runs on (cutting.scale.SCALES).  On the linear scale *means* carry the covariance rule
     already (the pipeline pooled them); on another, *means* hold each record's own covariance
-    and *covariance* "pooled" pools it on that scale (the per-test errors reported in N are then
-    the records' own)."""
+    and *covariance* "pooled" pools it on that scale (the errors reported in N and the DEM
+    gate's variances are pooled in N, as on the linear scale)."""
     if test_scale not in SCALES:
         raise SpecError(f"test scale '{test_scale}': expected one of {', '.join(SCALES)}")
     design, rows = load_library(library_dir)
@@ -174,7 +172,10 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     log(f"[loop] library {library_dir}: {len(model.seeds)} paired seeds, feeds {list(model.feeds)}, "
         f"candidates {', '.join(model.candidates)}")
     k_rec = 1 if test_scale == LINEAR else record_packings(tests, means, library_windows(rows))
-    res, fx, y_t, to_n = _test(model, tests, means, test_scale, log, covariance, k_rec)
+    records = model.grouped(k_rec) if k_rec > 1 else model  # a record of K packings: K-seed groups
+    if k_rec > 1:
+        log(f"[loop] records of {k_rec} library-length cuts: the model's {len(records.seeds)} groups of {k_rec} seeds")
+    res, fx, y_t, to_n = _test(records, tests, means, test_scale, log, covariance)
     y, C_meas_N = gls.measured_vector(tests, means)
     if test_scale != LINEAR and covariance == "pooled":     # the gate and the report in N: pooled in N,
         C_meas_N = gls.measured_vector(tests, pooled_covariances(tests, means))[1]   # as on the linear scale
@@ -217,8 +218,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
         before, after, dem_cuts, runs = confirm(tests, means, found, a0, a1, design, confirm_seeds, train, log,
                                                 rows=rows, var=var,
                                                 location=_seed_mean if test_scale == LINEAR
-                                                else seed_location(model.grouped(k_rec) if k_rec > 1 else model,
-                                                                   tests))
+                                                else seed_location(records, tests))
         source = FROM_DEM
     cands = res["candidates"]
     rejected, gate = None, None
