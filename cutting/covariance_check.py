@@ -23,7 +23,7 @@ from slipcast.errors import SpecError
 from slipcast.io import load_json_file
 
 from . import gls
-from .scale import ASINH, LINEAR, SCALES, on_scale, transform_model
+from .scale import ASINH, LINEAR, SCALES, campaign_on_scale, transform_model
 from .scores import PARAM_TOL, first_named, tol_text
 from .signature_check import CLEAN
 from .uncertainty import COVARIANCE_RULES, pooled_covariances
@@ -93,9 +93,9 @@ def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings
             if len(hidden) > 1:
                 raise SpecError(f"{ans_root / case_dir.name / (cdir.name + '.json')}: more than one hidden "
                                 f"effect ({hidden}); this check scores single-effect cases")
+            own_tests, own = campaign_means(cdir, "own")           # read once; each rule pools on the test's scale
             for rule in COVARIANCE_RULES:
-                tests, means = campaign_means(cdir, "own")
-                _, tests, means = on_scale(scale, model, tests, means, rule=rule)     # pooled on the test's scale
+                tests, means = campaign_on_scale(scale, model, own_tests, own, rule=rule)
                 key = tuple((t["test_id"], float(t["feed_mm"]), float(t["width_mm"])) for t in tests)
                 if key not in calibrations:                  # the split null depends on the design only
                     calibrations[key] = gls.calibrate(test_model, tests)
@@ -153,7 +153,8 @@ def _main(argv=None):
     _, rows = load_library(args.library)
     model = gls.LibraryModel.from_rows(
         rows, seeds=None if args.model_seeds is None else seeds_in_range(rows, args.model_seeds))
-    result = check(model, args.loopcheck, args.cases, scale=args.scale, record_packings=args.record_packings)             # everything computed before anything is written
+    # everything computed before anything is written
+    result = check(model, args.loopcheck, args.cases, scale=args.scale, record_packings=args.record_packings)
     lines = ["# The test's calls under each measured-covariance rule", "",
              f"Library {args.library} ({len(model.seeds)} model seeds, {model.seeds[0]}-{model.seeds[-1]}); campaigns of {args.loopcheck}. "
              "`own`: each record's batch-means covariance; `pooled`: one noise level per cutting "

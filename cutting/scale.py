@@ -20,8 +20,9 @@ one).  The transformed campaign is one of unit width (z is per mm already), and
 Only tests at library feeds are taken: between feeds a transformed value would mix two
 references.  A record averaging K packings, transformed, is not the mean of K transformed
 cuts (by Jensen its expectation is higher on a concave scale), so the scale matches the
-model's estimand exactly for records of one cut (K = 1); for K > 1 it is an approximation
-(``docs/preregistered.md``, test 4).
+model's estimand for records of one cut (K = 1); a record of K > 1 packings is modelled by
+K-seed groups (:meth:`cutting.gls.LibraryModel.grouped`, :func:`record_packings`;
+``docs/preregistered.md``, tests 4 and 8).
 """
 from __future__ import annotations
 
@@ -100,8 +101,8 @@ def transform_campaign(model, tests, measured, ref=None):
     return out_tests, out
 
 
-def on_scale(scale, model, tests, measured, ref=None, rule="own"):
-    """(model, tests, measured) on *scale* (SCALES); LINEAR returns them unchanged.  *measured*
+def campaign_on_scale(scale, model, tests, measured, ref=None, rule="own"):
+    """(tests, measured) on *scale* (SCALES); *model* is the LINEAR library model.  *measured*
     holds each record's OWN covariance; *rule* "pooled" pools it per condition on the scale
     the test runs on (:func:`cutting.uncertainty.pooled_covariances`): in N on the linear scale,
     on z here (each record's covariance carried to z first, then one level per condition and
@@ -112,11 +113,17 @@ def on_scale(scale, model, tests, measured, ref=None, rule="own"):
         raise SpecError(f"scale '{scale}': expected one of {', '.join(SCALES)}")
     if rule not in COVARIANCE_RULES:
         raise SpecError(f"covariance rule '{rule}': expected one of {', '.join(COVARIANCE_RULES)}")
-    if scale == LINEAR:
-        return model, tests, (pooled_covariances(tests, measured) if rule == "pooled" else measured)
-    ref = reference(model) if ref is None else ref
-    ztests, zmeans = transform_campaign(model, tests, measured, ref)
-    return transform_model(model, ref), ztests, (pooled_covariances(ztests, zmeans) if rule == "pooled" else zmeans)
+    if scale != LINEAR:
+        tests, measured = transform_campaign(model, tests, measured, ref)
+    return tests, (pooled_covariances(tests, measured) if rule == "pooled" else measured)
+
+
+def on_scale(scale, model, tests, measured, ref=None, rule="own"):
+    """(model, tests, measured) on *scale* (:func:`campaign_on_scale` and, off the linear scale,
+    the model transformed with the same reference); LINEAR leaves the model unchanged."""
+    ref = reference(model) if ref is None and scale == ASINH else ref
+    tests, measured = campaign_on_scale(scale, model, tests, measured, ref, rule)
+    return (model if scale == LINEAR else transform_model(model, ref)), tests, measured
 
 
 def back_to_newtons(model, tests, ref=None):
