@@ -126,6 +126,8 @@ scale-check: setup
 	  --out cutting/libraries/tiny_edge60/tiny_k1_split-asinh-seeds12
 	$(SCALE_CHECK) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/tiny_k3 \
 	  --record-packings 3 --out cutting/libraries/tiny_edge60/tiny_k3-asinh-grouped3
+	$(PY) -m cutting.covariance_check --library cutting/libraries/tiny --loopcheck cutting/loopchecks/tiny_k1_split \
+	  --cases edge_radius_60 edge_radius_6.3 --out cutting/libraries/tiny/checks/tiny_k1_split-linear
 	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
 	  --campaigns 12 --cases clean edge_radius=60 edge_radius=6.3 --confirm-seeds 0 --scale asinh \
 	  --out cutting/loopchecks/tiny_k1_asinh_split

@@ -86,8 +86,9 @@ def _parser():
     lp.add_argument("--confirm-seeds", type=count_at_least_zero, default=0,
                     help="with --library: re-cut the found effect in DEM on this many model seeds (0: no)")
     lp.add_argument("--measured-covariance", choices=COVARIANCE_RULES, default=COVARIANCE_RULES[0],
-                    help="each test's measured covariance: its own record's batch means (default), or one noise "
-                         "level per cutting condition shared by its tests (docs/loop.md section 3)")
+                    help="each test's measured covariance: its own record's batch means (default), one noise "
+                         "level per cutting condition shared by its tests, or (with --library) its own pooled with the library's "
+                         "per-record scatter, weighted by degrees of freedom (docs/loop.md section 3)")
     lp.add_argument("--scale", choices=SCALES, default=SCALES[0],
                     help="with --library: the scale the test runs on, linear (default) or asinh of the force over "
                          "the library baseline's median, library and records alike (cutting.scale)")

@@ -23,17 +23,19 @@ from slipcast.errors import SpecError
 from slipcast.io import load_json_file
 
 from . import gls
+from .library_loop import library_windows
 from .scale import ASINH, LINEAR, SCALES, campaign_on_scale, transform_model
 from .scores import PARAM_TOL, first_named, tol_text
 from .signature_check import CLEAN
-from .uncertainty import COVARIANCE_RULES, pooled_covariances
+from .uncertainty import COVARIANCE_RULES, LIBRARY_RULES, pooled_covariances
 
 
 def campaign_means(folder, rule):
     """(tests, means) of one campaign folder under a covariance *rule* (COVARIANCE_RULES)."""
     from . import measured
-    if rule not in COVARIANCE_RULES:
-        raise SpecError(f"covariance rule '{rule}': expected one of {', '.join(COVARIANCE_RULES)}")
+    if rule not in COVARIANCE_RULES or rule in LIBRARY_RULES:
+        raise SpecError(f"covariance rule '{rule}': expected one of "
+                        f"{', '.join(r for r in COVARIANCE_RULES if r not in LIBRARY_RULES)} (a campaign alone)")
     camp = measured.load(folder)
     means = measured.measured_means(camp)
     return camp["tests"], (pooled_covariances(camp["tests"], means) if rule == "pooled" else means)
@@ -63,12 +65,15 @@ def score(hidden, c):
             "estimate": c["values"].get(name), "truth": truth}
 
 
-def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings=1):
+def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings=1, window_um=None,
+          rules=COVARIANCE_RULES):
     """{case: {rule: [per-campaign rows]}} of every campaign of *loopcheck* (of its case
     folders *cases* only, if given; clean always), the test run on *scale*
     (:mod:`cutting.scale`: both the library and every record transformed alike); with
     *record_packings* K > 1 the model is one of records averaging K packings
-    (:meth:`cutting.gls.LibraryModel.grouped`)."""
+    (:meth:`cutting.gls.LibraryModel.grouped`).  *window_um* ({feed_mm: um}, the library's cut
+    windows) is what the rule "shrunk" needs to scale the library's per-cut scatter to a record;
+    *rules*: the measured-covariance rules to run (default all)."""
     if scale not in SCALES:
         raise SpecError(f"--scale '{scale}': expected one of {', '.join(SCALES)}")
     if record_packings != 1:
@@ -94,8 +99,9 @@ def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings
                 raise SpecError(f"{ans_root / case_dir.name / (cdir.name + '.json')}: more than one hidden "
                                 f"effect ({hidden}); this check scores single-effect cases")
             own_tests, own = campaign_means(cdir, "own")           # read once; each rule pools on the test's scale
-            for rule in COVARIANCE_RULES:
-                tests, means = campaign_on_scale(scale, model, own_tests, own, rule=rule)
+            for rule in rules:
+                tests, means = campaign_on_scale(scale, model, own_tests, own, rule=rule, window_um=window_um,
+                                                 packings=record_packings)
                 key = tuple((t["test_id"], float(t["feed_mm"]), float(t["width_mm"])) for t in tests)
                 if key not in calibrations:                  # the split null depends on the design only
                     calibrations[key] = gls.calibrate(test_model, tests)
@@ -105,7 +111,7 @@ def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings
                 out.setdefault(case_dir.name, {}).setdefault(rule, []).append(row)
             log(f"[covariance_check] {case_dir.name}/{cdir.name}: "
                 + "; ".join(f"{r}: {out[case_dir.name][r][-1].get('estimate', out[case_dir.name][r][-1]['found'])}"
-                            for r in COVARIANCE_RULES))
+                            for r in rules))
     return out
 
 
@@ -119,8 +125,7 @@ def table(result):
              + " | false alarms | below-limit calls | median estimate (truth) |",
              "|---|---|---|---|---|---|---|---|---|"]
     for case, by_rule in result.items():
-        for rule in COVARIANCE_RULES:
-            rows = by_rule[rule]
+        for rule, rows in by_rule.items():
             if case == CLEAN:
                 cells = [_count(rows, "over"), "-", "-", _count(rows, "false_alarm"), "-", "-"]
             else:
@@ -154,11 +159,14 @@ def _main(argv=None):
     model = gls.LibraryModel.from_rows(
         rows, seeds=None if args.model_seeds is None else seeds_in_range(rows, args.model_seeds))
     # everything computed before anything is written
-    result = check(model, args.loopcheck, args.cases, scale=args.scale, record_packings=args.record_packings)
+    result = check(model, args.loopcheck, args.cases, scale=args.scale, record_packings=args.record_packings,
+                   window_um=library_windows(rows))
     lines = ["# The test's calls under each measured-covariance rule", "",
              f"Library {args.library} ({len(model.seeds)} model seeds, {model.seeds[0]}-{model.seeds[-1]}); campaigns of {args.loopcheck}. "
              "`own`: each record's batch-means covariance; `pooled`: one noise level per cutting "
-             "condition (cutting.uncertainty.pooled_covariances). The test alone, before any DEM "
+             "condition (cutting.uncertainty.pooled_covariances); `shrunk`: the record's own pooled with the "
+             "library's per-record scatter on the test's scale, weighted by degrees of freedom "
+             "(cutting.uncertainty.shrunk_covariances). The test alone, before any DEM "
              "confirmation: `python3 -m cutting.covariance_check --library "
              f"{args.library} --loopcheck {args.loopcheck}"
              + (f" --cases {' '.join(args.cases)}" if args.cases else "")

@@ -532,6 +532,44 @@ def record_covariance(model, tests, packings, effect=None, value=0.0, diagonal=F
     return C
 
 
+def record_windows(test, measured, window_um):
+    """How many library cut windows long *test*'s steady record is: its steady window's length of
+    travel (window_s x the cutting speed) over the library baseline's mean window at the nearest
+    library feed (*window_um*: {feed_mm: um}).  None when the test has no force history."""
+    if "window_s" not in measured:
+        return None
+    feed = min(window_um, key=lambda f: abs(float(f) - float(test["feed_mm"])))
+    length_um = (float(measured["window_s"][1]) - float(measured["window_s"][0])) * float(test["speed_m_min"]) / 60.0 * 1e6
+    return length_um / float(window_um[feed])
+
+
+def library_record_covariances(model, tests, measured, window_um):
+    """{test_id: 2 x 2 (N^2)}: what the library says each test's mean force scatters by under the
+    null -- its baseline's per-cut covariance at the test's feed (:func:`record_covariance`) over
+    the record's length in library cut windows (:func:`record_windows`; the variance of a mean
+    falls as the record grows).  Tests without a history are left out."""
+    out = {}
+    for t in tests:
+        k = record_windows(t, measured[t["test_id"]], window_um) if window_um else None
+        if k is not None and k > 0:
+            out[t["test_id"]] = record_covariance(model, [t], k)
+    return out
+
+
+def shrink_to_library(model, tests, measured, window_um, packings=1):
+    """*measured* under the covariance rule "shrunk" (:func:`cutting.uncertainty.shrunk_covariances`):
+    each record's own covariance pooled with what *model* says a record of its length scatters by,
+    with the model's seeds - 1 degrees of freedom.  *model*, *tests* and *measured* on one scale
+    (on a non-linear one the transformed model and campaign: pooled in N and carried to z by each
+    record's own slope, a low record would get a large error -- docs/preregistered.md, test 9);
+    *packings*: the cuts each of the model's seeds averages (a grouped model's K), so a record
+    of W cut windows is W / K of its seeds."""
+    from .uncertainty import shrunk_covariances
+    windows = {f: w * packings for f, w in window_um.items()}
+    return shrunk_covariances(tests, measured, library_record_covariances(model, tests, measured, windows),
+                              len(model.seeds) - 1)
+
+
 def design_detection_limit(model, tests, effect, packings, diagonal=False, points=SCAN_POINTS // 2,
                            null_draws=NULL_DRAWS, power_z=Z_POWER, model_seeds=None, calibration=None):
     """Smallest |value| of *effect* from which a campaign of *tests* with K = *packings* joined

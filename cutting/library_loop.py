@@ -137,18 +137,23 @@ def library_windows(rows):
     return {f: float(np.mean(v)) for f, v in by_feed.items()}
 
 
-def _test(model, tests, means, test_scale, log, covariance="own"):
+def _test(model, tests, means, test_scale, log, covariance="own", window_um=None, packings=1):
     """(the test's result, its Fixed, the measured vector on its scale, the map of a prediction
     on that scale back to N): on *test_scale* (:mod:`cutting.scale`) the decision, estimate,
     limits, chi2/dof and the strength fit are the scale's; the forces reported (predictions,
     errors) are that scale's location mapped back to N.  *model*: the records' model (on a
-    non-linear scale already grouped to the records' packings)."""
+    non-linear scale already grouped to the records' packings, *packings* of them a seed).
+    The rule "shrunk" pools each record's covariance with the model's per-record scatter on the
+    test's scale (*window_um*: the library's cut windows)."""
     if test_scale == LINEAR:
+        if covariance == "shrunk":
+            means = gls.shrink_to_library(model, tests, means, window_um, packings)
         cal = gls.calibrate(model, tests)
         log(f"[loop] seed-split null: {len(cal.max_evidence)} splits, inflation {cal.inflation:.2f}")
         res = gls.test_campaign(model, tests, means, calibration=cal)
         return res, res.pop("fixed"), gls.measured_vector(tests, means)[0], _identity
-    zmodel, ztests, zmeans = on_scale(test_scale, model, tests, means, rule=covariance)
+    zmodel, ztests, zmeans = on_scale(test_scale, model, tests, means, rule=covariance, window_um=window_um,
+                                      packings=packings)
     cal = gls.calibrate(zmodel, ztests)
     log(f"[loop] seed-split null on the {test_scale} scale: {len(cal.max_evidence)} splits, "
         f"inflation {cal.inflation:.2f}")
@@ -159,10 +164,11 @@ def _test(model, tests, means, test_scale, log, covariance="own"):
 def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, test_scale=LINEAR,
         covariance="own"):
     """The report of the library loop (module docstring); *test_scale*: the scale the test
-    runs on (cutting.scale.SCALES).  On the linear scale *means* carry the covariance rule
+    runs on (cutting.scale.SCALES).  On the linear scale *means* carry the rule "pooled"
     already (the pipeline pooled them); on another, *means* hold each record's own covariance
     and *covariance* "pooled" pools it on that scale (the errors reported in N and the DEM
-    gate's variances are pooled in N, as on the linear scale)."""
+    gate's variances are pooled in N, as on the linear scale).  "shrunk" is applied here, on
+    the test's scale, and in N for the gate and the report."""
     if test_scale not in SCALES:
         raise SpecError(f"test scale '{test_scale}': expected one of {', '.join(SCALES)}")
     design, rows = load_library(library_dir)
@@ -175,10 +181,13 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     records = model.grouped(k_rec) if k_rec > 1 else model  # a record of K packings: K-seed groups
     if k_rec > 1:
         log(f"[loop] records of {k_rec} library-length cuts: the model's {len(records.seeds)} groups of {k_rec} seeds")
-    res, fx, y_t, to_n = _test(records, tests, means, test_scale, log, covariance)
+    windows = library_windows(rows)
+    res, fx, y_t, to_n = _test(records, tests, means, test_scale, log, covariance, windows, k_rec)
     y, C_meas_N = gls.measured_vector(tests, means)
     if test_scale != LINEAR and covariance == "pooled":     # the gate and the report in N: pooled in N,
         C_meas_N = gls.measured_vector(tests, pooled_covariances(tests, means))[1]   # as on the linear scale
+    if covariance == "shrunk":                              # in N, with the single-cut library
+        C_meas_N = gls.measured_vector(tests, gls.shrink_to_library(model, tests, means, windows))[1]
     idx = list(range(len(tests)))
     train = [i for i, t in enumerate(tests) if train_ids is None or t["test_id"] in train_ids]
     Ci0 = fx.inv0[0]

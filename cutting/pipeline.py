@@ -54,11 +54,12 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
     """Load and check the campaign folder *experiments* and every reference cut (and the
     effect *library*, every row against the current code, every test within its feeds);
     run nothing.  *train*: comma-separated test ids used for updating (default all).
-    *covariance*: each test's own batch-means covariance, or "pooled" over its condition
-    (:func:`cutting.uncertainty.pooled_covariances`).  *test_scale*: the scale of the library
+    *covariance*: each test's own batch-means covariance, "pooled" over its condition
+    (:func:`cutting.uncertainty.pooled_covariances`), or "shrunk" with the library's per-record
+    scatter (:func:`cutting.gls.shrink_to_library`; only with *library*, applied by the loop).  *test_scale*: the scale of the library
     loop's test (:mod:`cutting.scale`; only with *library*)."""
     from .scale import LINEAR, SCALES
-    from .uncertainty import COVARIANCE_RULES, pooled_covariances
+    from .uncertainty import COVARIANCE_RULES, LIBRARY_RULES, pooled_covariances
     from slipcast.errors import SpecError
     if covariance not in COVARIANCE_RULES:
         raise SpecError(f"--measured-covariance: '{covariance}' is not one of {', '.join(COVARIANCE_RULES)}")
@@ -66,6 +67,9 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
         raise SpecError(f"--scale: '{test_scale}' is not one of {', '.join(SCALES)}")
     if test_scale != LINEAR and not library:
         raise SpecError(f"--scale {test_scale}: the test on a scale runs on an effect library; give --library")
+    if covariance in LIBRARY_RULES and not library:
+        raise SpecError(f"--measured-covariance {covariance}: the rule pools with an effect library's per-cut "
+                        "scatter; give --library")
     camp = measured.load(experiments)
     means = measured.measured_means(camp)
     if covariance == "pooled" and test_scale == LINEAR:    # on another scale the loop pools there

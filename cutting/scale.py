@@ -32,6 +32,8 @@ import numpy as np
 
 from slipcast.errors import SpecError
 
+from .gls import record_windows, shrink_to_library
+
 LINEAR = "linear"
 ASINH = "asinh"
 SCALES = (LINEAR, ASINH)
@@ -101,28 +103,39 @@ def transform_campaign(model, tests, measured, ref=None):
     return out_tests, out
 
 
-def campaign_on_scale(scale, model, tests, measured, ref=None, rule="own"):
+def campaign_on_scale(scale, model, tests, measured, ref=None, rule="own", window_um=None, packings=1):
     """(tests, measured) on *scale* (SCALES); *model* is the LINEAR library model.  *measured*
     holds each record's OWN covariance; *rule* "pooled" pools it per condition on the scale
     the test runs on (:func:`cutting.uncertainty.pooled_covariances`): in N on the linear scale,
     on z here (each record's covariance carried to z first, then one level per condition and
     unit record length -- pooled in N and then carried by each record's own slope, a low
-    record would get the large error)."""
+    record would get the large error).  *rule* "shrunk" pools each record's covariance on the
+    scale with the model's per-record scatter there (:func:`cutting.gls.shrink_to_library`; needs
+    the library's cut windows *window_um* and the cuts each model seed averages, *packings*)."""
     from .uncertainty import COVARIANCE_RULES, pooled_covariances
     if scale not in SCALES:
         raise SpecError(f"scale '{scale}': expected one of {', '.join(SCALES)}")
     if rule not in COVARIANCE_RULES:
         raise SpecError(f"covariance rule '{rule}': expected one of {', '.join(COVARIANCE_RULES)}")
+    if rule == "shrunk" and not window_um:
+        raise SpecError("the covariance rule 'shrunk' needs the library's cut windows (window_um)")
+    scale_model = model
     if scale != LINEAR:
+        ref = reference(model) if ref is None else ref
         tests, measured = transform_campaign(model, tests, measured, ref)
-    return tests, (pooled_covariances(tests, measured) if rule == "pooled" else measured)
+        scale_model = transform_model(model, ref) if rule == "shrunk" else None
+    if rule == "pooled":
+        return tests, pooled_covariances(tests, measured)
+    if rule == "shrunk":
+        return tests, shrink_to_library(scale_model, tests, measured, window_um, packings)
+    return tests, measured
 
 
-def on_scale(scale, model, tests, measured, ref=None, rule="own"):
+def on_scale(scale, model, tests, measured, ref=None, rule="own", window_um=None, packings=1):
     """(model, tests, measured) on *scale* (:func:`campaign_on_scale` and, off the linear scale,
     the model transformed with the same reference); LINEAR leaves the model unchanged."""
     ref = reference(model) if ref is None and scale == ASINH else ref
-    tests, measured = campaign_on_scale(scale, model, tests, measured, ref, rule)
+    tests, measured = campaign_on_scale(scale, model, tests, measured, ref, rule, window_um, packings)
     return (model if scale == LINEAR else transform_model(model, ref)), tests, measured
 
 
@@ -166,13 +179,12 @@ def record_packings(tests, measured, window_um, source="the campaign"):
                         "record averages cannot be counted on the asinh scale")
     ks = {}
     for t in tests:
-        m = measured[t["test_id"]]
-        if "window_s" not in m:
+        ratio = record_windows(t, measured[t["test_id"]], window_um)
+        if ratio is None:
             raise SpecError(f"{source}: test '{t['test_id']}' has no force history (declared averages only): "
                             "its record length, and so the packings it averages, are unknown on the asinh scale")
         feed = min(window_um, key=lambda f: abs(float(f) - float(t["feed_mm"])))
-        length_um = (float(m["window_s"][1]) - float(m["window_s"][0])) * float(t["speed_m_min"]) / 60.0 * 1e6
-        ratio = length_um / float(window_um[feed])
+        length_um = ratio * float(window_um[feed])
         k = max(1, int(round(ratio)))
         if abs(ratio - k) > RECORD_WINDOWS_TOL:
             raise SpecError(f"{source}: test '{t['test_id']}': its steady record ({length_um:.0f} um of travel) is "

@@ -62,9 +62,12 @@ def mean_with_covariance(fc, ft):
 
 
 # --------------------------------------------------------------------------- pooled errors
-#: the measured-covariance rules of the test: each record's own batch means, or one noise level
-#: per cutting condition shared by its tests (:func:`pooled_covariances`)
-COVARIANCE_RULES = ("own", "pooled")
+#: the measured-covariance rules of the test: each record's own batch means, one noise level
+#: per cutting condition shared by its tests (:func:`pooled_covariances`), or the record's own
+#: pooled with the effect library's per-cut scatter (:func:`shrunk_covariances`)
+COVARIANCE_RULES = ("own", "pooled", "shrunk")
+#: the rules that need the effect library (its per-cut scatter)
+LIBRARY_RULES = ("shrunk",)
 #: the test conditions a noise level is shared over: all of tests.csv's but the order of the
 #: cut (a worn tool's record is still pooled with the sharp one's: the scatter of a mean force
 #: is the fracture's, which the feed, speed and tool angles set)
@@ -109,4 +112,38 @@ def pooled_covariances(tests, means):
             m["cov_N2"] = (unit * float(t["width_mm"]) ** 2 / length).tolist()
             m["Fc_std_N_of_mean"], m["Ft_std_N_of_mean"] = (math.sqrt(m["cov_N2"][0][0]),
                                                             math.sqrt(m["cov_N2"][1][1]))
+    return out
+
+
+def shrunk_covariances(tests, means, prior, prior_dof):
+    """*means* with each test's ``cov_N2`` replaced by the degrees-of-freedom-weighted pool of
+    two estimates of one covariance: (nu0 C_prior + nu C_own) / (nu0 + nu), the record's own
+    kept as ``cov_N2_own``.
+
+    *prior* ({test_id: 2 x 2, N^2}): what the effect library says a record of that length
+    scatters by under the null (its baseline's per-cut covariance over the record's length in
+    cut windows, :func:`cutting.gls.library_record_covariances`); *prior_dof* nu0: the degrees of
+    freedom of that estimate (model seeds - 1); nu = the record's batches - 1.
+
+    Why: a record's own batch-means covariance is unbiased on average but, from a few batches
+    of a right-skewed force, far too small for most records (on the tiny library the median
+    cut's own SE^2 is 3 x or more below the seed-to-seed variance of the cut means in 18 of 28
+    arm-feed-force cells, while the mean SE^2 matches it; docs/preregistered.md, test 9), and an
+    understated C_meas inflates every candidate's evidence.  No constant is chosen: the weights
+    are the two estimates' degrees of freedom, so a long record (many batches) keeps its own
+    error and a record of one tiny cut mostly takes the library's.  A test with declared errors
+    only (no batches) keeps its own."""
+    if prior_dof <= 0:
+        raise ValueError(f"the library's covariance has {prior_dof} degrees of freedom; at least 1 is needed")
+    out = {tid: dict(m) for tid, m in means.items()}
+    for t in tests:
+        m = out[t["test_id"]]
+        if "error_batches" not in m or t["test_id"] not in prior:
+            continue
+        nu = float(m["error_batches"]) - 1.0
+        own = np.asarray(m["cov_N2"], dtype=float)
+        c = (prior_dof * np.asarray(prior[t["test_id"]], dtype=float) + nu * own) / (prior_dof + nu)
+        m["cov_N2_own"] = m["cov_N2"]
+        m["cov_N2"] = c.tolist()
+        m["Fc_std_N_of_mean"], m["Ft_std_N_of_mean"] = math.sqrt(c[0, 0]), math.sqrt(c[1, 1])
     return out

@@ -1,6 +1,7 @@
 """The test's calls under each measured-covariance rule (cutting.covariance_check): on the
 committed K = 3 loop-check (DEM-made campaigns, the tiny library), no DEM cut."""
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -14,16 +15,16 @@ K3 = ROOT / "cutting" / "loopchecks" / "tiny_k3"
 LIB = ROOT / "cutting" / "libraries" / "tiny"
 
 
-def test_the_own_rule_is_the_loops_test_and_both_rules_are_tabled(tmp_path, capsys):
+def test_the_own_rule_is_the_loops_test_and_every_rule_is_tabled(tmp_path, capsys):
     """Under the own rule the check's estimate of the hidden effect is the value the committed
     loop-check's own loop found (the same test on the same records; results scored under this
-    library's rows only); both rules get a row per case, and the files are written."""
+    library's rows only); every rule gets a row per case, and the files are written."""
     current = rows_hash(load_library(LIB)[1])
     assert covariance_check.main(["--library", str(LIB), "--loopcheck", str(K3), "--out", str(tmp_path)]) == 0
     res = json.loads((tmp_path / "covariance.json").read_text())["cases"]
     checked = 0
     for case, by_rule in res.items():
-        assert set(by_rule) == {"own", "pooled"} and len(by_rule["own"]) == len(by_rule["pooled"])
+        assert set(by_rule) == {"own", "pooled", "shrunk"} and len({len(v) for v in by_rule.values()}) == 1
         for row in by_rule["own"]:
             stored = json.loads((K3 / "results" / case / f"{row['campaign']}.json").read_text())
             if stored.get("named") and stored["identity"]["library_rows"] == current:
@@ -31,7 +32,7 @@ def test_the_own_rule_is_the_loops_test_and_both_rules_are_tabled(tmp_path, caps
                 checked += 1
     assert checked >= 4
     md = (tmp_path / "covariance.md").read_text()
-    assert "| edge_radius_60 | own |" in md and "| edge_radius_60 | pooled |" in md
+    assert all(f"| edge_radius_60 | {r} |" in md for r in ("own", "pooled", "shrunk"))
 
 
 def test_a_folder_without_clean_campaigns_is_one_line_and_writes_nothing(tmp_path, capsys):
@@ -102,3 +103,31 @@ def test_an_unknown_scale_is_one_line_and_writes_nothing(tmp_path, capsys):
     assert exit_.value.code == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "scale" in err and not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("test_scale", ["linear", "asinh"])
+def test_the_loop_cli_takes_the_shrunk_rule_and_reports_its_errors(tmp_path, monkeypatch, test_scale):
+    """`cutting loop --library ... --measured-covariance shrunk` on the shipped example: no cut
+    started, the report names the rule, and every test's measured error in N is its own pooled
+    with the library's per-record scatter (cutting.gls.shrink_to_library), not its own."""
+    from slipcast import launcher
+    from cutting.__main__ import main
+    from cutting import gls, measured
+    from cutting.library import load as load_library
+    from cutting.library_loop import library_windows
+
+    def no_simulation(*a, **k):
+        raise AssertionError("the library loop started a simulation")
+    monkeypatch.setattr(launcher, "run", no_simulation)
+    example = ROOT / "examples" / "synthetic_tiny"
+    assert main(["loop", "--preset", "tiny", "--experiments", str(example), "--library", str(LIB),
+                 "--measured-covariance", "shrunk", "--scale", test_scale, "--out", str(tmp_path / "loop")]) == 0
+    rep = json.loads((tmp_path / "loop" / "loop_report.json").read_text())
+    assert rep["settings"]["measured_covariance"] == "shrunk"
+    camp = measured.load(example)
+    own = measured.measured_means(camp)
+    _, rows = load_library(LIB)
+    want = gls.shrink_to_library(gls.LibraryModel.from_rows(rows), camp["tests"], own, library_windows(rows))
+    for row in rep["per_test"]:
+        assert row["Fc_se_N_measured"] == pytest.approx(math.sqrt(want[row["test_id"]]["cov_N2"][0][0]))
+        assert row["Fc_se_N_measured"] != pytest.approx(own[row["test_id"]]["Fc_std_N_of_mean"])

@@ -278,3 +278,69 @@ def test_the_loop_on_the_scale_models_a_three_packing_record_by_three_seed_group
                  "--out", str(tmp_path / "z")]) == 0
     rep = json.loads((tmp_path / "z" / "loop_report.json").read_text())
     assert rep["record_packings"] == 3 and rep["null"]["splits"] == 6          # C(4, 2) splits of 4 groups
+
+
+def _records(tests, forces, batches, window_um):
+    """Means of records at *forces* (N/mm) with their own errors growing with the force."""
+    out = {}
+    for t, F, nb in zip(tests, forces, batches):
+        F_N = np.array([F, 0.3 * F]) * WIDTH_MM
+        out[t["test_id"]] = {"Fc_N": F_N[0], "Ft_N": F_N[1], "cov_N2": np.diag((RECORD_CV * F_N) ** 2).tolist(),
+                             "window_s": [0.0, window_um * 1e-6 / 2.0], "error_batches": nb}
+    return out
+
+
+def _two_tests():
+    return [{"test_id": k, "feed_mm": 0.06, "width_mm": WIDTH_MM, "speed_m_min": 120.0, "rake_deg": 5.0,
+             "clearance_deg": 7.0, "cut_order": n} for n, k in enumerate(("HI", "LO"), 1)]
+
+
+def test_the_shrunk_rule_pools_a_records_own_covariance_with_the_librarys_by_degrees_of_freedom():
+    """(nu0 C_lib + nu C_own) / (nu0 + nu): nu0 = seeds - 1, nu = batches - 1; the library's per-cut
+    covariance over the record's length in cut windows; a record of many batches keeps its own."""
+    model = toy_library(HeavyToy(np.random.default_rng(21)))
+    tests = _two_tests()
+    windows = {0.03: 200.0, 0.06: 116.0}
+    means = _records(tests, (8.0, 1.0), (5, 5), 2 * 116.0)              # two cut windows long
+    lib = gls.record_covariance(model, [tests[0]], 2)                     # the library's record of 2 cuts
+    got = gls.shrink_to_library(model, tests, means, windows)
+    nu0, nu = LIB_SEEDS - 1, 4
+    for k in ("HI", "LO"):
+        own = np.asarray(means[k]["cov_N2"])
+        assert np.allclose(got[k]["cov_N2"], (nu0 * lib + nu * own) / (nu0 + nu))
+        assert np.allclose(got[k]["cov_N2_own"], own)
+    long = gls.shrink_to_library(model, tests, _records(tests, (8.0, 1.0), (5000, 5000), 2 * 116.0), windows)
+    assert np.allclose(long["HI"]["cov_N2"], means["HI"]["cov_N2"], rtol=0.01, atol=0.01 * means["HI"]["cov_N2"][0][0])
+    declared = {"HI": {"Fc_N": 1.0, "Ft_N": 0.3, "cov_N2": [[0.01, 0.0], [0.0, 0.01]]}, "LO": means["LO"]}
+    assert gls.shrink_to_library(model, tests, declared, windows)["HI"]["cov_N2"] == [[0.01, 0.0], [0.0, 0.01]]
+
+
+def test_the_shrunk_rule_on_the_scale_pools_there_and_does_not_hand_a_low_record_the_tail():
+    """On z the pool is with the transformed library's per-cut scatter (the same for a high and a
+    low record of one condition, up to their own shares); pooled in N and carried by each record's
+    own slope (docs/preregistered.md, test 9), a low record would take the right tail's variance."""
+    model = toy_library(HeavyToy(np.random.default_rng(22)))
+    tests = _two_tests()
+    windows = {0.03: 200.0, 0.06: 116.0}
+    means = _records(tests, (8.0, 1.0), (2, 2), 116.0)                   # nu = 1: mostly the library's
+    _, zt, z = scale.on_scale(scale.ASINH, model, tests, means, rule="shrunk", window_um=windows)
+    zlib = gls.record_covariance(scale.transform_model(model), [zt[0]], 1)
+    nu0 = LIB_SEEDS - 1
+    _, z_own = scale.transform_campaign(model, tests, means)
+    for k in ("HI", "LO"):
+        assert np.allclose(z[k]["cov_N2"], (nu0 * zlib + np.asarray(z_own[k]["cov_N2"])) / (nu0 + 1))
+    _, via_n = scale.transform_campaign(model, tests, gls.shrink_to_library(model, tests, means, windows))
+    lo_n, hi_n = (np.diag(np.asarray(via_n[k]["cov_N2"])) for k in ("LO", "HI"))
+    assert np.all(lo_n > 2 * hi_n)                                      # the trap the rule on z avoids
+    with pytest.raises(SpecError, match="cut windows"):
+        scale.on_scale(scale.ASINH, model, tests, means, rule="shrunk")
+
+
+def test_the_shrunk_rule_without_a_library_is_one_line(tmp_path, capsys):
+    from pathlib import Path
+    from cutting.__main__ import main
+    example = Path(__file__).resolve().parents[1] / "examples" / "synthetic_tiny"
+    assert main(["loop", "--preset", "tiny", "--experiments", str(example), "--measured-covariance", "shrunk",
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--measured-covariance shrunk" in err and not (tmp_path / "o").exists()

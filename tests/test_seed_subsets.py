@@ -26,7 +26,7 @@ def test_the_full_library_gives_the_tests_own_estimates_and_a_full_subset_is_the
     campaigns, effect = seed_subsets.case_campaigns(K3, "edge_radius_60", "own")
     assert effect == "edge_radius" and len(campaigns) >= 4
     mine = seed_subsets.estimates(model, campaigns, effect)
-    cov = covariance_check.check(model, K3, ["edge_radius_60"], log=lambda *a: None)
+    cov = covariance_check.check(model, K3, ["edge_radius_60"], log=lambda *a: None, rules=("own",))
     theirs = {r["campaign"]: r["estimate"] for r in cov["edge_radius_60"]["own"]}
     assert mine == [theirs[c[0]] for c in campaigns]
     n = len(model.seeds)
