@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library scale-check loop-check-asinh
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 scale-check loop-check-asinh
 
 setup: $(STAMP)
 $(STAMP):
@@ -113,6 +113,18 @@ edge60-library: setup
 # the test on the asinh scale (cutting.scale; tests 4-8 of docs/preregistered.md): no DEM cut,
 # the committed libraries and loop-check records only, a few minutes
 SCALE_CHECK = $(PY) -m cutting.covariance_check --scale asinh
+# every arm of the tiny library on 24 model seeds, 1001-1024 (docs/preregistered.md, after test 11:
+# the candidates' arms on twice the seeds).  Its rows start from the tiny library's (1001-1012,
+# every arm) and the 60 um edge library's (baseline and 60 um on 1013-1024; same spec hashes: kept);
+# 120 new cuts, seed by seed, so a stopped build leaves whole seeds.  It extends where it stopped.
+library24: setup
+	@test -f cutting/libraries/tiny24/library.csv || (mkdir -p cutting/libraries/tiny24 && \
+	  (cat cutting/libraries/tiny/library.csv; awk -F, 'NR > 1 && $$6 >= 1013' cutting/libraries/tiny_edge60/library.csv) \
+	  > cutting/libraries/tiny24/library.csv.tmp && mv cutting/libraries/tiny24/library.csv.tmp \
+	  cutting/libraries/tiny24/library.csv)
+	$(PY) -m cutting library --preset tiny --seeds 24 --arms $(LIBRARY_ARMS) --params $(LIBRARY_PARAMS) \
+	  --out cutting/libraries/tiny24
+
 scale-check: setup
 	$(PY) -m cutting.loopcheck $(SPLIT_ARGS) --campaigns-only
 	$(SCALE_CHECK) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/tiny_k1_split \

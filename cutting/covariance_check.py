@@ -66,14 +66,15 @@ def score(hidden, c):
 
 
 def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings=1, window_um=None,
-          rules=COVARIANCE_RULES):
+          rules=COVARIANCE_RULES, null=gls.NULL_HALVES):
     """{case: {rule: [per-campaign rows]}} of every campaign of *loopcheck* (of its case
     folders *cases* only, if given; clean always), the test run on *scale*
     (:mod:`cutting.scale`: both the library and every record transformed alike); with
     *record_packings* K > 1 the model is one of records averaging K packings
     (:meth:`cutting.gls.LibraryModel.grouped`).  *window_um* ({feed_mm: um}, the library's cut
     windows) is what the rule "shrunk" needs to scale the library's per-cut scatter to a record;
-    *rules*: the measured-covariance rules to run (default all)."""
+    *rules*: the measured-covariance rules to run (default all); *null*: the seed-split null's
+    design (:data:`cutting.gls.NULL_DESIGNS`)."""
     if scale not in SCALES:
         raise SpecError(f"--scale '{scale}': expected one of {', '.join(SCALES)}")
     if record_packings != 1:
@@ -104,7 +105,7 @@ def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings
                                                  packings=record_packings)
                 key = tuple((t["test_id"], float(t["feed_mm"]), float(t["width_mm"])) for t in tests)
                 if key not in calibrations:                  # the split null depends on the design only
-                    calibrations[key] = gls.calibrate(test_model, tests)
+                    calibrations[key] = gls.calibrate(test_model, tests, design=null)
                 c = call(test_model, tests, means, calibrations[key])
                 row = {"campaign": cdir.name, **score(hidden, c), "found": c["found"],
                        "threshold": c["threshold"], "chi2_per_dof": c["chi2_per_dof"]}
@@ -152,6 +153,9 @@ def _main(argv=None):
     ap.add_argument("--record-packings", type=count_at_least_one, default=1, metavar="K",
                     help="model the records as averages of K packings: the library's seeds in disjoint "
                          "groups of K (gls.LibraryModel.grouped; default 1, single cuts)")
+    ap.add_argument("--null", choices=gls.NULL_DESIGNS, default=gls.NULL_HALVES,
+                    help="the seed-split null: model and pseudo-measured halves (default), or one seed per test as "
+                         "a single-cut record with its own error, the model on the rest (records)")
     ap.add_argument("--model-seeds", default=None, metavar="FIRST-LAST",
                     help="the library's seeds from FIRST to LAST only (default: all its complete seeds)")
     args = ap.parse_args(argv)
@@ -160,7 +164,7 @@ def _main(argv=None):
         rows, seeds=None if args.model_seeds is None else seeds_in_range(rows, args.model_seeds))
     # everything computed before anything is written
     result = check(model, args.loopcheck, args.cases, scale=args.scale, record_packings=args.record_packings,
-                   window_um=library_windows(rows))
+                   window_um=library_windows(rows), null=args.null)
     lines = ["# The test's calls under each measured-covariance rule", "",
              f"Library {args.library} ({len(model.seeds)} model seeds, {model.seeds[0]}-{model.seeds[-1]}); campaigns of {args.loopcheck}. "
              "`own`: each record's batch-means covariance; `pooled`: one noise level per cutting "
@@ -172,12 +176,16 @@ def _main(argv=None):
              + (f" --cases {' '.join(args.cases)}" if args.cases else "")
              + (f" --model-seeds {args.model_seeds}" if args.model_seeds else "")
              + (f" --scale {args.scale}" if args.scale != LINEAR else "")
-             + (f" --record-packings {args.record_packings}" if args.record_packings != 1 else "") + "`."
+             + (f" --record-packings {args.record_packings}" if args.record_packings != 1 else "")
+             + (f" --null {args.null}" if args.null != gls.NULL_HALVES else "") + "`."
+             + (" The threshold from the null at the campaign's design (one seed per test as a single-cut record "
+                "with its own error; cutting.gls.split_null)." if args.null != gls.NULL_HALVES else "")
              + (" The test on the asinh scale (cutting.scale), library and records alike." if args.scale != LINEAR else ""),
              ""] + table(result)
     out = Path(args.out or args.loopcheck)
     atomic_write_json(out / "covariance.json", {"library": str(args.library), "loopcheck": str(args.loopcheck),
                                                 "scale": args.scale, "record_packings": args.record_packings,
+                                                "null": args.null,
                                                 "cases": result})
     atomic_write_text(out / "covariance.md", "\n".join(lines) + "\n")
     print("\n".join(lines))

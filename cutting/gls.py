@@ -103,6 +103,10 @@ class LibraryModel:
     #: value itself (a force proportional to the strength).  A model on another scale
     #: (cutting.scale) sets it to that scale's derivative.
     strength_slope: np.ndarray = None
+    #: [s, f, k] each baseline cut's own batch-means standard error of its mean force (N/mm, as
+    #: the library rows store it); None when the rows carry none.  What the null at the
+    #: campaign's design (:func:`split_null`, NULL_RECORDS) gives its pseudo-measured records.
+    base_se: np.ndarray = None
 
     @classmethod
     def from_rows(cls, rows, seeds=None):
@@ -131,14 +135,23 @@ class LibraryModel:
             lv.sort(key=lambda x: x[0])
             arms[eff] = np.array([g for _, g in lv])
             levels[eff] = np.array([l for l, _ in lv])
-        return cls(feeds=feeds, seeds=tuple(complete), base=grid("baseline"), levels=levels, arms=arms)
+        def se_grid():
+            try:
+                v = np.array([[[float(cell[("baseline", f, s)]["Fc_se_N_per_mm"]),
+                                float(cell[("baseline", f, s)]["Ft_se_N_per_mm"])] for f in feeds] for s in complete])
+            except (KeyError, TypeError, ValueError):
+                return None
+            return v if np.all(np.isfinite(v)) else None
+        return cls(feeds=feeds, seeds=tuple(complete), base=grid("baseline"), levels=levels, arms=arms,
+                   base_se=se_grid())
 
     def subset(self, seeds):
         idx = [self.seeds.index(s) for s in seeds]
         return dataclasses.replace(self, seeds=tuple(seeds), base=self.base[idx],
                                    arms={e: a[:, idx] for e, a in self.arms.items()},
                                    strength_slope=None if self.strength_slope is None
-                                   else self.strength_slope[idx])
+                                   else self.strength_slope[idx],
+                                   base_se=None if self.base_se is None else self.base_se[idx])
 
     def grouped(self, k):
         """The model of a record that averages *k* packings: the seeds in disjoint groups of k
@@ -161,7 +174,8 @@ class LibraryModel:
         return dataclasses.replace(
             self, seeds=tuple(self.seeds[j * k] for j in range(n)), base=mean_of_groups(self.base, 0),
             arms={e: mean_of_groups(a, 1) for e, a in self.arms.items()},
-            strength_slope=None if self.strength_slope is None else mean_of_groups(self.strength_slope, 0))
+            strength_slope=None if self.strength_slope is None else mean_of_groups(self.strength_slope, 0),
+            base_se=None if self.base_se is None else np.sqrt(mean_of_groups(self.base_se ** 2, 0) / k))
 
     @property
     def candidates(self):
@@ -395,19 +409,75 @@ def _pseudo_measured(model, tests, seeds):
     return out
 
 
-def split_null(model: LibraryModel, tests, max_splits=70, points=41):
-    """The measured null: the library's seeds split into a model half and a pseudo-measured
-    half (:func:`_pseudo_measured`), every way (up to *max_splits*), with no effect in either.
-    Returns (chi2/dof of the baseline fit, largest evidence over candidates) per split; with
-    the covariances right chi2/dof scatters about 1."""
+def _pseudo_records(model, tests, seeds):
+    """A pseudo-measured campaign at the design of one made of single records: test i is the
+    library cut of seed *seeds[i]* alone, its covariance that cut's own batch-means error as the
+    library row stores it (Fc and Ft; no cross term, the rows hold none) -- what a campaign's
+    own rule gives a record of one cut (or, on a grouped model, of one group)."""
+    if model.base_se is None:
+        raise SpecError("effect library: its rows carry no per-cut standard errors (Fc_se_N_per_mm, "
+                        "Ft_se_N_per_mm); the null at the campaign's design needs them")
+    out = {}
+    for t, s in zip(tests, seeds):
+        j = model.seeds.index(s)
+        F = contributions(model.subset([s]), [t]).sum(axis=0)[0]                 # [2] N
+        se2 = float(t["width_mm"]) ** 2 * (model.feed_weights(t) @ model.base_se[j] ** 2)
+        out[t["test_id"]] = {"Fc_N": float(F[0]), "Ft_N": float(F[1]), "cov_N2": np.diag(se2)}
+    return out
+
+
+#: the seed-split nulls: model half / pseudo-measured half of the seeds (:func:`_pseudo_measured`),
+#: or the library less one seed per test / those seeds as single-cut records with their own
+#: errors, the design of the campaign judged (:func:`_pseudo_records`; docs/preregistered.md, test 11)
+NULL_HALVES = "halves"
+NULL_RECORDS = "records"
+NULL_DESIGNS = (NULL_HALVES, NULL_RECORDS)
+#: the seed combinations of the records null are drawn by this seed, without repetition (in
+#: lexicographic order the first ones would all hold the first seed)
+RECORDS_NULL_RNG_SEED = 0
+
+
+def _record_splits(seeds, n, max_splits):
+    """Up to *max_splits* distinct n-seed combinations of *seeds*, drawn at random (fixed seed)."""
+    total = math.comb(len(seeds), n)
+    rng = np.random.default_rng(RECORDS_NULL_RNG_SEED)
+    if total <= max_splits:
+        return [list(c) for c in itertools.combinations(seeds, n)]
+    picked, out = set(), []
+    while len(out) < max_splits:
+        c = tuple(sorted(rng.choice(len(seeds), size=n, replace=False)))
+        if c not in picked:
+            picked.add(c)
+            out.append([seeds[i] for i in c])
+    return out
+
+
+def split_null(model: LibraryModel, tests, max_splits=70, points=41, design=NULL_HALVES):
+    """The measured null: the library's seeds split into a model part and a pseudo-measured
+    part with no effect in either -- *design* NULL_HALVES: halves, every way (up to
+    *max_splits*; :func:`_pseudo_measured`); NULL_RECORDS: one seed per test as a single-cut
+    record with its own error, the model on the rest (:func:`_pseudo_records`).  Returns
+    (chi2/dof of the baseline fit, largest evidence over candidates) per split; with the
+    covariances right chi2/dof scatters about 1."""
+    if design not in NULL_DESIGNS:
+        raise SpecError(f"null design '{design}': expected one of {', '.join(NULL_DESIGNS)}")
     S = len(model.seeds)
-    k = S // 2
-    if k < 2 or S - k < 2:
-        return np.array([]), np.array([])
+    if design == NULL_RECORDS:
+        n = len(tests)
+        if S - n < MIN_MODEL_SEEDS:
+            raise SpecError(f"effect library: {S} paired seeds (or groups) leave {S - n} for the model beside a "
+                            f"campaign of {n} single-seed records; the null at the campaign's design needs "
+                            f"{n + MIN_MODEL_SEEDS}")
+        splits = [([s for s in model.seeds if s not in meas], meas) for meas in _record_splits(model.seeds, n, max_splits)]
+    else:
+        k = S // 2
+        if k < 2 or S - k < 2:
+            return np.array([]), np.array([])
+        splits = [(list(m), [s for s in model.seeds if s not in m])
+                  for m in itertools.islice(itertools.combinations(model.seeds, k), max_splits)]
     chi, T = [], []
-    for mod_seeds in itertools.islice(itertools.combinations(model.seeds, k), max_splits):
-        rest = [s for s in model.seeds if s not in mod_seeds]
-        meas = _pseudo_measured(model, tests, rest)
+    for mod_seeds, rest in splits:
+        meas = _pseudo_records(model, tests, rest) if design == NULL_RECORDS else _pseudo_measured(model, tests, rest)
         y, C_meas = measured_vector(tests, meas)
         fx = Fixed.build(model.subset(list(mod_seeds)), tests, C_meas, points=points)
         ev, D0 = fx.evidence(y[None])
@@ -442,8 +512,8 @@ class NullCalibration:
                 "max_evidence_quantile": self.quantile()}
 
 
-def calibrate(model, tests, max_splits=70):
-    chi, T = split_null(model, tests, max_splits)
+def calibrate(model, tests, max_splits=70, design=NULL_HALVES):
+    chi, T = split_null(model, tests, max_splits, design=design)
     return NullCalibration(tuple(float(c) for c in chi), tuple(float(t) for t in T))
 
 

@@ -71,7 +71,8 @@ def transform_model(model, ref=None):
     return dataclasses.replace(
         model, base=to_scale(model.base, ref),
         arms={e: to_scale(a, ref) for e, a in model.arms.items()},
-        strength_slope=model.base * slope(model.base, ref))
+        strength_slope=model.base * slope(model.base, ref),
+        base_se=None if model.base_se is None else model.base_se * slope(model.base, ref))   # delta method
 
 
 def _library_feed(model, test):
