@@ -131,3 +131,11 @@ def test_the_loop_cli_takes_the_shrunk_rule_and_reports_its_errors(tmp_path, mon
     for row in rep["per_test"]:
         assert row["Fc_se_N_measured"] == pytest.approx(math.sqrt(want[row["test_id"]]["cov_N2"][0][0]))
         assert row["Fc_se_N_measured"] != pytest.approx(own[row["test_id"]]["Fc_std_N_of_mean"])
+
+
+def test_the_check_takes_the_null_at_the_campaigns_design_and_says_so(tmp_path):
+    assert covariance_check.main(["--library", str(LIB), "--loopcheck", str(K3), "--out", str(tmp_path),
+                                  "--cases", "edge_radius_60", "--null", "records"]) == 0
+    res = json.loads((tmp_path / "covariance.json").read_text())
+    assert res["null"] == "records"
+    assert "--null records" in (tmp_path / "covariance.md").read_text()

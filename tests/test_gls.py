@@ -261,3 +261,47 @@ def test_a_record_between_two_levels_scatters_as_they_do_not_as_their_average():
     assert var[1] == pytest.approx(0.5 * (var[0] + var[2]))
     mixed = np.var(model.values_at("edge_radius", 15.0)[:, 0, 0], ddof=1)        # the per-seed average's
     assert mixed < 0.7 * var[1]                                                     # about half of it
+
+
+def _rows_with_se(n_seeds=10):
+    """Baseline and one edge arm on *n_seeds* seeds, each row with its own standard errors."""
+    rng = np.random.default_rng(31)
+    rows = []
+    for s in range(9001, 9001 + n_seeds):
+        for name, eff, lv in (("baseline", "baseline", 0.0), ("edge_radius=30", "edge_radius", 30.0)):
+            for h in FEEDS:
+                fc, ft = 40.0 * h ** 0.7 * (1 + 0.01 * lv), 9.0 * h ** 0.3 * (1 + 0.02 * lv)
+                rows.append({"arm": name, "effect": eff, "level": lv, "feed_mm": h, "seed": s,
+                             "Fc_N_per_mm": fc * rng.lognormal(0, 0.2), "Ft_N_per_mm": ft * rng.lognormal(0, 0.2),
+                             "Fc_se_N_per_mm": 0.1 * (s - 9000), "Ft_se_N_per_mm": 0.05 * (s - 9000)})
+    return rows
+
+
+def test_the_model_keeps_each_baseline_cuts_own_error_through_subsets_and_groups():
+    model = gls.LibraryModel.from_rows(_rows_with_se())
+    assert model.base_se.shape == model.base.shape and model.base_se[2, 1, 0] == pytest.approx(0.3)
+    sub = model.subset([9004, 9002])
+    assert sub.base_se[:, 0, 1] == pytest.approx([0.2, 0.1])
+    g = model.grouped(2)                                  # the mean of two cuts: sqrt(se1^2 + se2^2) / 2
+    assert g.base_se[1, 0, 0] == pytest.approx(math.hypot(0.3, 0.4) / 2)
+    bare = [{k: v for k, v in r.items() if "_se_" not in k} for r in _rows_with_se()]
+    assert gls.LibraryModel.from_rows(bare).base_se is None
+
+
+def test_the_null_at_the_design_gives_each_test_one_seeds_cut_and_its_own_error():
+    model = gls.LibraryModel.from_rows(_rows_with_se())
+    tests = [{"test_id": f"R{k}", "feed_mm": h, "width_mm": WIDTH_MM, "cut_order": k + 1}
+             for k, h in enumerate((0.03, 0.06, 0.03, 0.06))]
+    meas = gls._pseudo_records(model, tests, [9003, 9005, 9007, 9010])
+    j = model.seeds.index(9005)
+    assert meas["R1"]["Fc_N"] == pytest.approx(WIDTH_MM * model.base[j, 1, 0])
+    assert np.allclose(meas["R1"]["cov_N2"], np.diag((WIDTH_MM * np.array([0.5, 0.25])) ** 2))
+    splits = gls._record_splits(model.seeds, 4, 30)
+    assert len({tuple(s) for s in splits}) == 30 and not all(model.seeds[0] in s for s in splits)
+    chi, T = gls.split_null(model, tests, max_splits=12, points=9, design=gls.NULL_RECORDS)
+    assert len(chi) == len(T) == 12 and np.all(T >= 0)
+    with pytest.raises(gls.SpecError, match="leave 2 for the model"):
+        gls.split_null(model.subset(list(model.seeds[:6])), tests, design=gls.NULL_RECORDS)
+    bare = gls.LibraryModel.from_rows([{k: v for k, v in r.items() if "_se_" not in k} for r in _rows_with_se()])
+    with pytest.raises(gls.SpecError, match="no per-cut standard errors"):
+        gls.split_null(bare, tests, design=gls.NULL_RECORDS)

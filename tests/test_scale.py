@@ -344,3 +344,12 @@ def test_the_shrunk_rule_without_a_library_is_one_line(tmp_path, capsys):
                  "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--measured-covariance shrunk" in err and not (tmp_path / "o").exists()
+
+
+def test_the_scale_carries_each_cuts_own_error_by_the_delta_method():
+    model = toy_library(HeavyToy(np.random.default_rng(23)))
+    import dataclasses
+    model = dataclasses.replace(model, base_se=0.2 * np.abs(model.base))
+    ref = scale.reference(model)
+    z = scale.transform_model(model, ref)
+    assert np.allclose(z.base_se, 0.2 * np.abs(model.base) / np.sqrt(model.base ** 2 + ref ** 2))
