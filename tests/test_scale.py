@@ -187,14 +187,16 @@ def test_the_library_loop_runs_its_test_on_the_scale_and_its_errors_in_newtons(t
     assert "asinh scale" in (tmp_path / scale.ASINH / "loop_report.md").read_text()
 
 
-def test_the_scale_without_a_library_is_one_line(tmp_path, capsys):
+@pytest.mark.parametrize("option", [["--scale", "asinh"], ["--measured-covariance", "shrunk"]])
+def test_what_needs_a_library_without_one_is_one_line(tmp_path, capsys, option):
+    """The test on a scale, and the rule that pools with the library's scatter, need --library."""
     from pathlib import Path
     from cutting.__main__ import main
     example = Path(__file__).resolve().parents[1] / "examples" / "synthetic_tiny"
-    assert main(["loop", "--preset", "tiny", "--experiments", str(example), "--scale", "asinh",
+    assert main(["loop", "--preset", "tiny", "--experiments", str(example), *option,
                  "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "--scale asinh" in err and not (tmp_path / "o").exists()
+    assert len(err.splitlines()) == 1 and " ".join(option) in err and not (tmp_path / "o").exists()
 
 
 def test_a_prediction_on_the_scale_maps_back_to_the_force_it_transforms():
@@ -334,16 +336,6 @@ def test_the_shrunk_rule_on_the_scale_pools_there_and_does_not_hand_a_low_record
     assert np.all(lo_n > 2 * hi_n)                                      # the trap the rule on z avoids
     with pytest.raises(SpecError, match="cut windows"):
         scale.on_scale(scale.ASINH, model, tests, means, rule="shrunk")
-
-
-def test_the_shrunk_rule_without_a_library_is_one_line(tmp_path, capsys):
-    from pathlib import Path
-    from cutting.__main__ import main
-    example = Path(__file__).resolve().parents[1] / "examples" / "synthetic_tiny"
-    assert main(["loop", "--preset", "tiny", "--experiments", str(example), "--measured-covariance", "shrunk",
-                 "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "--measured-covariance shrunk" in err and not (tmp_path / "o").exists()
 
 
 def test_the_scale_carries_each_cuts_own_error_by_the_delta_method():
