@@ -25,13 +25,15 @@ from slipcast.io import load_json_file
 from . import gls
 from .library_loop import library_windows
 from .scale import ASINH, LINEAR, SCALES, campaign_on_scale, transform_model
+from .scale import record_packings as record_packings_of
 from .scores import PARAM_TOL, first_named, tol_text
 from .signature_check import CLEAN
 from .uncertainty import COVARIANCE_RULES, LIBRARY_RULES, pooled_covariances
 
 
 def campaign_means(folder, rule):
-    """(tests, means) of one campaign folder under a covariance *rule* (COVARIANCE_RULES)."""
+    """(tests, means) of one campaign folder under a covariance *rule* that needs the campaign
+    alone (COVARIANCE_RULES but LIBRARY_RULES: those are applied by :func:`check`)."""
     from . import measured
     if rule not in COVARIANCE_RULES or rule in LIBRARY_RULES:
         raise SpecError(f"covariance rule '{rule}': expected one of "
@@ -74,7 +76,14 @@ def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings
     (:meth:`cutting.gls.LibraryModel.grouped`).  *window_um* ({feed_mm: um}, the library's cut
     windows) is what the rule "shrunk" needs to scale the library's per-cut scatter to a record;
     *rules*: the measured-covariance rules to run (default all); *null*: the seed-split null's
-    design (:data:`cutting.gls.NULL_DESIGNS`)."""
+    design (:data:`cutting.gls.NULL_DESIGNS`).  The records null gives its pseudo-records their
+    own errors, the rule "own": with it only that rule is run, and every clean campaign's records
+    must join *record_packings* library cuts (the design it draws; a hidden effect changes a cut's
+    steady window, so an effect case's record length does not count its cuts)."""
+    if null == gls.NULL_RECORDS:
+        if tuple(rules) != ("own",) and rules is not COVARIANCE_RULES:
+            raise SpecError("--null records: the null at the design is the own rule's; other rules are not judged by it")
+        rules = ("own",)
     if scale not in SCALES:
         raise SpecError(f"--scale '{scale}': expected one of {', '.join(SCALES)}")
     if record_packings != 1:
@@ -100,11 +109,16 @@ def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings
                 raise SpecError(f"{ans_root / case_dir.name / (cdir.name + '.json')}: more than one hidden "
                                 f"effect ({hidden}); this check scores single-effect cases")
             own_tests, own = campaign_means(cdir, "own")           # read once; each rule pools on the test's scale
+            if null == gls.NULL_RECORDS and case_dir.name == CLEAN:     # an effect changes a cut's window
+                k = record_packings_of(own_tests, own, window_um or {}, source=str(cdir))
+                if k != record_packings:
+                    raise SpecError(f"{cdir}: its records join {k} library cuts, the null at the design draws "
+                                    f"{record_packings} (--record-packings)")
             for rule in rules:
                 tests, means = campaign_on_scale(scale, model, own_tests, own, rule=rule, window_um=window_um,
                                                  packings=record_packings)
                 key = tuple((t["test_id"], float(t["feed_mm"]), float(t["width_mm"])) for t in tests)
-                if key not in calibrations:                  # the split null depends on the design only
+                if key not in calibrations:                  # the split null depends on the design (and null) only
                     calibrations[key] = gls.calibrate(test_model, tests, design=null)
                 c = call(test_model, tests, means, calibrations[key])
                 row = {"campaign": cdir.name, **score(hidden, c), "found": c["found"],

@@ -458,7 +458,9 @@ def split_null(model: LibraryModel, tests, max_splits=70, points=41, design=NULL
     *max_splits*; :func:`_pseudo_measured`); NULL_RECORDS: one seed per test as a single-cut
     record with its own error, the model on the rest (:func:`_pseudo_records`).  Returns
     (chi2/dof of the baseline fit, largest evidence over candidates) per split; with the
-    covariances right chi2/dof scatters about 1."""
+    covariances right chi2/dof scatters about 1.  With too few seeds the halves give no splits
+    (empty arrays: the Gaussian null alone sets the threshold); the records null refuses, since
+    it is asked for by name."""
     if design not in NULL_DESIGNS:
         raise SpecError(f"null design '{design}': expected one of {', '.join(NULL_DESIGNS)}")
     S = len(model.seeds)
@@ -635,9 +637,15 @@ def shrink_to_library(model, tests, measured, window_um, packings=1):
     *packings*: the cuts each of the model's seeds averages (a grouped model's K), so a record
     of W cut windows is W / K of its seeds."""
     from .uncertainty import shrunk_covariances
+    if not window_um:
+        raise SpecError("effect library: its rows record no cut windows (window_um); the covariance rule "
+                        "'shrunk' cannot scale its per-cut scatter to a record")
     windows = {f: w * packings for f, w in window_um.items()}
-    return shrunk_covariances(tests, measured, library_record_covariances(model, tests, measured, windows),
-                              len(model.seeds) - 1)
+    prior = library_record_covariances(model, tests, measured, windows)
+    if not prior:
+        raise SpecError("the campaign's tests have no force history (declared averages only): the covariance "
+                        "rule 'shrunk' pools a record's own batch-means error, and there is none")
+    return shrunk_covariances(tests, measured, prior, len(model.seeds) - 1)
 
 
 def design_detection_limit(model, tests, effect, packings, diagonal=False, points=SCAN_POINTS // 2,

@@ -96,6 +96,9 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
             for t in camp["tests"]:
                 model.feed_weights(t)
             gls.measured_vector(camp["tests"], means)      # every test's error usable
+            if covariance in LIBRARY_RULES:                # the library can scale its scatter to these records
+                from .library_loop import library_windows
+                gls.shrink_to_library(model, camp["tests"], means, library_windows(lib_rows))
             if test_scale != LINEAR:                       # every test at a library feed, F_ref > 0
                 from .scale import on_scale
                 on_scale(test_scale, model, camp["tests"], means)

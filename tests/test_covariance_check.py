@@ -9,10 +9,12 @@ import pytest
 from cutting import covariance_check
 from cutting.library import load as load_library
 from cutting.library_check import rows_hash
+from slipcast.errors import SpecError
 
 ROOT = Path(__file__).resolve().parents[1]
 K3 = ROOT / "cutting" / "loopchecks" / "tiny_k3"
 LIB = ROOT / "cutting" / "libraries" / "tiny"
+LIB24 = ROOT / "cutting" / "libraries" / "tiny_edge60"
 
 
 def test_the_own_rule_is_the_loops_test_and_every_rule_is_tabled(tmp_path, capsys):
@@ -131,11 +133,36 @@ def test_the_loop_cli_takes_the_shrunk_rule_and_reports_its_errors(tmp_path, mon
     for row in rep["per_test"]:
         assert row["Fc_se_N_measured"] == pytest.approx(math.sqrt(want[row["test_id"]]["cov_N2"][0][0]))
         assert row["Fc_se_N_measured"] != pytest.approx(own[row["test_id"]]["Fc_std_N_of_mean"])
+    # the test itself ran under the rule (its chi2 is not the own rule's)
+    assert main(["loop", "--preset", "tiny", "--experiments", str(example), "--library", str(LIB),
+                 "--scale", test_scale, "--out", str(tmp_path / "own")]) == 0
+    rep_own = json.loads((tmp_path / "own" / "loop_report.json").read_text())
+    assert rep["chi2_per_dof"] != pytest.approx(rep_own["chi2_per_dof"])
 
 
 def test_the_check_takes_the_null_at_the_campaigns_design_and_says_so(tmp_path):
-    assert covariance_check.main(["--library", str(LIB), "--loopcheck", str(K3), "--out", str(tmp_path),
-                                  "--cases", "edge_radius_60", "--null", "records"]) == 0
+    """--null records (the 24-seed edge library: 8 groups of 3 beside the 4 tests of a K = 3 campaign):
+    only the own rule is judged, the thresholds are not the halves null's, and a campaign whose
+    records join another number of cuts than the null draws is refused."""
+    assert covariance_check.main(["--library", str(LIB24), "--loopcheck", str(K3), "--out", str(tmp_path),
+                                  "--cases", "edge_radius_60", "--null", "records", "--record-packings", "3"]) == 0
     res = json.loads((tmp_path / "covariance.json").read_text())
-    assert res["null"] == "records"
+    assert res["null"] == "records" and set(res["cases"]["clean"]) == {"own"}     # the null is the own rule's
     assert "--null records" in (tmp_path / "covariance.md").read_text()
+    with pytest.raises(SpecError, match="join 3 library cuts"):
+        covariance_check.check(load_model(LIB24), K3, ["edge_radius_60"], log=lambda *a: None, null="records",
+                               window_um=windows(LIB24), record_packings=1)
+    halves = covariance_check.check(load_model(LIB24), K3, ["edge_radius_60"], log=lambda *a: None, rules=("own",),
+                                    record_packings=3)
+    assert ([r["threshold"] for r in halves["clean"]["own"]]
+            != [r["threshold"] for r in res["cases"]["clean"]["own"]])
+
+
+def load_model(lib):
+    from cutting import gls
+    return gls.LibraryModel.from_rows(load_library(lib)[1])
+
+
+def windows(lib):
+    from cutting.library_loop import library_windows
+    return library_windows(load_library(lib)[1])
