@@ -140,6 +140,11 @@ scale-check: setup
 	  --record-packings 3 --out cutting/libraries/tiny_edge60/tiny_k3-asinh-grouped3
 	$(PY) -m cutting.covariance_check --library cutting/libraries/tiny --loopcheck cutting/loopchecks/tiny_k1_split \
 	  --cases edge_radius_60 edge_radius_6.3 --out cutting/libraries/tiny/checks/tiny_k1_split-linear
+	for sc in asinh linear; do $(PY) -m cutting.covariance_check --library cutting/libraries/tiny \
+	  --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh --scale $$sc --out cutting/loopchecks/tiny_k1_fresh_asinh/check-$$sc \
+	  || exit 1; done
+	$(SCALE_CHECK) --library cutting/libraries/tiny --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh --null records \
+	  --out cutting/loopchecks/tiny_k1_fresh_asinh/check-asinh-records
 	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
 	  --campaigns 12 --cases clean edge_radius=60 edge_radius=6.3 --confirm-seeds 0 --scale asinh \
 	  --out cutting/loopchecks/tiny_k1_asinh_split
