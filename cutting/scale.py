@@ -118,8 +118,6 @@ def campaign_on_scale(scale, model, tests, measured, ref=None, rule="own", windo
         raise SpecError(f"scale '{scale}': expected one of {', '.join(SCALES)}")
     if rule not in COVARIANCE_RULES:
         raise SpecError(f"covariance rule '{rule}': expected one of {', '.join(COVARIANCE_RULES)}")
-    if rule == "shrunk" and not window_um:
-        raise SpecError("the covariance rule 'shrunk' needs the library's cut windows (window_um)")
     scale_model = model
     if scale != LINEAR:
         ref = reference(model) if ref is None else ref
