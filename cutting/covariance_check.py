@@ -28,16 +28,15 @@ from .scale import ASINH, LINEAR, SCALES, campaign_on_scale, transform_model
 from .scale import record_packings as record_packings_of
 from .scores import PARAM_TOL, first_named, tol_text
 from .signature_check import CLEAN
-from .uncertainty import COVARIANCE_RULES, LIBRARY_RULES, pooled_covariances
+from .uncertainty import CAMPAIGN_RULES, COVARIANCE_RULES, pooled_covariances
 
 
 def campaign_means(folder, rule):
     """(tests, means) of one campaign folder under a covariance *rule* that needs the campaign
-    alone (COVARIANCE_RULES but LIBRARY_RULES: those are applied by :func:`check`)."""
+    alone (CAMPAIGN_RULES; the library's rules are applied by :func:`check`)."""
     from . import measured
-    if rule not in COVARIANCE_RULES or rule in LIBRARY_RULES:
-        raise SpecError(f"covariance rule '{rule}': expected one of "
-                        f"{', '.join(r for r in COVARIANCE_RULES if r not in LIBRARY_RULES)} (a campaign alone)")
+    if rule not in CAMPAIGN_RULES:
+        raise SpecError(f"covariance rule '{rule}': expected one of {', '.join(CAMPAIGN_RULES)} (a campaign alone)")
     camp = measured.load(folder)
     means = measured.measured_means(camp)
     return camp["tests"], (pooled_covariances(camp["tests"], means) if rule == "pooled" else means)
@@ -68,22 +67,21 @@ def score(hidden, c):
 
 
 def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings=1, window_um=None,
-          rules=COVARIANCE_RULES, null=gls.NULL_HALVES):
+          rules=None, null=gls.NULL_HALVES):
     """{case: {rule: [per-campaign rows]}} of every campaign of *loopcheck* (of its case
     folders *cases* only, if given; clean always), the test run on *scale*
     (:mod:`cutting.scale`: both the library and every record transformed alike); with
     *record_packings* K > 1 the model is one of records averaging K packings
     (:meth:`cutting.gls.LibraryModel.grouped`).  *window_um* ({feed_mm: um}, the library's cut
     windows) is what the rule "shrunk" needs to scale the library's per-cut scatter to a record;
-    *rules*: the measured-covariance rules to run (default all); *null*: the seed-split null's
+    *rules*: the measured-covariance rules to run (default all; with the records null, own); *null*: the seed-split null's
     design (:data:`cutting.gls.NULL_DESIGNS`).  The records null gives its pseudo-records their
     own errors, the rule "own": with it only that rule is run, and every clean campaign's records
     must join *record_packings* library cuts (the design it draws; a hidden effect changes a cut's
     steady window, so an effect case's record length does not count its cuts)."""
-    if null == gls.NULL_RECORDS:
-        if tuple(rules) != ("own",) and rules is not COVARIANCE_RULES:
-            raise SpecError("--null records: the null at the design is the own rule's; other rules are not judged by it")
-        rules = ("own",)
+    rules = tuple(rules) if rules else ("own",) if null == gls.NULL_RECORDS else COVARIANCE_RULES
+    if null == gls.NULL_RECORDS and rules != ("own",):
+        raise SpecError("--null records: the null at the design is the own rule's; other rules are not judged by it")
     if scale not in SCALES:
         raise SpecError(f"--scale '{scale}': expected one of {', '.join(SCALES)}")
     if record_packings != 1:

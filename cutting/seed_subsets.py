@@ -123,14 +123,14 @@ def _main(argv=None):
     from slipcast.cli_util import OneLineParser, count_at_least_one
     from slipcast.io import atomic_write_json, atomic_write_text
     from .library import load as load_library
-    from .uncertainty import COVARIANCE_RULES, LIBRARY_RULES
+    from .uncertainty import CAMPAIGN_RULES
     ap = OneLineParser(prog="cutting.seed_subsets")
     ap.add_argument("--library", required=True)
     ap.add_argument("--loopcheck", required=True, help="a library loop-check folder (campaigns/, answers/)")
     ap.add_argument("--case", required=True, help="a case folder under campaigns/ (one hidden effect)")
     ap.add_argument("--sizes", nargs="+", type=count_at_least_one, default=[12])
     ap.add_argument("--draws", type=count_at_least_one, default=200)
-    ap.add_argument("--rule", choices=[r for r in COVARIANCE_RULES if r not in LIBRARY_RULES], default="own",
+    ap.add_argument("--rule", choices=CAMPAIGN_RULES, default="own",
                     help="the measured covariance rule")
     ap.add_argument("--out", default=None, help="where seed_subsets.md/.json go (default: the library folder)")
     args = ap.parse_args(argv)

@@ -68,6 +68,16 @@ def mean_with_covariance(fc, ft):
 COVARIANCE_RULES = ("own", "pooled", "shrunk")
 #: the rules that need the effect library (its per-cut scatter)
 LIBRARY_RULES = ("shrunk",)
+#: the rules a campaign alone can apply
+CAMPAIGN_RULES = tuple(r for r in COVARIANCE_RULES if r not in LIBRARY_RULES)
+
+
+def _with_covariance(m, cov):
+    """Measured-means entry *m* given covariance *cov* (2 x 2, N^2) in place of its own, which is
+    kept as ``cov_N2_own``; its standard errors follow."""
+    m["cov_N2_own"] = m["cov_N2"]
+    m["cov_N2"] = np.asarray(cov, dtype=float).tolist()
+    m["Fc_std_N_of_mean"], m["Ft_std_N_of_mean"] = math.sqrt(m["cov_N2"][0][0]), math.sqrt(m["cov_N2"][1][1])
 #: the test conditions a noise level is shared over: all of tests.csv's but the order of the
 #: cut (a worn tool's record is still pooled with the sharp one's: the scatter of a mean force
 #: is the fracture's, which the feed, speed and tool angles set)
@@ -108,10 +118,7 @@ def pooled_covariances(tests, means):
         for t in members:
             m = out[t["test_id"]]
             length = float(m["window_s"][1]) - float(m["window_s"][0])
-            m["cov_N2_own"] = m["cov_N2"]
-            m["cov_N2"] = (unit * float(t["width_mm"]) ** 2 / length).tolist()
-            m["Fc_std_N_of_mean"], m["Ft_std_N_of_mean"] = (math.sqrt(m["cov_N2"][0][0]),
-                                                            math.sqrt(m["cov_N2"][1][1]))
+            _with_covariance(m, unit * float(t["width_mm"]) ** 2 / length)
     return out
 
 
@@ -142,8 +149,5 @@ def shrunk_covariances(tests, means, prior, prior_dof):
             continue
         nu = float(m["error_batches"]) - 1.0
         own = np.asarray(m["cov_N2"], dtype=float)
-        c = (prior_dof * np.asarray(prior[t["test_id"]], dtype=float) + nu * own) / (prior_dof + nu)
-        m["cov_N2_own"] = m["cov_N2"]
-        m["cov_N2"] = c.tolist()
-        m["Fc_std_N_of_mean"], m["Ft_std_N_of_mean"] = math.sqrt(c[0, 0]), math.sqrt(c[1, 1])
+        _with_covariance(m, (prior_dof * np.asarray(prior[t["test_id"]], dtype=float) + nu * own) / (prior_dof + nu))
     return out
