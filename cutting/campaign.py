@@ -1,7 +1,10 @@
 """Cutting campaigns: a CSV of conditions, run cut by cut, collected into one table.
 
 Columns: test_id, feed_mm, speed_m_min, width_mm, rake_deg, clearance_deg,
-optional edge_radius_um, wear_land_um.  Values are parsed as numbers (no eval).
+optional edge_radius_um, wear_land_um, cut_order, tool_id, cut_length_mm (the length of
+workpiece the tool cut for the test's record: a measured campaign's record length, which the
+library loop counts in library cuts; a DEM cut's own length is its duration x speed).  Values
+are parsed as numbers (no eval).
 """
 from __future__ import annotations
 
@@ -15,7 +18,7 @@ from .cut import FC_MEAN, FT_MEAN
 from .tool import DEFAULT_FRICTION
 
 REQUIRED = ["test_id", "feed_mm", "speed_m_min", "width_mm", "rake_deg", "clearance_deg"]
-OPTIONAL = ["edge_radius_um", "wear_land_um", "cut_order", "tool_id"]
+OPTIONAL = ["edge_radius_um", "wear_land_um", "cut_order", "tool_id", "cut_length_mm"]
 TABLE_KEYS = [FC_MEAN, FT_MEAN, "Fc_mean_N", "Ft_mean_N", "Ft_over_Fc", "tensile_fraction",
               "n_chips", "subsurface_damage_um", "Ra_um"]
 
@@ -49,6 +52,8 @@ def load_campaign(path):
         if "cut_order" in row and not (row["cut_order"] >= 1 and row["cut_order"] == int(row["cut_order"])):
             raise SpecError(f"{path}: line {n}: column 'cut_order' must be a whole number >= 1 "
                             f"(got {r['cut_order']})")
+        if "cut_length_mm" in row and not row["cut_length_mm"] > 0:
+            raise SpecError(f"{path}: line {n}: column 'cut_length_mm' must be > 0 (got {r['cut_length_mm']})")
         if r.get("tool_id"):
             row["tool_id"] = r["tool_id"]
         rows.append(row)

@@ -23,7 +23,7 @@ from slipcast.errors import SpecError
 from slipcast.io import load_json_file
 
 from . import gls
-from .library_loop import library_windows
+from .library_loop import library_cut_mm, library_windows
 from .scale import ASINH, LINEAR, SCALES, campaign_on_scale, transform_model
 from .scale import record_packings as record_packings_of
 from .scores import PARAM_TOL, first_named, tol_text
@@ -67,7 +67,7 @@ def score(hidden, c):
 
 
 def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings=1, window_um=None,
-          rules=None, null=gls.NULL_HALVES):
+          rules=None, null=gls.NULL_HALVES, cut_mm=None):
     """{case: {rule: [per-campaign rows]}} of every campaign of *loopcheck* (of its case
     folders *cases* only, if given; clean always), the test run on *scale*
     (:mod:`cutting.scale`: both the library and every record transformed alike); with
@@ -77,8 +77,10 @@ def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings
     *rules*: the measured-covariance rules to run (default all; with the records null, own); *null*: the seed-split null's
     design (:data:`cutting.gls.NULL_DESIGNS`).  The records null gives its pseudo-records their
     own errors, the rule "own": with it only that rule is run, and every clean campaign's records
-    must join *record_packings* library cuts (the design it draws; a hidden effect changes a cut's
-    steady window, so an effect case's record length does not count its cuts)."""
+    must join *record_packings* library cuts (the design it draws), and so must every effect
+    campaign whose tests state their cut length (*cut_mm*: the library cut's tool travel; a hidden
+    effect changes a cut's steady window, so without a stated length an effect case's window does
+    not count its cuts)."""
     rules = tuple(rules) if rules else ("own",) if null == gls.NULL_RECORDS else COVARIANCE_RULES
     if null == gls.NULL_RECORDS and rules != ("own",):
         raise SpecError("--null records: the null at the design is the own rule's; other rules are not judged by it")
@@ -107,8 +109,9 @@ def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings
                 raise SpecError(f"{ans_root / case_dir.name / (cdir.name + '.json')}: more than one hidden "
                                 f"effect ({hidden}); this check scores single-effect cases")
             own_tests, own = campaign_means(cdir, "own")           # read once; each rule pools on the test's scale
-            if null == gls.NULL_RECORDS and case_dir.name == CLEAN:     # an effect changes a cut's window
-                k = record_packings_of(own_tests, own, window_um or {}, source=str(cdir))
+            stated = cut_mm and all(t.get("cut_length_mm") is not None for t in own_tests)
+            if null == gls.NULL_RECORDS and (case_dir.name == CLEAN or stated):    # an effect changes a cut's window
+                k = record_packings_of(own_tests, own, window_um or {}, source=str(cdir), cut_mm=cut_mm)
                 if k != record_packings:
                     raise SpecError(f"{cdir}: its records join {k} library cuts, the null at the design draws "
                                     f"{record_packings} (--record-packings)")
@@ -171,12 +174,12 @@ def _main(argv=None):
     ap.add_argument("--model-seeds", default=None, metavar="FIRST-LAST",
                     help="the library's seeds from FIRST to LAST only (default: all its complete seeds)")
     args = ap.parse_args(argv)
-    _, rows = load_library(args.library)
+    design, rows = load_library(args.library)
     model = gls.LibraryModel.from_rows(
         rows, seeds=None if args.model_seeds is None else seeds_in_range(rows, args.model_seeds))
     # everything computed before anything is written
     result = check(model, args.loopcheck, args.cases, scale=args.scale, record_packings=args.record_packings,
-                   window_um=library_windows(rows), null=args.null)
+                   window_um=library_windows(rows), null=args.null, cut_mm=library_cut_mm(design))
     lines = ["# The test's calls under each measured-covariance rule", "",
              f"Library {args.library} ({len(model.seeds)} model seeds, {model.seeds[0]}-{model.seeds[-1]}); campaigns of {args.loopcheck}. "
              "`own`: each record's batch-means covariance; `pooled`: one noise level per cutting "

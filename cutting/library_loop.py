@@ -34,6 +34,7 @@ import math
 import numpy as np
 
 from slipcast.errors import SpecError
+from slipcast.units import M_PER_MIN
 
 from . import gls
 from .library import MODEL_SEED_BASE, load as load_library
@@ -137,6 +138,11 @@ def library_windows(rows):
     return {f: float(np.mean(v)) for f, v in by_feed.items()}
 
 
+def library_cut_mm(design):
+    """The tool travel of one library cut (mm): its cutting speed x its duration (m/s x ms = mm)."""
+    return design.speed_m_min * M_PER_MIN * design.duration_ms
+
+
 def _test(model, tests, means, test_scale, log, covariance="own", window_um=None, packings=1):
     """(the test's result, its Fixed, the measured vector on its scale, the map of a prediction
     on that scale back to N): on *test_scale* (:mod:`cutting.scale`) the decision, estimate,
@@ -177,7 +183,8 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
         model.feed_weights(t)                         # a test the library cannot predict: one line
     log(f"[loop] library {library_dir}: {len(model.seeds)} paired seeds, feeds {list(model.feeds)}, "
         f"candidates {', '.join(model.candidates)}")
-    k_rec = 1 if test_scale == LINEAR else record_packings(tests, means, library_windows(rows))
+    k_rec = 1 if test_scale == LINEAR else record_packings(tests, means, library_windows(rows),
+                                                                    cut_mm=library_cut_mm(design))
     records = model.grouped(k_rec) if k_rec > 1 else model  # a record of K packings: K-seed groups
     if k_rec > 1:
         log(f"[loop] records of {k_rec} library-length cuts: the model's {len(records.seeds)} groups of {k_rec} seeds")

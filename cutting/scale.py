@@ -161,34 +161,46 @@ def seed_location(model, tests, ref=None):
     return location
 
 
-#: a record's steady length counts as a whole number of library cut windows within this
-#: fraction of one window (the windows of one feed agree to < 0.1 um across seeds; a record's
-#: window is found from its own history, so it can differ by part of an entry taper)
+#: a record's length counts as a whole number of library cuts within this fraction of one cut
+#: (by its stated cut length: exact; by its steady window: the windows of one feed agree to
+#: < 0.1 um across seeds, but a record's window is found from its own history, so it can differ
+#: by part of an entry taper)
 RECORD_WINDOWS_TOL = 0.25
 
 
-def record_packings(tests, measured, window_um, source="the campaign"):
-    """K, the number of library-length cuts each test's record joins: its steady window's length
-    of travel (window_s x the cutting speed) over the library baseline's mean window at the test's
-    feed (*window_um*: {feed_mm: um}).  The campaign states its record length, not its packings;
-    on a non-linear scale a record of K packings is modelled by K-seed groups
+def record_packings(tests, measured, window_um, source="the campaign", cut_mm=None):
+    """K, the number of library-length cuts each test's record joins.  A test that states the
+    length of workpiece its record cut (tests.csv ``cut_length_mm``) is counted by it: that
+    length over the library cut's tool travel (*cut_mm*, :func:`cutting.library_loop.library_cut_mm`).
+    Otherwise from its steady window's length of travel (window_s x the cutting speed) over the
+    library baseline's mean window at the test's feed (*window_um*: {feed_mm: um}) -- which an
+    effect changes (a blunt edge lengthens the entry), so a record of an undeclared effect can
+    miscount there.  The campaign states its record length, not its packings; on a non-linear
+    scale a record of K packings is modelled by K-seed groups
     (:meth:`cutting.gls.LibraryModel.grouped`), so K must be a whole number and one for all tests."""
-    if not window_um:
-        raise SpecError(f"{source}: the effect library records no cut windows (window_um): the packings a "
-                        "record averages cannot be counted on the asinh scale")
     ks = {}
     for t in tests:
-        ratio = record_windows(t, measured[t["test_id"]], window_um)
-        if ratio is None:
-            raise SpecError(f"{source}: test '{t['test_id']}' has no force history (declared averages only): "
-                            "its record length, and so the packings it averages, are unknown on the asinh scale")
-        feed = min(window_um, key=lambda f: abs(float(f) - float(t["feed_mm"])))
-        length_um = ratio * float(window_um[feed])
+        if cut_mm and t.get("cut_length_mm") is not None:
+            ratio = float(t["cut_length_mm"]) / float(cut_mm)
+            what = (f"its record's cut length ({float(t['cut_length_mm']):g} mm) is {ratio:.2f} library cuts "
+                    f"({float(cut_mm):g} mm of tool travel each)")
+        else:
+            if not window_um:
+                raise SpecError(f"{source}: the effect library records no cut windows (window_um) and test "
+                                f"'{t['test_id']}' states no cut_length_mm: the packings a record averages cannot "
+                                "be counted on the asinh scale")
+            ratio = record_windows(t, measured[t["test_id"]], window_um)
+            if ratio is None:
+                raise SpecError(f"{source}: test '{t['test_id']}' has no force history (declared averages only) and "
+                                "no cut_length_mm: its record length, and so the packings it averages, are unknown "
+                                "on the asinh scale")
+            feed = min(window_um, key=lambda f: abs(float(f) - float(t["feed_mm"])))
+            what = (f"its steady record ({ratio * float(window_um[feed]):.0f} um of travel) is {ratio:.2f} library "
+                    f"cut windows ({float(window_um[feed]):.0f} um at {feed:g} mm)")
         k = max(1, int(round(ratio)))
         if abs(ratio - k) > RECORD_WINDOWS_TOL:
-            raise SpecError(f"{source}: test '{t['test_id']}': its steady record ({length_um:.0f} um of travel) is "
-                            f"{ratio:.2f} library cut windows ({float(window_um[feed]):.0f} um at {feed:g} mm), not a "
-                            "whole number: the record cannot be modelled as whole cuts on the asinh scale")
+            raise SpecError(f"{source}: test '{t['test_id']}': {what}, not a whole number: the record cannot be "
+                            "modelled as whole cuts on the asinh scale")
         ks[t["test_id"]] = k
     if len(set(ks.values())) > 1:
         raise SpecError(f"{source}: the tests' records join different numbers of library-length cuts ({ks}); "

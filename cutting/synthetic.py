@@ -20,7 +20,8 @@ dynamometer would give:
 
 The campaign folder holds what a laboratory would hand over: ``campaign.json``
 (marked synthetic), ``tests.csv`` with the *declared* conditions only (a sharp,
-unworn tool) and ``forces/<test_id>.csv``.  What was hidden is written only to
+unworn tool; the record's cut length, ``cut_length_mm``, as a laboratory states the workpiece
+length it cut -- the K cuts' tool travel, not their packings) and ``forces/<test_id>.csv``.  What was hidden is written only to
 the separate ``answer`` file, which the loop never reads; the answer file must
 lie outside the campaign folder.
 
@@ -36,6 +37,7 @@ import numpy as np
 
 from slipcast.errors import SpecError
 from slipcast.results import read_summary
+from slipcast.units import MM
 
 from .cut import steady_mask
 
@@ -45,7 +47,8 @@ DEFAULT_SAMPLE_RATE_HZ = 2.0e6
 DEFAULT_NOISE = 0.02
 ANSWER_COMMENT = ("What cutting.synthetic hid in the campaign (run_dirs: the cut spec hashes). "
                   "The loop and the demo never read this file.")
-DECLARED_COLUMNS = ["test_id", "feed_mm", "speed_m_min", "width_mm", "rake_deg", "clearance_deg", "cut_order"]
+DECLARED_COLUMNS = ["test_id", "feed_mm", "speed_m_min", "width_mm", "rake_deg", "clearance_deg", "cut_order",
+                    "cut_length_mm"]
 
 
 def parse_hidden(items, option="--hidden"):
@@ -166,6 +169,8 @@ def plan(rows, preset, hidden, strength_scale=1.0, seed=1, duration_ms=None, noi
         specs.append([spec] + [spec_for_row(row, preset, seed=k, duration_ms=duration_ms, bond=bond,
                                             source=source, timestep_safety=timestep_safety, max_steps=max_steps)
                                for k in seeds[1:]])
+        # the record's length as a laboratory states it: the workpiece its K cuts cut (not the packings)
+        rows[i]["cut_length_mm"] = sum(sp.speed_m_s * sp.duration_s for sp in specs[-1]) / MM
     return rows, specs
 
 
@@ -257,7 +262,8 @@ def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, dura
                   "Conditions in tests.csv are as declared to the user; anything else is not stated here.")})
     lines = [",".join(DECLARED_COLUMNS)]
     for r in rows:
-        lines.append(",".join(str(int(r[c])) if c == "cut_order" else str(r[c]) for c in DECLARED_COLUMNS))
+        lines.append(",".join(str(int(r[c])) if c == "cut_order" else f"{r[c]:.9g}" if c == "cut_length_mm" else str(r[c])
+                               for c in DECLARED_COLUMNS))
     atomic_write_text(out / "tests.csv", "\n".join(lines) + "\n")
     for tid, (t, fc, ft) in histories.items():
         atomic_write_text(out / "forces" / f"{tid}.csv", "time_s,Fc_N,Ft_N\n" + "".join(

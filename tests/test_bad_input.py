@@ -89,6 +89,8 @@ def make_inputs(root: Path):
     w("camp_big_feed.csv", TESTS_CSV.replace("0.05,120", "5,120"))
     w("camp_cut_order.csv", "test_id,feed_mm,speed_m_min,width_mm,rake_deg,clearance_deg,cut_order\n"
                             "T1,0.03,120,2.5,5,7,0\n")
+    w("camp_cut_length.csv", "test_id,feed_mm,speed_m_min,width_mm,rake_deg,clearance_deg,cut_length_mm\n"
+                             "T1,0.03,120,2.5,5,7,-0.3\n")
     w("camp_dup_heading.csv", "test_id,feed_mm,feed_mm,speed_m_min,width_mm,rake_deg,clearance_deg\n")
     w("params_empty.json", "{}")
     w("params_no_cohesion.json", json.dumps({k: v for k, v in SHIPPED_PARAMS.items() if k != "cohesion_Pa"}))
@@ -196,6 +198,8 @@ CASES = [
     ("camp-empty-file", "cutting", CAMP + [f"{IN}/camp_empty.csv"], "empty"),
     ("camp-duplicate-heading", "cutting", CAMP + [f"{IN}/camp_dup_heading.csv"], "duplicate column"),
     ("camp-cut-order-0", "cutting", CAMP + [f"{IN}/camp_cut_order.csv"], "cut_order"),
+    ("camp-cut-length-negative", "cutting", CAMP + [f"{IN}/camp_cut_length.csv"],
+     "camp_cut_length.csv: line 2: column 'cut_length_mm' must be > 0"),
     ("camp-row-feed-5mm-names-file", "cutting", CAMP + [f"{IN}/camp_big_feed.csv"], "camp_big_feed.csv: test 'T2': column 'feed_mm'"),
     ("camp-tests-unknown", "cutting", CAMP + [f"{IN}/camp.csv", "--tests", "T9"], "T9"),
     ("camp-duration-1e9", "cutting", CAMP + [f"{IN}/camp.csv", "--duration-ms", "1e9"], "--duration-ms"),

@@ -266,6 +266,26 @@ def test_a_records_packings_are_counted_from_its_length_and_refused_when_not_who
         scale.record_packings(tests, {"A": at(600.0), "B": {}}, windows)
 
 
+def test_a_stated_cut_length_counts_the_packings_where_an_effect_moved_the_window():
+    """A blunt edge lengthens a cut's entry, so its steady window is no whole number of library
+    windows; the record's stated cut length (tests.csv cut_length_mm) still counts its cuts."""
+    windows = {0.03: 200.0, 0.06: 116.0}
+    at = lambda um: {"window_s": [0.0, um * 1e-6 / 2.0]}        # noqa: E731  (120 m/min = 2 m/s)
+    edge = {"A": at(430.0), "B": at(263.0)}                     # 2.15 and 2.27 windows of 3 cuts
+    bare = [{"test_id": "A", "feed_mm": 0.03, "speed_m_min": 120.0},
+            {"test_id": "B", "feed_mm": 0.06, "speed_m_min": 120.0}]
+    with pytest.raises(SpecError, match="test 'B'.*2.27 library cut windows"):
+        scale.record_packings(bare, edge, windows, cut_mm=0.3)
+    stated = [dict(t, cut_length_mm=0.9) for t in bare]
+    assert scale.record_packings(stated, edge, windows, cut_mm=0.3) == 3
+    assert scale.record_packings(stated, {"A": {}, "B": {}}, {}, cut_mm=0.3) == 3   # no history needed
+    with pytest.raises(SpecError, match="test 'A': its record's cut length \\(0.75 mm\\) is 2.50 library cuts"):
+        scale.record_packings([dict(stated[0], cut_length_mm=0.75), stated[1]], edge, windows, cut_mm=0.3)
+    # without the library's cut length the stated length cannot be read: the window counts
+    with pytest.raises(SpecError, match="library cut windows"):
+        scale.record_packings(stated, edge, windows)
+
+
 def test_the_loop_on_the_scale_models_a_three_packing_record_by_three_seed_groups(tmp_path, monkeypatch):
     """The shipped example's records join three library-length cuts: on the asinh scale the loop
     says so and tests them against 3-seed groups (the tiny library's 12 seeds: 4 groups)."""

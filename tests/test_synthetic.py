@@ -1,4 +1,7 @@
-"""The synthetic-campaign generator's measurement side (pure numpy/scipy, no YADE)."""
+"""The synthetic-campaign generator: its measurement side (pure numpy/scipy, no YADE) and one
+campaign end to end on the session's smoke cuts (real YADE)."""
+import json
+
 import numpy as np
 import pytest
 
@@ -105,7 +108,31 @@ def test_every_test_cuts_packings_of_its_own():
     cuts twice), and no seed is shared between tests: seeds first + i K ... first + i K + K - 1."""
     row = {"feed_mm": 0.03, "speed_m_min": 120, "width_mm": 2.5, "rake_deg": 5, "clearance_deg": 7}
     rows = [dict(row, test_id=f"S{i}") for i in range(3)]
-    _, specs = synthetic.plan(rows, "tiny", {}, seed=7, packings=2, duration_ms=0.1)
+    planned, specs = synthetic.plan(rows, "tiny", {}, seed=7, packings=2, duration_ms=0.1)
     seeds = [[sp.packing.seed for sp in cuts] for cuts in specs]
     assert seeds == [[7, 8], [9, 10], [11, 12]]
     assert len({sp.hash for cuts in specs for sp in cuts}) == 6
+    # each record states the workpiece length its two cuts cut: 2 x 0.1 ms x 2 m/s = 0.4 mm
+    assert [r["cut_length_mm"] for r in planned] == pytest.approx([0.4] * 3)
+
+
+def test_a_synthetic_record_states_the_workpiece_its_cuts_cut_and_the_loop_counts_them(tmp_path, smoke_runs):
+    """End to end on the session's two smoke cuts (seeds 1 and 2, real YADE, from the cache): a
+    record of two packings states ``cut_length_mm`` = 2 x duration x speed in tests.csv, the
+    loader reads it back, and the asinh scale counts the record as two library cuts of one
+    smoke cut's travel -- from the stated length, whatever its steady window."""
+    from cutting import measured, scale
+    from tests.conftest import SMOKE_CUT, SMOKE_FEED_MM, SMOKE_TIMESTEP_SAFETY, smoke_cut_spec
+    row = {"test_id": "A", "feed_mm": SMOKE_FEED_MM, "speed_m_min": SMOKE_CUT["speed_m_min"], "width_mm": 2.5,
+           "rake_deg": 5.0, "clearance_deg": 7.0}
+    out = synthetic.generate([row], "tiny", {}, tmp_path / "c", tmp_path / "c.answer.json", seed=1, packings=2,
+                             duration_ms=SMOKE_CUT["duration_ms"], timestep_safety=SMOKE_TIMESTEP_SAFETY,
+                             sample_rate_hz=5e6, log=lambda m: None)
+    answer = json.loads((tmp_path / "c.answer.json").read_text())
+    from slipcast.results import run_dir_for
+    assert answer["run_dirs"]["A"] == [run_dir_for(smoke_cut_spec(seed=s)).name for s in (1, 2)]   # the cached cuts
+    camp = measured.load(out)
+    one_cut_mm = SMOKE_CUT["speed_m_min"] / 60.0 * SMOKE_CUT["duration_ms"]
+    assert camp["tests"][0]["cut_length_mm"] == pytest.approx(2 * one_cut_mm)
+    means = measured.measured_means(camp)
+    assert scale.record_packings(camp["tests"], means, {}, cut_mm=one_cut_mm) == 2
