@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 scale-check loop-check-asinh
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh
 
 setup: $(STAMP)
 $(STAMP):
@@ -124,6 +124,24 @@ library24: setup
 	  cutting/libraries/tiny24/library.csv)
 	$(PY) -m cutting library --preset tiny --seeds 24 --arms $(LIBRARY_ARMS) --params $(LIBRARY_PARAMS) \
 	  --out cutting/libraries/tiny24
+
+# test 12's reading (docs/preregistered.md): the test alone, every candidate, on the complete
+# 24-seed library (make library24 first: it completes the build, so nothing is read from a
+# partial library); a few minutes, no DEM cut
+T24 = cutting/libraries/tiny24
+library24-check: library24
+	$(PY) -m cutting.loopcheck $(SPLIT_ARGS) --campaigns-only
+	for sc in asinh linear; do \
+	  $(PY) -m cutting.covariance_check --library $(T24) --loopcheck cutting/loopchecks/tiny_k1_split --scale $$sc \
+	    --cases edge_radius_60 edge_radius_6.3 --out $(T24)/checks/tiny_k1_split-$$sc && \
+	  $(PY) -m cutting.covariance_check --library $(T24) --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh --scale $$sc \
+	    --out $(T24)/checks/tiny_k1_fresh-$$sc || exit 1; done
+	$(SCALE_CHECK) --library $(T24) --loopcheck cutting/loopchecks/tiny_k3 --record-packings 3 \
+	  --out $(T24)/checks/tiny_k3-asinh-grouped3
+	$(SCALE_CHECK) --library $(T24) --loopcheck cutting/loopchecks/tiny_k1_split --model-seeds 1013-1024 \
+	  --cases edge_radius_60 edge_radius_6.3 --out $(T24)/checks/tiny_k1_split-asinh-seeds1013
+	$(SCALE_CHECK) --library $(T24) --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh --model-seeds 1013-1024 \
+	  --out $(T24)/checks/tiny_k1_fresh-asinh-seeds1013
 
 scale-check: setup
 	$(PY) -m cutting.loopcheck $(SPLIT_ARGS) --campaigns-only
