@@ -92,6 +92,9 @@ def _parser():
     lp.add_argument("--scale", choices=SCALES, default=SCALES[0],
                     help="with --library: the scale the test runs on, linear (default) or asinh of the force over "
                          "the library baseline's median, library and records alike (cutting.scale)")
+    lp.add_argument("--estimate-scale", choices=SCALES, default=None,
+                    help="with --library: value the candidate the test decides on on this scale (default: the "
+                         "test's own); e.g. --scale linear --estimate-scale asinh (docs/loop.md section 3)")
     lb = sub.add_parser("library", help="the effect library: arms x feeds x shared model seeds, cut once")
     _add_common(lb)
     lb.add_argument("--seeds", type=count_at_least_one, default=4, help="model packing seeds (from 1001; at least 3)")
@@ -164,7 +167,8 @@ def _loop(args, out):
                          duration_ms=args.duration_ms, timestep_safety=args.timestep_safety,
                          max_steps=args.max_steps, scatter_seeds=args.scatter_seeds, train=args.train,
                          library=args.library, confirm_seeds=args.confirm_seeds,
-                         covariance=args.measured_covariance, test_scale=args.scale)
+                         covariance=args.measured_covariance, test_scale=args.scale,
+                         estimate_scale=args.estimate_scale)
     check_outputs(out)
     rep = pipeline.execute(plan, out)["report"]
     print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "

@@ -143,9 +143,11 @@ def check_seeds(first_seed, campaigns, n_tests, packings):
                         f"({MODEL_SEED_BASE} on): fewer campaigns or packings, or a lower --first-seed")
 
 
-def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, test_scale="linear"):
+def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, test_scale="linear",
+             estimate_scale=None):
     """What a stored result must match to be kept; the test's scale is part of it when it is not
-    the linear one (so results scored before the scale existed keep their identity)."""
+    the linear one (so results scored before the scale existed keep their identity), and so is
+    the estimate's scale when it is not the test's."""
     from .library_loop import GATE_RULE
     from .scale import LINEAR
     from .synthetic import RECORD_RULE
@@ -153,7 +155,8 @@ def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, te
             "gate": GATE_RULE,
             "packings": packings, "confirm_seeds": confirm_seeds, "duration_ms": design.duration_ms,
             "timestep_safety": design.timestep_safety, "preset": design.preset, "params": design.params,
-            **({"test_scale": test_scale} if test_scale != LINEAR else {})}
+            **({"test_scale": test_scale} if test_scale != LINEAR else {}),
+            **({"estimate_scale": estimate_scale} if estimate_scale not in (None, test_scale) else {})}
 
 
 def rows_hash(rows):
@@ -226,7 +229,8 @@ def run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log)
         synthetic.generate(rows, design.preset, hidden, camp, answer, quiet=True, log=log, **made)
     plan = pipeline.plan(camp, design.preset, duration_ms=design.duration_ms, timestep_safety=design.timestep_safety,
                          library=str(lib_dir), confirm_seeds=args.confirm_seeds, log=log,
-                         test_scale=getattr(args, "scale", "linear"))
+                         test_scale=getattr(args, "scale", "linear"),
+                         estimate_scale=getattr(args, "estimate_scale", None))
     rep = pipeline.execute(plan, out / "loops" / case / tag)["report"]
     return {"identity": ident, **score(hidden, rep), "wall_s": rep["wall_s"]}
 
@@ -378,6 +382,7 @@ def main(args, log=print):
                          + (f" A record of K = {args.packings} packings is modelled by {args.packings}-seed groups "
                             "of the library (gls.LibraryModel.grouped; docs/preregistered.md, test 8)."
                             if args.packings > 1 else "")]
+    notes = notes + estimate_scale_note(args)
     out = Path(args.out)
     check_outputs(out)
     h = rows_hash(lib_rows)
@@ -387,7 +392,7 @@ def main(args, log=print):
             seed = campaign_seed(args.first_seed, c, len(rows), args.packings)
             for label, hidden, _, _ in cases:
                 ident = identity(h, label, hidden, seed, args.packings, args.confirm_seeds, design,
-                                 getattr(args, "scale", "linear"))
+                                 getattr(args, "scale", "linear"), getattr(args, "estimate_scale", None))
 
                 def run(label=label, hidden=hidden, c=c, seed=seed, ident=ident):
                     log(f"[loopcheck] campaign {c + 1}/{args.campaigns}, {label} (seeds from {seed})")
@@ -395,8 +400,18 @@ def main(args, log=print):
                 yield label, c, ident, run
     score_campaigns(jobs(), cases, notes, args.packings, limits, out,
                     {"campaigns": args.campaigns, "library": str(lib_dir),
-                     "test_scale": getattr(args, "scale", "linear")}, getattr(args, "table_only", False))
+                     "test_scale": getattr(args, "scale", "linear"),
+                     **({"estimate_scale": args.estimate_scale} if getattr(args, "estimate_scale", None) else {})}, getattr(args, "table_only", False))
     return 0
+
+
+def estimate_scale_note(args):
+    """The loop-check table's note on a loop that values its decision on another scale ([] if not)."""
+    if getattr(args, "estimate_scale", None) in (None, getattr(args, "scale", "linear")):
+        return []
+    return [f"The candidate the test decides on is valued on the {args.estimate_scale} scale "
+            "(cutting.library_loop.estimate_on: fitted alone there, own rule); its DEM confirmation "
+            "and the errors after are at that value (docs/preregistered.md, test 14)."]
 
 
 def score_campaigns(jobs, cases, notes, packings, limits, out, meta, table_only=False):

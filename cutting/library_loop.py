@@ -39,7 +39,7 @@ from slipcast.units import M_PER_MIN
 from . import gls
 from .library import MODEL_SEED_BASE, load as load_library
 from .scale import LINEAR, SCALES, back_to_newtons, on_scale, record_packings, seed_location
-from .uncertainty import pooled_covariances
+from .uncertainty import own_covariances, pooled_covariances
 
 #: what the report calls each source of the before/after errors
 FROM_LIBRARY = "library interpolation (paired model, not re-cut)"
@@ -167,16 +167,35 @@ def _test(model, tests, means, test_scale, log, covariance="own", window_um=None
     return res, res.pop("fixed"), gls.measured_vector(ztests, zmeans)[0], back_to_newtons(model, tests)
 
 
+def estimate_on(scale_name, model, tests, means, name, log, window_um, cut_mm):
+    """The value and 95 % interval of candidate *name* fitted alone on *scale_name* (the same
+    test as the loop's, own rule, a record of K packings against K-seed groups there), for a
+    loop that decides on one scale and estimates on another: {scale, value, ci_low, ci_high,
+    evidence, call, record_packings} (evidence and call are the estimate scale's, for the report)."""
+    own = own_covariances(means)
+    k = 1 if scale_name == LINEAR else record_packings(tests, own, window_um, cut_mm=cut_mm)
+    records = model.grouped(k) if k > 1 else model
+    res = _test(records, tests, own, scale_name, log, "own", window_um, k)[0]
+    c = next(c for c in res["candidates"] if c["name"] == name)
+    return {"scale": scale_name, "value": c["value"], "ci_low": c["ci_low"], "ci_high": c["ci_high"],
+            "evidence": c["evidence"], "call": c["call"], "record_packings": k}
+
+
 def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, test_scale=LINEAR,
-        covariance="own"):
+        covariance="own", estimate_scale=None):
     """The report of the library loop (module docstring); *test_scale*: the scale the test
     runs on (cutting.scale.SCALES).  On the linear scale *means* carry the rule "pooled"
     already (the pipeline pooled them); on another, *means* hold each record's own covariance
     and *covariance* "pooled" pools it on that scale (the errors reported in N and the DEM
     gate's variances are pooled in N, as on the linear scale).  "shrunk" is applied here, on
-    the test's scale, and in N for the gate and the report."""
+    the test's scale, and in N for the gate and the report.  *estimate_scale* (another of
+    SCALES, or None): the test decides on *test_scale*, and the candidate it decides on is
+    then valued on *estimate_scale* (:func:`estimate_on`; value and interval reported, the
+    errors after and the DEM confirmation at that value; docs/preregistered.md, test 14)."""
     if test_scale not in SCALES:
         raise SpecError(f"test scale '{test_scale}': expected one of {', '.join(SCALES)}")
+    if estimate_scale is not None and estimate_scale not in SCALES:
+        raise SpecError(f"--estimate-scale '{estimate_scale}': expected one of {', '.join(SCALES)}")
     design, rows = load_library(library_dir)
     model = gls.LibraryModel.from_rows(rows)
     for t in tests:
@@ -207,6 +226,14 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     strength_note = (f"strength scale {math.exp(a0):.3f} kept: it lowers the training error of Fc and Ft" if kept
                      else "strength update rejected (it did not lower the training error of Fc and of Ft, each): s = 1")
     found = res["effect_found"]
+    estimate = None
+    if found and estimate_scale not in (None, test_scale):
+        estimate = estimate_on(estimate_scale, model, tests, means, found["name"], log, windows,
+                               library_cut_mm(design))
+        estimate["value_on_test_scale"] = found["value"]
+        log(f"[loop] {found['name']} decided on the {test_scale} scale at {found['value']:.3g}; valued on the "
+            f"{estimate_scale} scale: {estimate['value']:.3g} [{estimate['ci_low']:.3g}, {estimate['ci_high']:.3g}]")
+        found = dict(found, value=estimate["value"], ci_low=estimate["ci_low"], ci_high=estimate["ci_high"])
     after, a1 = before, a0
     if found:
         xs, mus, _, invs = fx.grids[found["name"]]
@@ -281,6 +308,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
             "candidates": cands, "chi2_per_dof": res["chi2_per_dof"], "chi2_flag": res["chi2_flag"],
             "threshold": res["threshold"], "alpha": res["alpha"], "false_alarm_rate": res["false_alarm_rate"],
             "null": res["null"], "test_scale": test_scale, "record_packings": k_rec, "dem_cuts": dem_cuts,
+            "estimate_scale": estimate_scale or test_scale, "estimate": estimate,
             "per_test": per_test,
             "library_errors": library_errors, "confirmation_runs": runs, "gate": gate,
             "not_confirmed": ({"errors_after": dem_after, "verdict": rejected} if rejected else None),

@@ -77,6 +77,8 @@ def _main(argv=None):
                     help="model seeds of the DEM confirmation cuts (--library)")
     ap.add_argument("--scale", choices=SCALES, default=LINEAR,
                     help="the scale of the loop's test (--library; cutting.scale): linear (default) or asinh")
+    ap.add_argument("--estimate-scale", choices=SCALES, default=None,
+                    help="the scale the decided candidate is valued on (--library; default the test's own)")
     ap.add_argument("--split-from", default=None,
                     help="a library loop-check folder at a multiple of --packings: its records split into "
                          "campaigns of --packings packings, no new measured cut (--library; cutting.split_check)")
@@ -100,6 +102,10 @@ def _main(argv=None):
     if args.scale != LINEAR and not args.library:
         from slipcast.errors import SpecError
         raise SpecError(f"--scale {args.scale} needs --library (the test on a scale runs on an effect library)")
+    if args.estimate_scale is not None and not args.library:
+        from slipcast.errors import SpecError
+        raise SpecError(f"--estimate-scale {args.estimate_scale} needs --library (the estimate on a scale runs on "
+                        "an effect library)")
     if args.library:
         from . import library_check, split_check
         return (split_check if args.split_from else library_check).main(args)

@@ -42,6 +42,8 @@ class Pipeline:
     covariance: str = "own"
     #: the scale the library loop's test runs on (cutting.scale.SCALES)
     test_scale: str = "linear"
+    #: the scale the decided candidate is valued on (None: the test's own)
+    estimate_scale: str | None = None
 
     @property
     def tests(self):
@@ -50,14 +52,15 @@ class Pipeline:
 
 def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep_safety=None, max_steps=None,
          scatter_seeds=loop.SCATTER_SEEDS, train=None, log=print, library=None, confirm_seeds=0,
-         covariance="own", test_scale="linear") -> Pipeline:
+         covariance="own", test_scale="linear", estimate_scale=None) -> Pipeline:
     """Load and check the campaign folder *experiments* and every reference cut (and the
     effect *library*, every row against the current code, every test within its feeds);
     run nothing.  *train*: comma-separated test ids used for updating (default all).
     *covariance*: each test's own batch-means covariance, "pooled" over its condition
     (:func:`cutting.uncertainty.pooled_covariances`), or "shrunk" with the library's per-record
     scatter (:func:`cutting.gls.shrink_to_library`; only with *library*, applied by the loop).  *test_scale*: the scale of the library
-    loop's test (:mod:`cutting.scale`; only with *library*)."""
+    loop's test (:mod:`cutting.scale`; only with *library*); *estimate_scale*: the scale the
+    candidate it decides on is valued on (:func:`cutting.library_loop.estimate_on`; only with *library*)."""
     from .scale import LINEAR, SCALES
     from .uncertainty import COVARIANCE_RULES, LIBRARY_RULES, pooled_covariances
     from slipcast.errors import SpecError
@@ -67,6 +70,11 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
         raise SpecError(f"--scale: '{test_scale}' is not one of {', '.join(SCALES)}")
     if test_scale != LINEAR and not library:
         raise SpecError(f"--scale {test_scale}: the test on a scale runs on an effect library; give --library")
+    if estimate_scale is not None and estimate_scale not in SCALES:
+        raise SpecError(f"--estimate-scale: '{estimate_scale}' is not one of {', '.join(SCALES)}")
+    if estimate_scale is not None and not library:
+        raise SpecError(f"--estimate-scale {estimate_scale}: the estimate on a scale runs on an effect library; "
+                        "give --library")
     if covariance in LIBRARY_RULES and not library:
         raise SpecError(f"--measured-covariance {covariance}: the rule pools with an effect library's per-cut "
                         "scatter; give --library")
@@ -99,13 +107,13 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
             if covariance in LIBRARY_RULES:                # the library can scale its scatter to these records
                 from .library_loop import library_windows
                 gls.shrink_to_library(model, camp["tests"], means, library_windows(lib_rows))
-            if test_scale != LINEAR:                       # every test at a library feed, F_ref > 0
+            for sc in {test_scale, estimate_scale} - {LINEAR, None}:   # every test at a library feed, F_ref > 0
                 from .scale import on_scale
-                on_scale(test_scale, model, camp["tests"], means)
+                on_scale(sc, model, camp["tests"], means)
         except SpecError as exc:                           # name the campaign the test is in
             raise SpecError(f"{source}: {exc}") from None
     return Pipeline(str(experiments), camp, means, sim, preset, seed, dem, scatter_seeds, train_ids, log,
-                    library, confirm_seeds, covariance, test_scale)
+                    library, confirm_seeds, covariance, test_scale, estimate_scale)
 
 
 def execute(p: Pipeline, out, **loop_options) -> dict:
@@ -140,10 +148,12 @@ def _execute_on_library(p: Pipeline, out, t0) -> dict:
     """The loop on the effect library (cutting.library_loop): no reference cuts of its own."""
     from . import library_loop
     rep = library_loop.run(p.tests, p.means, p.library, train_ids=p.train_ids, confirm_seeds=p.confirm_seeds,
-                           log=p.log, test_scale=p.test_scale, covariance=p.covariance)
+                           log=p.log, test_scale=p.test_scale, covariance=p.covariance,
+                           estimate_scale=p.estimate_scale)
     rep["wall_s"] = time.time() - t0
     rep["settings"] = {"preset": p.preset, "experiments": p.experiments, "library": p.library,
-                       "measured_covariance": p.covariance, "test_scale": p.test_scale}
+                       "measured_covariance": p.covariance, "test_scale": p.test_scale,
+                       "estimate_scale": p.estimate_scale or p.test_scale}
     rep["history_checks"] = (loop.history_checks(p.campaign["histories"], p.dem["steady_only"])
                              if p.campaign["histories"] else {})
     library_loop.write_report(rep, out, p.tests)

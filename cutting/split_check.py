@@ -32,8 +32,11 @@ from pathlib import Path
 
 from slipcast.errors import SpecError
 from slipcast.io import load_json_file
+from slipcast.units import M_PER_MIN
 
+from .campaign import load_campaign
 from .signature_check import CLEAN, part_edges
+from .synthetic import tests_csv_text
 
 
 def source_packings(answer, where):
@@ -52,6 +55,20 @@ def _read_history(path):
         header = fh.readline()
         lines = [ln for ln in fh if ln.strip()]
     return header, lines
+
+
+def part_rows(src_camp, ans, packings, k_src):
+    """The source campaign's tests, each stating its part's record length (cut_length_mm): the
+    source's stated length x *packings* / *k_src*, or (a source made before the column) its
+    answer's cuts, *packings* x duration x speed (none stated where the answer names no duration:
+    a preset's default)."""
+    rows = load_campaign(Path(src_camp) / "tests.csv")
+    for r in rows:
+        if "cut_length_mm" in r:
+            r["cut_length_mm"] *= packings / k_src
+        elif ans.get("duration_ms") is not None:
+            r["cut_length_mm"] = packings * float(ans["duration_ms"]) * r["speed_m_min"] * M_PER_MIN
+    return rows
 
 
 def split_campaign(src_camp, src_answer, part, packings, out_camp, out_answer):
@@ -85,7 +102,7 @@ def split_campaign(src_camp, src_answer, part, packings, out_camp, out_answer):
                                "source_packings": k_src})
     atomic_write_json(out_answer, new_ans)
     atomic_write_json(out_camp / "campaign.json", dict(meta, record_length_s=lengths))
-    atomic_write_text(out_camp / "tests.csv", (src_camp / "tests.csv").read_text())
+    atomic_write_text(out_camp / "tests.csv", tests_csv_text(part_rows(src_camp, ans, packings, k_src)))
     for tid, text in files.items():
         atomic_write_text(out_camp / "forces" / f"{tid}.csv", text)
     return new_ans
@@ -150,6 +167,7 @@ def main(args, log=print):
     if args.confirm_seeds > 0:
         notes = notes + lc.keep_notes(model, rows, args.packings, args.confirm_seeds, cases)
     notes = notes + lc.estimate_notes(model, rows, args.packings, cases)
+    notes = notes + lc.estimate_scale_note(args)
     if getattr(args, "scale", "linear") != "linear":
         notes = notes + [f"The loop's test runs on the {args.scale} scale (cutting.scale: library and records "
                          "transformed alike; errors in N); the design limits above are the linear scale's."]
@@ -168,7 +186,7 @@ def main(args, log=print):
                 tag = label.replace("=", "_")
                 src_camp, src_answer = src / "campaigns" / tag / f"c{c_src}", src / "answers" / tag / f"c{c_src}.json"
                 ident = lc.identity(h, label, hidden, None, args.packings, args.confirm_seeds, design,
-                                    getattr(args, "scale", "linear"))
+                                    getattr(args, "scale", "linear"), getattr(args, "estimate_scale", None))
                 ident.update(split_from=str(src_camp), part=part,
                              source_run_dirs=load_json_file(src_answer, "answer file").get("run_dirs"))
 
@@ -181,12 +199,14 @@ def main(args, log=print):
                     plan = pipeline.plan(camp, design.preset, duration_ms=design.duration_ms,
                                          timestep_safety=design.timestep_safety, library=str(lib_dir),
                                          confirm_seeds=args.confirm_seeds, log=log,
-                                         test_scale=getattr(args, "scale", "linear"))
+                                         test_scale=getattr(args, "scale", "linear"),
+                                         estimate_scale=getattr(args, "estimate_scale", None))
                     rep = pipeline.execute(plan, out / "loops" / tag / f"c{c_new}")["report"]
                     return {"identity": ident, **lc.score(hidden, rep)}
                 yield label, c_new, ident, run
     lc.score_campaigns(jobs(), cases, notes, args.packings, limits, out,
                        {"campaigns": args.campaigns, "library": str(lib_dir), "split_from": str(src),
-                        "test_scale": getattr(args, "scale", "linear")},
+                        "test_scale": getattr(args, "scale", "linear"),
+                        **({"estimate_scale": args.estimate_scale} if getattr(args, "estimate_scale", None) else {})},
                        getattr(args, "table_only", False))
     return 0

@@ -208,6 +208,15 @@ def join_segments(parts):
     return np.concatenate(T), np.concatenate(C), np.concatenate(H)
 
 
+def tests_csv_text(rows):
+    """tests.csv of a synthetic campaign: the declared columns of *rows* (cut_order whole)."""
+    lines = [",".join(DECLARED_COLUMNS)]
+    for r in rows:
+        lines.append(",".join("" if c not in r else str(int(r[c])) if c == "cut_order"
+                              else f"{r[c]:.9g}" if c == "cut_length_mm" else str(r[c]) for c in DECLARED_COLUMNS))
+    return "\n".join(lines) + "\n"
+
+
 def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, duration_ms=None, noise=DEFAULT_NOISE,
              sample_rate_hz=DEFAULT_SAMPLE_RATE_HZ, ringing_hz=None, ringing_damping=0.05, drift_fraction=0.0,
              rng_seed=0, params=None, timestep_safety=None, quiet=True, log=print, source="synthetic",
@@ -260,11 +269,7 @@ def generate(rows, preset, hidden, out, answer, strength_scale=1.0, seed=1, dura
         "notes": (f"SYNTHETIC campaign made by cutting.synthetic from slipcast DEM cuts (preset {preset}); "
                   f"the time base is the DEM's (sub-ms cuts sampled at MHz rates). "
                   "Conditions in tests.csv are as declared to the user; anything else is not stated here.")})
-    lines = [",".join(DECLARED_COLUMNS)]
-    for r in rows:
-        lines.append(",".join(str(int(r[c])) if c == "cut_order" else f"{r[c]:.9g}" if c == "cut_length_mm" else str(r[c])
-                               for c in DECLARED_COLUMNS))
-    atomic_write_text(out / "tests.csv", "\n".join(lines) + "\n")
+    atomic_write_text(out / "tests.csv", tests_csv_text(rows))
     for tid, (t, fc, ft) in histories.items():
         atomic_write_text(out / "forces" / f"{tid}.csv", "time_s,Fc_N,Ft_N\n" + "".join(
             f"{a:.9e},{c:.6e},{e:.6e}\n" for a, c, e in zip(t, fc, ft)))

@@ -78,6 +78,19 @@ def _with_covariance(m, cov):
     m["cov_N2_own"] = m["cov_N2"]
     m["cov_N2"] = np.asarray(cov, dtype=float).tolist()
     m["Fc_std_N_of_mean"], m["Ft_std_N_of_mean"] = math.sqrt(m["cov_N2"][0][0]), math.sqrt(m["cov_N2"][1][1])
+def own_covariances(means):
+    """*means* with every test's own record covariance back in ``cov_N2`` (where a rule put
+    another there and kept the record's as ``cov_N2_own``); entries without one are unchanged."""
+    out = {}
+    for tid, m in means.items():
+        m = dict(m)
+        if "cov_N2_own" in m:
+            m["cov_N2"] = m.pop("cov_N2_own")
+            m["Fc_std_N_of_mean"], m["Ft_std_N_of_mean"] = math.sqrt(m["cov_N2"][0][0]), math.sqrt(m["cov_N2"][1][1])
+        out[tid] = m
+    return out
+
+
 #: the test conditions a noise level is shared over: all of tests.csv's but the order of the
 #: cut (a worn tool's record is still pooled with the sharp one's: the scatter of a mean force
 #: is the fracture's, which the feed, speed and tool angles set)

@@ -150,6 +150,8 @@ CASES = [
     ("library-feeds-word", "cutting", LIB + ["--feeds-mm", "thin,thick"], "--feeds-mm"),
     ("library-edge-negative", "cutting", LIB + ["--arms", "baseline,edge_radius=-5"], "edge_radius"),
     ("loop-library-missing", "cutting", LOOP + [str(EXAMPLE), "--library", f"{IN}/a_dir"], "no such library file"),
+    ("loop-estimate-scale-without-library", "cutting", LOOP + [str(EXAMPLE), "--estimate-scale", "asinh"],
+     "--estimate-scale asinh: the estimate on a scale runs on an effect library; give --library"),
     ("loop-library-from-other-code", "cutting", LOOP + [str(EXAMPLE), "--library", f"{IN}/stale_lib"],
      "a library made by other code"),
     ("loop-library-feed-outside", "cutting", LOOP + [str(EXAMPLE), "--library", f"{IN}/lib_3seeds"],

@@ -365,3 +365,34 @@ def test_the_scale_carries_each_cuts_own_error_by_the_delta_method():
     ref = scale.reference(model)
     z = scale.transform_model(model, ref)
     assert np.allclose(z.base_se, 0.2 * np.abs(model.base) / np.sqrt(model.base ** 2 + ref ** 2))
+
+
+def test_a_loop_that_decides_on_the_linear_scale_values_its_decision_on_the_asinh_scale(tmp_path, monkeypatch):
+    """--scale linear --estimate-scale asinh (docs/preregistered.md, test 14): the decision --
+    threshold, evidence, every candidate's call -- is the linear loop's; the decided candidate's
+    value and interval are the asinh loop's for that candidate (the same records, K-seed groups
+    there), and the errors after are taken at that value.  On the shipped example (a hidden
+    edge, committed tiny library, no cut)."""
+    import json
+    from pathlib import Path
+    from slipcast import launcher
+    from cutting.__main__ import main
+    monkeypatch.setattr(launcher, "run", lambda *a, **k: (_ for _ in ()).throw(AssertionError("a cut started")))
+    root = Path(__file__).resolve().parents[1]
+
+    def loop(name, *opts):
+        assert main(["loop", "--preset", "tiny", "--experiments", str(root / "examples" / "synthetic_tiny"),
+                     "--library", str(root / "cutting" / "libraries" / "tiny"), *opts,
+                     "--out", str(tmp_path / name)]) == 0
+        return json.loads((tmp_path / name / "loop_report.json").read_text())
+    lin, z, hyb = loop("lin"), loop("z", "--scale", "asinh"), loop("hyb", "--estimate-scale", "asinh")
+    assert hyb["candidates"] == lin["candidates"] and hyb["threshold"] == lin["threshold"]
+    name = lin["effects_found"][0]["name"]
+    zc = next(c for c in z["candidates"] if c["name"] == name)
+    found = hyb["effects_found"][0]
+    assert found["name"] == name and found["evidence"] == lin["effects_found"][0]["evidence"]
+    assert (found["value"], found["ci_low"], found["ci_high"]) == (zc["value"], zc["ci_low"], zc["ci_high"])
+    assert hyb["estimate"]["value_on_test_scale"] == lin["effects_found"][0]["value"] != found["value"]
+    assert hyb["estimate"]["record_packings"] == z["record_packings"]
+    assert hyb["after"] != lin["after"]                       # the errors after at the other value
+    assert hyb["settings"]["estimate_scale"] == "asinh" and lin["estimate"] is None

@@ -51,6 +51,25 @@ def test_a_part_is_one_packings_record_with_its_answer(tmp_path):
                                    tmp_path / "x", tmp_path / "x.json")
 
 
+def test_a_part_states_its_records_cut_length(tmp_path):
+    """A part's tests.csv states the workpiece length its record cut (cut_length_mm), which the
+    asinh loop counts its cuts by: the source's stated length over its parts, or, for a source
+    made before the column, the answer's cut duration x speed per packing; none where the answer
+    names no duration."""
+    src = _source(tmp_path / "k3")
+    camp, ans = src / "campaigns" / "clean" / "c1", src / "answers" / "clean" / "c1.json"
+
+    def part_lengths(name):
+        split_check.split_campaign(camp, ans, 0, 1, tmp_path / name, tmp_path / f"{name}.json")
+        return [t.get("cut_length_mm") for t in measured.load(tmp_path / name)["tests"]]
+    assert part_lengths("none") == [None, None]                         # the toy's answer: no duration
+    ans.write_text(json.dumps(dict(json.loads(ans.read_text()), duration_ms=0.15)))
+    assert part_lengths("from-answer") == pytest.approx([0.3, 0.3])     # 0.15 ms x 2 m/s
+    rows = (camp / "tests.csv").read_text().splitlines()
+    (camp / "tests.csv").write_text("\n".join([rows[0] + ",cut_length_mm"] + [r + ",1.2" for r in rows[1:]]) + "\n")
+    assert part_lengths("stated") == pytest.approx([0.4, 0.4])          # 1.2 mm over 3 packings
+
+
 def _args(lib, src, out, **kw):
     return argparse.Namespace(**{"library": str(lib), "campaigns": 10, "packings": 1, "cases": None,
                                  "confirm_seeds": 0, "out": str(out), "split_from": str(src), "table_only": False,
