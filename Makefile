@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid
 
 setup: $(STAMP)
 $(STAMP):
@@ -173,6 +173,15 @@ loop-check-asinh: setup
 	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
 	  --campaigns 12 --cases clean edge_radius=60 edge_radius=6.3 --confirm-seeds 1 --scale asinh \
 	  --out cutting/loopchecks/tiny_k1_asinh_gate_split
+
+# test 14 (docs/preregistered.md): the loop deciding on the linear scale and valuing on the asinh
+# scale, with its DEM gate (one confirmation seed), on the K = 1 split campaigns' 60 um edge and
+# on test 13's fresh clean campaigns (their cuts re-used where cached; new: the confirmation cuts)
+HYBRID = --library cutting/libraries/tiny --packings 1 --campaigns 12 --confirm-seeds 1 --estimate-scale asinh
+loop-check-hybrid: setup
+	$(PY) -m cutting.loopcheck $(HYBRID) --split-from cutting/loopchecks/tiny_k3 --cases edge_radius=60 \
+	  --out cutting/loopchecks/tiny_k1_hybrid_split
+	$(PY) -m cutting.loopcheck $(HYBRID) --cases clean --first-seed 601 --out cutting/loopchecks/tiny_k1_fresh_hybrid
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)
