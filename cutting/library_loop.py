@@ -167,13 +167,12 @@ def _test(model, tests, means, test_scale, log, covariance="own", window_um=None
     return res, res.pop("fixed"), gls.measured_vector(ztests, zmeans)[0], back_to_newtons(model, tests)
 
 
-def estimate_on(scale_name, model, tests, means, name, log, window_um, cut_mm):
+def estimate_on(scale_name, model, tests, means, name, log, window_um, k):
     """The value and 95 % interval of candidate *name* fitted alone on *scale_name* (the same
-    test as the loop's, own rule, a record of K packings against K-seed groups there), for a
+    test as the loop's, own rule, a record of *k* packings against k-seed groups there), for a
     loop that decides on one scale and estimates on another: {scale, value, ci_low, ci_high,
     evidence, call, record_packings} (evidence and call are the estimate scale's, for the report)."""
     own = own_covariances(means)
-    k = 1 if scale_name == LINEAR else record_packings(tests, own, window_um, cut_mm=cut_mm)
     records = model.grouped(k) if k > 1 else model
     res = _test(records, tests, own, scale_name, log, "own", window_um, k)[0]
     c = next(c for c in res["candidates"] if c["name"] == name)
@@ -202,8 +201,10 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
         model.feed_weights(t)                         # a test the library cannot predict: one line
     log(f"[loop] library {library_dir}: {len(model.seeds)} paired seeds, feeds {list(model.feeds)}, "
         f"candidates {', '.join(model.candidates)}")
-    k_rec = 1 if test_scale == LINEAR else record_packings(tests, means, library_windows(rows),
-                                                                    cut_mm=library_cut_mm(design))
+    def packings_on(sc):                              # a record of K packings on a non-linear scale
+        return 1 if sc == LINEAR else record_packings(tests, means, library_windows(rows), cut_mm=library_cut_mm(design))
+    k_rec = packings_on(test_scale)
+    k_est = None if estimate_scale in (None, test_scale) else packings_on(estimate_scale)   # refused before the test
     records = model.grouped(k_rec) if k_rec > 1 else model  # a record of K packings: K-seed groups
     if k_rec > 1:
         log(f"[loop] records of {k_rec} library-length cuts: the model's {len(records.seeds)} groups of {k_rec} seeds")
@@ -228,8 +229,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     found = res["effect_found"]
     estimate = None
     if found and estimate_scale not in (None, test_scale):
-        estimate = estimate_on(estimate_scale, model, tests, means, found["name"], log, windows,
-                               library_cut_mm(design))
+        estimate = estimate_on(estimate_scale, model, tests, means, found["name"], log, windows, k_est)
         estimate["value_on_test_scale"] = found["value"]
         log(f"[loop] {found['name']} decided on the {test_scale} scale at {found['value']:.3g}; valued on the "
             f"{estimate_scale} scale: {estimate['value']:.3g} [{estimate['ci_low']:.3g}, {estimate['ci_high']:.3g}]")
@@ -440,6 +440,10 @@ def write_report(rep, out, tests):
     row = error_row
     lines = ["# Loop report (effect library)", "", f"**Verdict:** {rep['verdict']}", "",
              f"{rep['strength_update']}.", "",
+             *([f"Decided on the {rep['test_scale']} scale, valued on the {rep['estimate']['scale']} scale: "
+                f"{rep['estimate']['value']:.3g} [{rep['estimate']['ci_low']:.3g}, {rep['estimate']['ci_high']:.3g}] "
+                f"(on the {rep['test_scale']} scale {rep['estimate']['value_on_test_scale']:.3g}); the errors after and "
+                "the DEM confirmation at that value.", ""] if rep.get("estimate") else []),
              f"Errors from: {rep['errors_from']}.", "",
              *([f"DEM confirmation gate ({rep['gate']['rule']}): {rep['gate']['weighted_sse_before']:.3g} before, "
                 f"{rep['gate']['weighted_sse_after']:.3g} with the effect: "

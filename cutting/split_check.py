@@ -36,7 +36,7 @@ from slipcast.units import M_PER_MIN
 
 from .campaign import load_campaign
 from .signature_check import CLEAN, part_edges
-from .synthetic import tests_csv_text
+from .synthetic import DECLARED_COLUMNS, tests_csv_text
 
 
 def source_packings(answer, where):
@@ -62,8 +62,13 @@ def part_rows(src_camp, ans, packings, k_src):
     source's stated length x *packings* / *k_src*, or (a source made before the column) its
     answer's cuts, *packings* x duration x speed (none stated where the answer names no duration:
     a preset's default)."""
-    rows = load_campaign(Path(src_camp) / "tests.csv")
+    path = Path(src_camp) / "tests.csv"
+    rows = load_campaign(path)
     for r in rows:
+        extra = sorted(set(r) - set(DECLARED_COLUMNS))
+        if extra:
+            raise SpecError(f"{path}: test '{r['test_id']}': column '{extra[0]}' is not a synthetic campaign's "
+                            f"(declared: {', '.join(DECLARED_COLUMNS)}); a split would drop it")
         if "cut_length_mm" in r:
             r["cut_length_mm"] *= packings / k_src
         elif ans.get("duration_ms") is not None:
@@ -100,9 +105,10 @@ def split_campaign(src_camp, src_answer, part, packings, out_camp, out_answer):
                    packing_seed=min(min(v) for v in seeds.values()),
                    split_from={"campaign": str(src_camp), "part": part, "parts": n_parts,
                                "source_packings": k_src})
+    tests_text = tests_csv_text(part_rows(src_camp, ans, packings, k_src))    # everything read before a write
     atomic_write_json(out_answer, new_ans)
     atomic_write_json(out_camp / "campaign.json", dict(meta, record_length_s=lengths))
-    atomic_write_text(out_camp / "tests.csv", tests_csv_text(part_rows(src_camp, ans, packings, k_src)))
+    atomic_write_text(out_camp / "tests.csv", tests_text)
     for tid, text in files.items():
         atomic_write_text(out_camp / "forces" / f"{tid}.csv", text)
     return new_ans

@@ -78,6 +78,8 @@ def _with_covariance(m, cov):
     m["cov_N2_own"] = m["cov_N2"]
     m["cov_N2"] = np.asarray(cov, dtype=float).tolist()
     m["Fc_std_N_of_mean"], m["Ft_std_N_of_mean"] = math.sqrt(m["cov_N2"][0][0]), math.sqrt(m["cov_N2"][1][1])
+
+
 def own_covariances(means):
     """*means* with every test's own record covariance back in ``cov_N2`` (where a rule put
     another there and kept the record's as ``cov_N2_own``); entries without one are unchanged."""

@@ -287,8 +287,11 @@ def test_a_stated_cut_length_counts_the_packings_where_an_effect_moved_the_windo
 
 
 def test_the_loop_on_the_scale_models_a_three_packing_record_by_three_seed_groups(tmp_path, monkeypatch):
-    """The shipped example's records join three library-length cuts: on the asinh scale the loop
-    says so and tests them against 3-seed groups (the tiny library's 12 seeds: 4 groups)."""
+    """The shipped example's records, counted by their steady windows (it states no cut length),
+    are three library-length cuts: on the asinh scale the loop says so and tests them against
+    3-seed groups (the tiny library's 12 seeds: 4 groups).  That count is the window route's
+    miscount -- the records join 4 packings, and the hidden edge shortens each cut's window
+    (docs/loop.md section 3); an example regenerated with its cut length is counted 4."""
     import json
     from pathlib import Path
     from slipcast import launcher
@@ -372,7 +375,8 @@ def test_a_loop_that_decides_on_the_linear_scale_values_its_decision_on_the_asin
     threshold, evidence, every candidate's call -- is the linear loop's; the decided candidate's
     value and interval are the asinh loop's for that candidate (the same records, K-seed groups
     there), and the errors after are taken at that value.  On the shipped example (a hidden
-    edge, committed tiny library, no cut)."""
+    edge, committed tiny library, no cut; its records counted by their windows, as in the test
+    above)."""
     import json
     from pathlib import Path
     from slipcast import launcher
@@ -396,3 +400,4 @@ def test_a_loop_that_decides_on_the_linear_scale_values_its_decision_on_the_asin
     assert hyb["estimate"]["record_packings"] == z["record_packings"]
     assert hyb["after"] != lin["after"]                       # the errors after at the other value
     assert hyb["settings"]["estimate_scale"] == "asinh" and lin["estimate"] is None
+    assert f"valued on the asinh scale: {found['value']:.3g}" in (tmp_path / "hyb" / "loop_report.md").read_text()

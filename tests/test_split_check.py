@@ -68,6 +68,10 @@ def test_a_part_states_its_records_cut_length(tmp_path):
     rows = (camp / "tests.csv").read_text().splitlines()
     (camp / "tests.csv").write_text("\n".join([rows[0] + ",cut_length_mm"] + [r + ",1.2" for r in rows[1:]]) + "\n")
     assert part_lengths("stated") == pytest.approx([0.4, 0.4])          # 1.2 mm over 3 packings
+    (camp / "tests.csv").write_text("\n".join([rows[0] + ",edge_radius_um"] + [r + ",10" for r in rows[1:]]) + "\n")
+    with pytest.raises(SpecError, match="column 'edge_radius_um' is not a synthetic campaign's"):
+        part_lengths("declared-edge")
+    assert not (tmp_path / "declared-edge").exists() and not (tmp_path / "declared-edge.json").exists()
 
 
 def _args(lib, src, out, **kw):

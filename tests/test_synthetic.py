@@ -116,6 +116,7 @@ def test_every_test_cuts_packings_of_its_own():
     assert [r["cut_length_mm"] for r in planned] == pytest.approx([0.4] * 3)
 
 
+@pytest.mark.smoke
 def test_a_synthetic_record_states_the_workpiece_its_cuts_cut_and_the_loop_counts_them(tmp_path, smoke_runs):
     """End to end on the session's two smoke cuts (seeds 1 and 2, real YADE, from the cache): a
     record of two packings states ``cut_length_mm`` = 2 x duration x speed in tests.csv, the
