@@ -146,9 +146,10 @@ def check_seeds(first_seed, campaigns, n_tests, packings):
 def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, test_scale="linear",
              estimate_scale=None):
     """What a stored result must match to be kept; the test's scale is part of it when it is not
-    the linear one (so results scored before the scale existed keep their identity), and so is
-    the estimate's scale when it is not the test's."""
-    from .library_loop import GATE_RULE
+    the linear one (so results scored before the scale existed keep their identity), and so are
+    the estimate's scale and the call of a decision valued at no effect when the estimate's scale
+    is not the test's."""
+    from .library_loop import GATE_RULE, VALUED_AT_NONE
     from .scale import LINEAR
     from .synthetic import RECORD_RULE
     return {"library_rows": rows_hash, "case": label, "hidden": hidden, "first_seed": seed, "record": RECORD_RULE,
@@ -156,7 +157,8 @@ def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, te
             "packings": packings, "confirm_seeds": confirm_seeds, "duration_ms": design.duration_ms,
             "timestep_safety": design.timestep_safety, "preset": design.preset, "params": design.params,
             **({"test_scale": test_scale} if test_scale != LINEAR else {}),
-            **({"estimate_scale": estimate_scale} if estimate_scale not in (None, test_scale) else {})}
+            **({"estimate_scale": estimate_scale, "estimate_none": VALUED_AT_NONE}
+               if estimate_scale not in (None, test_scale) else {})}
 
 
 def rows_hash(rows):

@@ -47,6 +47,10 @@ FROM_DEM = "DEM cuts at the estimated value on the model seeds"
 #: the call of a candidate over the threshold whose DEM confirmation did not lower the
 #: noise-weighted squared error of the training forces (:func:`confirms`)
 NOT_CONFIRMED = "not confirmed in DEM"
+#: the call of a candidate the test decided on whose value on the estimate scale is no effect
+#: (its null level, 0): there is nothing to confirm or keep (test 14 met it on two clean
+#: campaigns, where a confirmation at 0 re-cut the baseline and the gate's tie kept "0 um/cut")
+VALUED_AT_NONE = "over the threshold, but valued at no effect on the estimate scale"
 #: the DEM-confirmation gate in words (part of every loop-check result's identity)
 GATE_RULE = ("its DEM cuts do not raise the squared error of the training forces Fc and Ft, each weighted "
              "by its variance (the record's plus the confirmation mean's)")
@@ -234,6 +238,15 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
         log(f"[loop] {found['name']} decided on the {test_scale} scale at {found['value']:.3g}; valued on the "
             f"{estimate_scale} scale: {estimate['value']:.3g} [{estimate['ci_low']:.3g}, {estimate['ci_high']:.3g}]")
         found = dict(found, value=estimate["value"], ci_low=estimate["ci_low"], ci_high=estimate["ci_high"])
+    unvalued = None
+    if found and estimate and estimate["value"] == 0.0:         # the estimate scale reads no effect
+        unvalued = (f"{found['name']} over the threshold on the {test_scale} scale (evidence {found['evidence']:.3g}) "
+                    f"but valued at 0 (no effect) on the {estimate_scale} scale; nothing kept")
+        for c in res["candidates"]:
+            if c["name"] == found["name"]:
+                c["call"] = VALUED_AT_NONE
+        log(f"[loop] {unvalued}")
+        found = None
     after, a1 = before, a0
     if found:
         xs, mus, _, invs = fx.grids[found["name"]]
@@ -284,8 +297,8 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
             for f in ("Fc", "Ft"):
                 r[f"{f}_N_after"] = r[f"{f}_N_before"]
     lead = cands[0] if cands else None
-    if rejected:
-        verdict = f"no missing effect kept ({rejected})"
+    if rejected or unvalued:
+        verdict = f"no missing effect kept ({rejected or unvalued})"
     elif found:
         verdict = f"missing effect found: {found['name']}"
     elif any(c["call"] == "below the detection limit" for c in cands) and res["chi2_flag"] == "":

@@ -401,3 +401,27 @@ def test_a_loop_that_decides_on_the_linear_scale_values_its_decision_on_the_asin
     assert hyb["after"] != lin["after"]                       # the errors after at the other value
     assert hyb["settings"]["estimate_scale"] == "asinh" and lin["estimate"] is None
     assert f"valued on the asinh scale: {found['value']:.3g}" in (tmp_path / "hyb" / "loop_report.md").read_text()
+
+
+def test_a_decision_valued_at_no_effect_on_the_estimate_scale_is_not_kept(monkeypatch):
+    """Where the estimate scale values the decided candidate at 0 (its no-effect level) there is
+    nothing to confirm: no DEM cut, nothing found, the candidate called VALUED_AT_NONE (test 14
+    met it on two clean campaigns, where a confirmation at 0 re-cut the baseline and the gate's
+    tie kept a '0 um/cut' wear land)."""
+    from pathlib import Path
+    from cutting import library_loop, measured
+    root = Path(__file__).resolve().parents[1]
+    camp = measured.load(root / "examples" / "synthetic_tiny")
+    means = measured.measured_means(camp)
+    lib = root / "cutting" / "libraries" / "tiny"
+    rep = library_loop.run(camp["tests"], means, lib, log=lambda m: None, estimate_scale="asinh")
+    name = rep["effects_found"][0]["name"]                              # decided and valued > 0
+    monkeypatch.setattr(library_loop, "estimate_on", lambda *a, **k: {
+        "scale": "asinh", "value": 0.0, "ci_low": 0.0, "ci_high": 1.0, "evidence": 0.0,
+        "call": "below the detection limit", "record_packings": 1})
+    monkeypatch.setattr(library_loop, "confirm", lambda *a, **k: (_ for _ in ()).throw(AssertionError("a cut")))
+    rep = library_loop.run(camp["tests"], means, lib, confirm_seeds=1, log=lambda m: None, estimate_scale="asinh")
+    assert rep["effects_found"] == [] and rep["dem_cuts"] == 0 and rep["gate"] is None
+    assert rep["verdict"].startswith("no missing effect kept") and "valued at 0" in rep["verdict"]
+    assert {c["name"]: c["call"] for c in rep["candidates"]}[name] == library_loop.VALUED_AT_NONE
+    assert rep["after"] == rep["baseline"]
