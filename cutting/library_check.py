@@ -43,7 +43,7 @@ import numpy as np
 from slipcast.errors import SpecError
 
 from . import gls
-from .library_loop import NOT_CONFIRMED
+from .library_loop import NOT_CONFIRMED, VALUED_AT_NONE
 from .scores import ERROR_RATIO, PARAM_TOL, first_named, mean_mape, spread, tol_text
 
 #: a "below" case at this fraction of the limit: "below the detection limit" (or not
@@ -56,7 +56,7 @@ AUTO = "auto"
 #: the calls of a candidate whose evidence passed the threshold first (before the DEM
 #: confirmation decides whether it is kept): what the design power predicts for an effect
 #: case, and what ALPHA bounds for the clean one
-OVER_CALLS = ("found", NOT_CONFIRMED)
+OVER_CALLS = ("found", NOT_CONFIRMED, VALUED_AT_NONE)
 
 
 def design_rows(design, model):
@@ -149,7 +149,7 @@ def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, te
     the linear one (so results scored before the scale existed keep their identity), and so are
     the estimate's scale and the call of a decision valued at no effect when the estimate's scale
     is not the test's."""
-    from .library_loop import GATE_RULE, VALUED_AT_NONE
+    from .library_loop import GATE_RULE
     from .scale import LINEAR
     from .synthetic import RECORD_RULE
     return {"library_rows": rows_hash, "case": label, "hidden": hidden, "first_seed": seed, "record": RECORD_RULE,
