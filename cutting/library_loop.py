@@ -205,14 +205,15 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
         model.feed_weights(t)                         # a test the library cannot predict: one line
     log(f"[loop] library {library_dir}: {len(model.seeds)} paired seeds, feeds {list(model.feeds)}, "
         f"candidates {', '.join(model.candidates)}")
+    windows = library_windows(rows)
+
     def packings_on(sc):                              # a record of K packings on a non-linear scale
-        return 1 if sc == LINEAR else record_packings(tests, means, library_windows(rows), cut_mm=library_cut_mm(design))
+        return 1 if sc == LINEAR else record_packings(tests, means, windows, cut_mm=library_cut_mm(design))
     k_rec = packings_on(test_scale)
     k_est = None if estimate_scale in (None, test_scale) else packings_on(estimate_scale)   # refused before the test
     records = model.grouped(k_rec) if k_rec > 1 else model  # a record of K packings: K-seed groups
     if k_rec > 1:
         log(f"[loop] records of {k_rec} library-length cuts: the model's {len(records.seeds)} groups of {k_rec} seeds")
-    windows = library_windows(rows)
     res, fx, y_t, to_n = _test(records, tests, means, test_scale, log, covariance, windows, k_rec)
     y, C_meas_N = gls.measured_vector(tests, means)
     if test_scale != LINEAR and covariance == "pooled":     # the gate and the report in N: pooled in N,
@@ -239,7 +240,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
             f"{estimate_scale} scale: {estimate['value']:.3g} [{estimate['ci_low']:.3g}, {estimate['ci_high']:.3g}]")
         found = dict(found, value=estimate["value"], ci_low=estimate["ci_low"], ci_high=estimate["ci_high"])
     unvalued = None
-    if found and estimate and estimate["value"] == 0.0:         # the estimate scale reads no effect
+    if estimate and estimate["value"] == 0.0:                   # the estimate scale reads no effect
         unvalued = (f"{found['name']} over the threshold on the {test_scale} scale (evidence {found['evidence']:.3g}) "
                     f"but valued at 0 (no effect) on the {estimate_scale} scale; nothing kept")
         for c in res["candidates"]:
