@@ -233,7 +233,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
                      else "strength update rejected (it did not lower the training error of Fc and of Ft, each): s = 1")
     found = res["effect_found"]
     estimate = None
-    if found and estimate_scale not in (None, test_scale):
+    if found and k_est is not None:                           # decided here, valued on the other scale
         estimate = estimate_on(estimate_scale, model, tests, means, found["name"], log, windows, k_est)
         estimate["value_on_test_scale"] = found["value"]
         log(f"[loop] {found['name']} decided on the {test_scale} scale at {found['value']:.3g}; valued on the "

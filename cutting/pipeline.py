@@ -107,11 +107,14 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
             if covariance in LIBRARY_RULES:                # the library can scale its scatter to these records
                 from .library_loop import library_windows
                 gls.shrink_to_library(model, camp["tests"], means, library_windows(lib_rows))
-            for sc in sorted({test_scale, estimate_scale} - {LINEAR, None}):   # every test at a library feed,
-                from .library_loop import library_cut_mm, library_windows      # F_ref > 0, whole library cuts
+            scales = sorted({test_scale, estimate_scale} - {LINEAR, None})
+            if scales:                                     # every test at a library feed, F_ref > 0,
+                from .library_loop import library_cut_mm, library_windows
                 from .scale import on_scale, record_packings
-                on_scale(sc, model, camp["tests"], means)
-                record_packings(camp["tests"], means, library_windows(lib_rows), cut_mm=library_cut_mm(design))
+                for sc in scales:
+                    on_scale(sc, model, camp["tests"], means)
+                record_packings(camp["tests"], means, library_windows(lib_rows),    # and whole library cuts
+                                cut_mm=library_cut_mm(design))
         except SpecError as exc:                           # name the campaign the test is in
             raise SpecError(f"{source}: {exc}") from None
     return Pipeline(str(experiments), camp, means, sim, preset, seed, dem, scatter_seeds, train_ids, log,

@@ -76,8 +76,13 @@ def _with_covariance(m, cov):
     """Measured-means entry *m* given covariance *cov* (2 x 2, N^2) in place of its own, which is
     kept as ``cov_N2_own``; its standard errors follow."""
     m["cov_N2_own"] = m["cov_N2"]
-    m["cov_N2"] = np.asarray(cov, dtype=float).tolist()
-    m["Fc_std_N_of_mean"], m["Ft_std_N_of_mean"] = math.sqrt(m["cov_N2"][0][0]), math.sqrt(m["cov_N2"][1][1])
+    _set_covariance(m, np.asarray(cov, dtype=float).tolist())
+
+
+def _set_covariance(m, cov):
+    """Entry *m*'s ``cov_N2`` := *cov*, its standard errors of the mean from it."""
+    m["cov_N2"] = cov
+    m["Fc_std_N_of_mean"], m["Ft_std_N_of_mean"] = math.sqrt(cov[0][0]), math.sqrt(cov[1][1])
 
 
 def own_covariances(means):
@@ -87,8 +92,7 @@ def own_covariances(means):
     for tid, m in means.items():
         m = dict(m)
         if "cov_N2_own" in m:
-            m["cov_N2"] = m.pop("cov_N2_own")
-            m["Fc_std_N_of_mean"], m["Ft_std_N_of_mean"] = math.sqrt(m["cov_N2"][0][0]), math.sqrt(m["cov_N2"][1][1])
+            _set_covariance(m, m.pop("cov_N2_own"))
         out[tid] = m
     return out
 
