@@ -150,7 +150,7 @@ def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, te
     the estimate's scale and the call of a decision valued at no effect when the estimate's scale
     is not the test's."""
     from .library_loop import GATE_RULE
-    from .scale import LINEAR
+    from .scale import LINEAR, other_scale
     from .synthetic import RECORD_RULE
     return {"library_rows": rows_hash, "case": label, "hidden": hidden, "first_seed": seed, "record": RECORD_RULE,
             "gate": GATE_RULE,
@@ -158,7 +158,7 @@ def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, te
             "timestep_safety": design.timestep_safety, "preset": design.preset, "params": design.params,
             **({"test_scale": test_scale} if test_scale != LINEAR else {}),
             **({"estimate_scale": estimate_scale, "estimate_none": VALUED_AT_NONE}
-               if estimate_scale not in (None, test_scale) else {})}
+               if other_scale(test_scale, estimate_scale) else {})}
 
 
 def rows_hash(rows):
@@ -403,13 +403,20 @@ def main(args, log=print):
     score_campaigns(jobs(), cases, notes, args.packings, limits, out,
                     {"campaigns": args.campaigns, "library": str(lib_dir),
                      "test_scale": getattr(args, "scale", "linear"),
-                     **({"estimate_scale": args.estimate_scale} if getattr(args, "estimate_scale", None) else {})}, getattr(args, "table_only", False))
+                     **({"estimate_scale": args.estimate_scale} if _valued_elsewhere(args) else {})},
+                    getattr(args, "table_only", False))
     return 0
+
+
+def _valued_elsewhere(args):
+    """The scale the check's loop values its decision on, when it is not the test's (else None)."""
+    from .scale import LINEAR, other_scale
+    return other_scale(getattr(args, "scale", LINEAR), getattr(args, "estimate_scale", None))
 
 
 def estimate_scale_note(args):
     """The loop-check table's note on a loop that values its decision on another scale ([] if not)."""
-    if getattr(args, "estimate_scale", None) in (None, getattr(args, "scale", "linear")):
+    if not _valued_elsewhere(args):
         return []
     return [f"The candidate the test decides on is valued on the {args.estimate_scale} scale "
             "(cutting.library_loop.estimate_on: fitted alone there, own rule); its DEM confirmation "

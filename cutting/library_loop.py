@@ -38,7 +38,7 @@ from slipcast.units import M_PER_MIN
 
 from . import gls
 from .library import MODEL_SEED_BASE, load as load_library
-from .scale import LINEAR, SCALES, back_to_newtons, on_scale, record_packings, seed_location
+from .scale import LINEAR, SCALES, back_to_newtons, on_scale, other_scale, record_packings, seed_location
 from .uncertainty import own_covariances, pooled_covariances
 
 #: what the report calls each source of the before/after errors
@@ -210,7 +210,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     def packings_on(sc):                              # a record of K packings on a non-linear scale
         return 1 if sc == LINEAR else record_packings(tests, means, windows, cut_mm=library_cut_mm(design))
     k_rec = packings_on(test_scale)
-    k_est = None if estimate_scale in (None, test_scale) else packings_on(estimate_scale)   # refused before the test
+    k_est = packings_on(estimate_scale) if other_scale(test_scale, estimate_scale) else None   # refused before the test
     records = model.grouped(k_rec) if k_rec > 1 else model  # a record of K packings: K-seed groups
     if k_rec > 1:
         log(f"[loop] records of {k_rec} library-length cuts: the model's {len(records.seeds)} groups of {k_rec} seeds")

@@ -44,6 +44,11 @@ FEED_WEIGHT_TOL = 1e-9
 CARRIED_KEYS = ("window_s", "error_batches")
 
 
+def other_scale(test_scale, estimate_scale):
+    """The scale a decision is valued on when it is not the test's own (None: valued where decided)."""
+    return None if estimate_scale in (None, test_scale) else estimate_scale
+
+
 def reference(model):
     """F_ref [f, k] (N/mm): the baseline's median over the model's seeds, per feed and force."""
     ref = np.median(model.base, axis=0)
