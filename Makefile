@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3
 
 setup: $(STAMP)
 $(STAMP):
@@ -182,6 +182,13 @@ loop-check-hybrid: setup
 	$(PY) -m cutting.loopcheck $(HYBRID) --split-from cutting/loopchecks/tiny_k3 --cases edge_radius=60 \
 	  --out cutting/loopchecks/tiny_k1_hybrid_split
 	$(PY) -m cutting.loopcheck $(HYBRID) --cases clean --first-seed 601 --out cutting/loopchecks/tiny_k1_fresh_hybrid
+
+# test 15 (docs/preregistered.md): test 14's loop and campaigns with three confirmation seeds
+loop-check-hybrid3: setup
+	$(PY) -m cutting.loopcheck $(subst --confirm-seeds 1,--confirm-seeds 3,$(HYBRID)) --split-from cutting/loopchecks/tiny_k3 \
+	  --cases edge_radius=60 --out cutting/loopchecks/tiny_k1_hybrid3_split
+	$(PY) -m cutting.loopcheck $(subst --confirm-seeds 1,--confirm-seeds 3,$(HYBRID)) --cases clean --first-seed 601 \
+	  --out cutting/loopchecks/tiny_k1_fresh_hybrid3
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)
