@@ -45,6 +45,7 @@ from slipcast.errors import SpecError
 from . import gls
 from .library_loop import NOT_CONFIRMED, VALUED_AT_NONE
 from .scores import ERROR_RATIO, PARAM_TOL, first_named, mean_mape, spread, tol_text
+from .uncertainty import OWN_RULE
 
 #: a "below" case at this fraction of the limit: "below the detection limit" (or not
 #: significant) is the call the limit promises.  Its own design power is stated beside it
@@ -144,11 +145,11 @@ def check_seeds(first_seed, campaigns, n_tests, packings):
 
 
 def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, test_scale="linear",
-             estimate_scale=None):
+             estimate_scale=None, covariance="own"):
     """What a stored result must match to be kept; the test's scale is part of it when it is not
     the linear one (so results scored before the scale existed keep their identity), and so are
     the estimate's scale and the call of a decision valued at no effect when the estimate's scale
-    is not the test's."""
+    is not the test's, and the measured-covariance rule when it is not the records' own."""
     from .library_loop import GATE_RULE
     from .scale import LINEAR, other_scale
     from .synthetic import RECORD_RULE
@@ -158,7 +159,8 @@ def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, te
             "timestep_safety": design.timestep_safety, "preset": design.preset, "params": design.params,
             **({"test_scale": test_scale} if test_scale != LINEAR else {}),
             **({"estimate_scale": estimate_scale, "estimate_none": VALUED_AT_NONE}
-               if other_scale(test_scale, estimate_scale) else {})}
+               if other_scale(test_scale, estimate_scale) else {}),
+            **({"measured_covariance": covariance} if covariance != OWN_RULE else {})}
 
 
 def rows_hash(rows):
@@ -232,7 +234,7 @@ def run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log)
     plan = pipeline.plan(camp, design.preset, duration_ms=design.duration_ms, timestep_safety=design.timestep_safety,
                          library=str(lib_dir), confirm_seeds=args.confirm_seeds, log=log,
                          test_scale=getattr(args, "scale", "linear"),
-                         estimate_scale=getattr(args, "estimate_scale", None))
+                         estimate_scale=getattr(args, "estimate_scale", None), covariance=_rule(args))
     rep = pipeline.execute(plan, out / "loops" / case / tag)["report"]
     return {"identity": ident, **score(hidden, rep), "wall_s": rep["wall_s"]}
 
@@ -385,6 +387,9 @@ def main(args, log=print):
                             "of the library (gls.LibraryModel.grouped; docs/preregistered.md, test 8)."
                             if args.packings > 1 else "")]
     notes = notes + estimate_scale_note(args)
+    if _rule(args) != OWN_RULE:
+        notes = notes + [f"Each record's measured covariance in the loop: the '{_rule(args)}' rule "
+                         "(cutting.uncertainty; the test, its null and the DEM gate alike)."]
     out = Path(args.out)
     check_outputs(out)
     h = rows_hash(lib_rows)
@@ -394,7 +399,8 @@ def main(args, log=print):
             seed = campaign_seed(args.first_seed, c, len(rows), args.packings)
             for label, hidden, _, _ in cases:
                 ident = identity(h, label, hidden, seed, args.packings, args.confirm_seeds, design,
-                                 getattr(args, "scale", "linear"), getattr(args, "estimate_scale", None))
+                                 getattr(args, "scale", "linear"), getattr(args, "estimate_scale", None),
+                                 _rule(args))
 
                 def run(label=label, hidden=hidden, c=c, seed=seed, ident=ident):
                     log(f"[loopcheck] campaign {c + 1}/{args.campaigns}, {label} (seeds from {seed})")
@@ -403,9 +409,15 @@ def main(args, log=print):
     score_campaigns(jobs(), cases, notes, args.packings, limits, out,
                     {"campaigns": args.campaigns, "library": str(lib_dir),
                      "test_scale": getattr(args, "scale", "linear"),
-                     **({"estimate_scale": args.estimate_scale} if _valued_elsewhere(args) else {})},
+                     **({"estimate_scale": args.estimate_scale} if _valued_elsewhere(args) else {}),
+                     **({"measured_covariance": _rule(args)} if _rule(args) != OWN_RULE else {})},
                     getattr(args, "table_only", False))
     return 0
+
+
+def _rule(args):
+    """The loop's measured-covariance rule (cutting.uncertainty.COVARIANCE_RULES; the records' own by default)."""
+    return getattr(args, "measured_covariance", OWN_RULE)
 
 
 def _valued_elsewhere(args):

@@ -34,6 +34,7 @@ from slipcast.packing import PRESETS
 
 from .scale import LINEAR, SCALES
 from .scores import PARAM_TOL, first_named
+from .uncertainty import COVARIANCE_RULES
 
 #: the generated material is this much stronger than the nominal one
 CASE_STRENGTH = 1.2
@@ -79,6 +80,9 @@ def _main(argv=None):
                     help="the scale of the loop's test (--library; cutting.scale): linear (default) or asinh")
     ap.add_argument("--estimate-scale", choices=SCALES, default=None,
                     help="the scale the decided candidate is valued on (--library; default the test's own)")
+    ap.add_argument("--measured-covariance", choices=COVARIANCE_RULES, default=COVARIANCE_RULES[0],
+                    help="each record's measured covariance in the loop (--library; cutting.uncertainty): its own "
+                         "batch means (default), pooled over its condition, or shrunk with the library's scatter")
     ap.add_argument("--split-from", default=None,
                     help="a library loop-check folder at a multiple of --packings: its records split into "
                          "campaigns of --packings packings, no new measured cut (--library; cutting.split_check)")

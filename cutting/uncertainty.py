@@ -65,7 +65,8 @@ def mean_with_covariance(fc, ft):
 #: the measured-covariance rules of the test: each record's own batch means, one noise level
 #: per cutting condition shared by its tests (:func:`pooled_covariances`), or the record's own
 #: pooled with the effect library's per-cut scatter (:func:`shrunk_covariances`)
-COVARIANCE_RULES = ("own", "pooled", "shrunk")
+OWN_RULE = "own"
+COVARIANCE_RULES = (OWN_RULE, "pooled", "shrunk")
 #: the rules that need the effect library (its per-cut scatter)
 LIBRARY_RULES = ("shrunk",)
 #: the rules a campaign alone can apply

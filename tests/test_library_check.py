@@ -202,3 +202,43 @@ def test_a_campaign_folder_its_cuts_would_make_again_is_re_used_not_re_cut(tmp_p
     library_check.run_campaign(lib, DESIGN, rows, "edge_radius=30", hidden, c, args, ident, tmp_path / "chk",
                                lambda m: None)
     assert len(generated) == 1 and generated[0]["rng_seed"] == c   # a file missing: made again
+
+
+def test_the_measured_covariance_rule_reaches_the_loop_and_is_part_of_a_results_identity(tmp_path, monkeypatch):
+    """`cutting.loopcheck --measured-covariance R` runs the loop under rule R (pipeline.plan's
+    covariance) and scores every campaign again; the default (the records' own) keeps the
+    identity results had before the option existed, so they are kept."""
+    from cutting import pipeline, synthetic
+    lib = _library(tmp_path)
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake_plan(*a, **kw):
+        seen.update(kw)
+        raise Stop
+    monkeypatch.setattr(synthetic, "generate", lambda *a, **kw: None)
+    monkeypatch.setattr(pipeline, "plan", fake_plan)
+    args = argparse.Namespace(packings=1, confirm_seeds=1, measured_covariance="shrunk")
+    with pytest.raises(Stop):
+        library_check.run_campaign(lib, DESIGN, [], "clean", {}, 0, args, {"first_seed": 1}, tmp_path, print)
+    assert seen["covariance"] == "shrunk"
+    own = library_check.identity("h", "clean", {}, 1, 1, 1, DESIGN)
+    assert "measured_covariance" not in own                             # results from before the option hold
+    assert library_check.identity("h", "clean", {}, 1, 1, 1, DESIGN, covariance="own") == own
+    assert library_check.identity("h", "clean", {}, 1, 1, 1, DESIGN, covariance="shrunk") != own
+    calls = []
+
+    def fake_campaign(lib_dir, design, rows, label, hidden, c, a, ident, out, log):
+        calls.append(label)
+        return {"identity": ident, **library_check.score(hidden, _report()), "wall_s": 0.0}
+    monkeypatch.setattr(library_check, "run_campaign", fake_campaign)
+    library_check.main(_args(lib, tmp_path / "chk"), log=lambda m: None)
+    n = len(calls)
+    library_check.main(_args(lib, tmp_path / "chk", measured_covariance="shrunk"), log=lambda m: None)
+    assert len(calls) == 2 * n                                          # every campaign scored again
+    assert "'shrunk' rule" in (tmp_path / "chk" / "loopcheck.md").read_text()
+    calls.clear()
+    library_check.main(_args(lib, tmp_path / "chk", measured_covariance="shrunk"), log=lambda m: None)
+    assert calls == []                                                  # and kept under the same rule
