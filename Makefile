@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24
 
 setup: $(STAMP)
 $(STAMP):
@@ -189,6 +189,23 @@ loop-check-hybrid3: setup
 	  --cases edge_radius=60 --out cutting/loopchecks/tiny_k1_hybrid3_split
 	$(PY) -m cutting.loopcheck $(subst --confirm-seeds 1,--confirm-seeds 3,$(HYBRID)) --cases clean --first-seed 601 \
 	  --out cutting/loopchecks/tiny_k1_fresh_hybrid3
+
+# test 16 (docs/preregistered.md): the asinh scale under the shrunk rule on the 24-seed library,
+# on new campaigns (clean: seeds 649-696; a hidden 60 um edge: 697-744).  Stage 1 cuts them and
+# reads the test alone; stage 2 adds the three-seed DEM gate (campaigns re-used)
+SHRUNK24 = --library cutting/libraries/tiny24 --packings 1 --campaigns 12 --scale asinh --measured-covariance shrunk
+S24_CLEAN = cutting/loopchecks/tiny24_k1_fresh_shrunk
+S24_EDGE = cutting/loopchecks/tiny24_k1_edge60_shrunk
+loop-check-shrunk24-test: setup
+	$(PY) -m cutting.loopcheck $(SHRUNK24) --confirm-seeds 0 --cases clean --first-seed 649 --out $(S24_CLEAN)
+	$(PY) -m cutting.loopcheck $(SHRUNK24) --confirm-seeds 0 --cases edge_radius=60 --first-seed 697 --out $(S24_EDGE)
+	$(PY) -m cutting.covariance_check --library cutting/libraries/tiny24 --loopcheck $(S24_CLEAN) --scale asinh \
+	  --out $(S24_CLEAN)/check-asinh
+	$(PY) -m cutting.covariance_check --library cutting/libraries/tiny24 --loopcheck $(S24_EDGE) --scale asinh \
+	  --cases edge_radius_60 --out $(S24_EDGE)/check-asinh
+loop-check-shrunk24: setup
+	$(PY) -m cutting.loopcheck $(SHRUNK24) --confirm-seeds 3 --cases clean --first-seed 649 --out $(S24_CLEAN)
+	$(PY) -m cutting.loopcheck $(SHRUNK24) --confirm-seeds 3 --cases edge_radius=60 --first-seed 697 --out $(S24_EDGE)
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)
