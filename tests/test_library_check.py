@@ -133,22 +133,27 @@ def test_auto_cases_campaign_seeds_and_a_rerun_that_keeps_the_scored(tmp_path, m
     assert len(calls) == 6                                         # another K: all scored again
 
 
+class _Stop(Exception):
+    """Raised by a stand-in that has seen what it was handed."""
+
+
+def _stop_recording(seen):
+    """A stand-in for a call: it records its keyword arguments in *seen*, then stops the caller."""
+    def fake(*a, **kw):
+        seen.update(kw)
+        raise _Stop
+    return fake
+
+
 def test_the_campaigns_are_cut_with_the_librarys_own_bond_set(tmp_path, monkeypatch):
     """A campaign cut with another material than the model's is not clean: run_campaign hands
     synthetic.generate the library design's parameter file (it once cut the default set)."""
     from cutting import synthetic
     seen = {}
-
-    class Stop(Exception):
-        pass
-
-    def fake_generate(*a, **kw):
-        seen.update(kw)
-        raise Stop
-    monkeypatch.setattr(synthetic, "generate", fake_generate)
+    monkeypatch.setattr(synthetic, "generate", _stop_recording(seen))
     design = library.LibraryDesign(params="calibration/params/scfs_tiny_fit.json")
     args = argparse.Namespace(packings=1, confirm_seeds=1)
-    with pytest.raises(Stop):
+    with pytest.raises(_Stop):
         library_check.run_campaign(tmp_path, design, [], "clean", {}, 0, args, {"first_seed": 1}, tmp_path, print)
     assert seen["params"] == library.REPO / "calibration/params/scfs_tiny_fit.json"
     assert seen["params"].is_file()
@@ -211,17 +216,10 @@ def test_the_measured_covariance_rule_reaches_the_loop_and_is_part_of_a_results_
     from cutting import pipeline, synthetic
     lib = _library(tmp_path)
     seen = {}
-
-    class Stop(Exception):
-        pass
-
-    def fake_plan(*a, **kw):
-        seen.update(kw)
-        raise Stop
     monkeypatch.setattr(synthetic, "generate", lambda *a, **kw: None)
-    monkeypatch.setattr(pipeline, "plan", fake_plan)
+    monkeypatch.setattr(pipeline, "plan", _stop_recording(seen))
     args = argparse.Namespace(packings=1, confirm_seeds=1, measured_covariance="shrunk")
-    with pytest.raises(Stop):
+    with pytest.raises(_Stop):
         library_check.run_campaign(lib, DESIGN, [], "clean", {}, 0, args, {"first_seed": 1}, tmp_path, print)
     assert seen["covariance"] == "shrunk"
     own = library_check.identity("h", "clean", {}, 1, 1, 1, DESIGN)
