@@ -145,7 +145,7 @@ def check_seeds(first_seed, campaigns, n_tests, packings):
 
 
 def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, test_scale="linear",
-             estimate_scale=None, covariance="own"):
+             estimate_scale=None, covariance=OWN_RULE):
     """What a stored result must match to be kept; the test's scale is part of it when it is not
     the linear one (so results scored before the scale existed keep their identity), and so are
     the estimate's scale and the call of a decision valued at no effect when the estimate's scale
