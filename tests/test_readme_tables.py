@@ -14,7 +14,9 @@ ROOT = Path(__file__).resolve().parents[1]
 CHECKS = {"tiny_k3": "K = 3 on the 12-seed library", "tiny_k1_split": "K = 1 from the same records",
           "tiny_k1_asinh_split": "the test on the asinh scale, no DEM confirmation",
           "tiny_k1_hybrid_split": "deciding on the linear scale, valuing on the asinh scale",
-          "tiny_k1_fresh_hybrid": "deciding on the linear scale, valuing on the asinh scale"}
+          "tiny_k1_fresh_hybrid": "deciding on the linear scale, valuing on the asinh scale",
+          "tiny_k1_hybrid3_split": "the same hybrid with a three-seed DEM gate",
+          "tiny_k1_fresh_hybrid3": "the same hybrid with a three-seed DEM gate"}
 
 
 @pytest.mark.parametrize("folder", sorted(CHECKS))
