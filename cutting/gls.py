@@ -107,6 +107,11 @@ class LibraryModel:
     #: the library rows store it); None when the rows carry none.  What the null at the
     #: campaign's design (:func:`split_null`, NULL_RECORDS) gives its pseudo-measured records.
     base_se: np.ndarray = None
+    #: effect -> [level, s, f, k]: each effect-arm cut's own batch-means standard error (N/mm),
+    #: as *base_se* is the baseline's; None when the rows carry none.  What a record made of that
+    #: arm's cuts reports as its own variance (the loop's gate under the own rule;
+    #: :func:`cutting.library_report.keep_rate` with RECORD_OWN).  Linear scale only.
+    arms_se: dict = None
 
     @classmethod
     def from_rows(cls, rows, seeds=None):
@@ -125,25 +130,28 @@ class LibraryModel:
         def grid(arm):
             return np.array([[[cell[(arm, f, s)]["Fc_N_per_mm"], cell[(arm, f, s)]["Ft_N_per_mm"]]
                               for f in feeds] for s in complete], dtype=float)
-        levels, arms = {}, {}
+
+        def se_grid(arm):
+            try:
+                v = np.array([[[float(cell[(arm, f, s)]["Fc_se_N_per_mm"]),
+                                float(cell[(arm, f, s)]["Ft_se_N_per_mm"])] for f in feeds] for s in complete])
+            except (KeyError, TypeError, ValueError):
+                return None
+            return v if np.all(np.isfinite(v)) else None
+        levels, arms, ses = {}, {}, {}
         for a in arm_names:
             if a == "baseline":
                 continue
             r0 = next(r for r in rows if r["arm"] == a)
-            levels.setdefault(r0["effect"], []).append((float(r0["level"]), grid(a)))
+            levels.setdefault(r0["effect"], []).append((float(r0["level"]), grid(a), se_grid(a)))
         for eff, lv in levels.items():
             lv.sort(key=lambda x: x[0])
-            arms[eff] = np.array([g for _, g in lv])
-            levels[eff] = np.array([l for l, _ in lv])
-        def se_grid():
-            try:
-                v = np.array([[[float(cell[("baseline", f, s)]["Fc_se_N_per_mm"]),
-                                float(cell[("baseline", f, s)]["Ft_se_N_per_mm"])] for f in feeds] for s in complete])
-            except (KeyError, TypeError, ValueError):
-                return None
-            return v if np.all(np.isfinite(v)) else None
+            arms[eff] = np.array([g for _, g, _ in lv])
+            ses[eff] = None if any(e is None for _, _, e in lv) else np.array([e for _, _, e in lv])
+            levels[eff] = np.array([l for l, _, _ in lv])
         return cls(feeds=feeds, seeds=tuple(complete), base=grid("baseline"), levels=levels, arms=arms,
-                   base_se=se_grid())
+                   base_se=se_grid("baseline"),
+                   arms_se=None if any(v is None for v in ses.values()) else ses)
 
     def subset(self, seeds):
         idx = [self.seeds.index(s) for s in seeds]
@@ -151,7 +159,9 @@ class LibraryModel:
                                    arms={e: a[:, idx] for e, a in self.arms.items()},
                                    strength_slope=None if self.strength_slope is None
                                    else self.strength_slope[idx],
-                                   base_se=None if self.base_se is None else self.base_se[idx])
+                                   base_se=None if self.base_se is None else self.base_se[idx],
+                                   arms_se=None if self.arms_se is None
+                                   else {e: a[:, idx] for e, a in self.arms_se.items()})
 
     def grouped(self, k):
         """The model of a record that averages *k* packings: the seeds in disjoint groups of k
@@ -175,7 +185,9 @@ class LibraryModel:
             self, seeds=tuple(self.seeds[j * k] for j in range(n)), base=mean_of_groups(self.base, 0),
             arms={e: mean_of_groups(a, 1) for e, a in self.arms.items()},
             strength_slope=None if self.strength_slope is None else mean_of_groups(self.strength_slope, 0),
-            base_se=None if self.base_se is None else np.sqrt(mean_of_groups(self.base_se ** 2, 0) / k))
+            base_se=None if self.base_se is None else np.sqrt(mean_of_groups(self.base_se ** 2, 0) / k),
+            arms_se=None if self.arms_se is None
+            else {e: np.sqrt(mean_of_groups(a ** 2, 1) / k) for e, a in self.arms_se.items()})
 
     @property
     def candidates(self):
@@ -204,6 +216,20 @@ class LibraryModel:
         lv = np.concatenate([[LEVEL_ORIGIN.get(effect, 0.0)], self.levels[effect]])
         k = int(np.clip(np.searchsorted(lv, level, side="right") - 1, 0, len(lv) - 2))
         return lv, k, (level - lv[k]) / (lv[k + 1] - lv[k])
+
+    def se_at(self, effect, level):
+        """[s, f, k] each cut's own batch-means SE (N/mm) at library *level* of *effect* (0: the
+        baseline's); None when the rows carry none.  Only at a level the library cut: an SE is
+        one cut's, not interpolated between two."""
+        if not level:
+            return self.base_se
+        if self.arms_se is None:
+            return None
+        hit = np.flatnonzero(np.isclose(self.levels[effect], level))
+        if not hit.size:
+            raise SpecError(f"{effect}={level:g}: not a level of the library ({list(self.levels[effect])}); "
+                            "a cut's own SE is known at the library's levels only")
+        return self.arms_se[effect][hit[0]]
 
     def values_at(self, effect, level):
         """V[s, f, k] of the library interpolated to *level* of *effect* (per seed, paired)."""

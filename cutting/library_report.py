@@ -3,7 +3,7 @@ scatter, the record length a test needs, and the detection limit of a campaign d
 
     python3 -m cutting.library_report LIBRARY_DIR [--packings 1,4,16] [--width-mm 2.5] [--tests-per-feed 2]
         [--power-at edge_radius=10,20,39,60 ...] [--no-projection] [--confirm-seeds N]
-        [--estimate-at edge_radius=20,54 ...] [--per-seed]
+        [--estimate-at edge_radius=20,54 ...] [--per-seed] [--gate-record arm|own]
 
 Every figure comes from the library's rows (``library.csv``): nothing is assumed.
 """
@@ -18,6 +18,14 @@ from slipcast.errors import SpecError
 
 from . import gls, library
 from .scores import ERROR_RATIO, mean_mape, spread, tol_text
+
+#: what the resampled gate takes as a record's variance: one cut's seed-to-seed scatter of the
+#: arm it is made of, over K (RECORD_ARM, the stand-in the keep rate used first), or the drawn
+#: cuts' own batch-means variances over K (RECORD_OWN), what the loop's gate takes from a record
+#: under the own rule -- small where a cut happened to run steadily, as a real record's is
+#: (docs/preregistered.md, test 15)
+RECORD_ARM, RECORD_OWN = "arm", "own"
+RECORD_RULES = (RECORD_ARM, RECORD_OWN)
 
 #: the relative standard error a test mean should reach (the brief's 10 % error target)
 TARGET_RSE = 0.10
@@ -142,7 +150,7 @@ def per_seed_table(rows):
 
 
 def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, power_at=None, projection=True,
-             confirm_seeds=None, tests_per_feed=2, estimate_at=None, per_seed=False):
+             confirm_seeds=None, tests_per_feed=2, estimate_at=None, per_seed=False, gate_record=RECORD_ARM):
     design, rows = library.load(folder)
     candidates = sorted({a.effect for a in design.arms} - {library.BASELINE, gls.STRENGTH_EFFECT})
     for opt, named in (("--power-at", power_at), ("--estimate-at", estimate_at)):
@@ -208,7 +216,7 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
                   "library's largest level, cutting.gls.band_limit):", ""]
         lines += power_table(model, tests, packings, power_at, cal, curves=curves)
     if confirm_seeds:
-        lines += keep_table(model, tests, packings, confirm_seeds)
+        lines += keep_table(model, tests, packings, confirm_seeds, record=gate_record)
     if estimate_at:
         lines += estimate_table(model, tests, packings, estimate_at)
     if projection:
@@ -222,10 +230,25 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
 KEEP_DRAWS = 2000
 
 
-def _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed):
-    """(note, iterator of (after [2n], before [2n], record y [2n]) in N): the DEM confirmation
-    of *effect* at library *level* on every test, resampled from the library's own cuts (see
-    :func:`keep_rate`)."""
+def _own_variances(model, tests, effect, level):
+    """[seeds, 2n] each library cut's own batch-means variance (N^2) of every test's Fc and Ft,
+    of the arm at *level* of *effect* (None: the baseline), at the test's feed."""
+    se = model.base_se if effect is None else model.se_at(effect, level)
+    if se is None:
+        raise SpecError("effect library: its rows carry no per-cut standard errors (Fc_se_N_per_mm, "
+                        "Ft_se_N_per_mm); --gate-record own needs them")
+    out = np.zeros((se.shape[0], 2 * len(tests)))
+    for i, t in enumerate(tests):
+        out[:, 2 * i:2 * i + 2] = float(t["width_mm"]) ** 2 * np.einsum("f,sfk->sk", model.feed_weights(t), se ** 2)
+    return out
+
+
+def _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed,
+                        own=None):
+    """(note, iterator of (after [2n], before [2n], record y [2n], record variance [2n] or None)
+    in N and N^2): the DEM confirmation of *effect* at library *level* on every test, resampled
+    from the library's own cuts (see :func:`keep_rate`); *own* [seeds, 2n]: the record cuts'
+    own variances (:func:`_own_variances`), a record's the mean of its K cuts' over K."""
     P0 = gls.contributions(model, tests).sum(axis=0)                   # [seeds, 2n] N
     P1 = gls.contributions(model, tests, effect, level=level).sum(axis=0)
     meas = P0 if clean else P1
@@ -245,31 +268,38 @@ def _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, cl
             perm = rng.permutation(S)
             ms, rest = perm[:confirm_seeds], perm[confirm_seeds:]
             y = np.empty(2 * n)
+            var = None if own is None else np.empty(2 * n)
             for ix in by_feed.values():
                 pool = rng.permutation(rest)
                 for j, i in enumerate(ix):
                     pick = (rng.choice(rest, packings, replace=False) if shared
                             else pool[j * packings:(j + 1) * packings])
                     y[2 * i:2 * i + 2] = meas[pick, 2 * i:2 * i + 2].mean(axis=0)
-            yield P1[ms].mean(axis=0), P0[ms].mean(axis=0), y
+                    if own is not None:
+                        var[2 * i:2 * i + 2] = own[pick, 2 * i:2 * i + 2].mean(axis=0) / packings
+            yield P1[ms].mean(axis=0), P0[ms].mean(axis=0), y, var
     return note, gen()
 
 
-def _gate_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed):
+def _gate_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed, record=RECORD_ARM):
     """(keep rate, halving rate, note) over one set of :func:`_confirmation_draws`: the gate's
     verdict (:func:`keep_rate`) and the error halving (:func:`halving_rate`) of every draw."""
     from .library_loop import confirms, gate_variance, mape, weighted_sse
-    note, it = _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed)
+    if record not in RECORD_RULES:
+        raise SpecError(f"--gate-record: {record!r} is not one of {', '.join(RECORD_RULES)}")
+    own = _own_variances(model, tests, None if clean else effect, level) if record == RECORD_OWN else None
+    note, it = _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed, own)
     idx = range(len(tests))
     record_arm = None if clean else model.values_at(effect, level)
-    var = gate_variance(gls.per_cut_variance(model, tests, record_arm) / packings,
-                        gls.per_cut_variance(model, tests), confirm_seeds)
+    cut_var = gls.per_cut_variance(model, tests)
+    arm_var = gate_variance(gls.per_cut_variance(model, tests, record_arm) / packings, cut_var, confirm_seeds)
 
-    def err(p, y):
+    def err(p, y, var):
         return {"weighted_sse": weighted_sse(p, y, var, idx)}
     kept = halved = 0
-    for after, before, y in it:
-        kept += confirms(err(after, y), err(before, y))
+    for after, before, y, rec_var in it:
+        var = arm_var if rec_var is None else gate_variance(rec_var, cut_var, confirm_seeds)
+        kept += confirms(err(after, y, var), err(before, y, var))
         halved += mean_mape(mape(after, y, idx)) <= ERROR_RATIO * mean_mape(mape(before, y, idx))
     return kept / draws, halved / draws, note
 
@@ -278,14 +308,16 @@ def _binomial(rate, draws):
     return rate, math.sqrt(rate * (1 - rate) / draws)
 
 
-def gate_rates(model, tests, effect, level, packings, confirm_seeds, draws=KEEP_DRAWS, rng_seed=0):
+def gate_rates(model, tests, effect, level, packings, confirm_seeds, draws=KEEP_DRAWS, rng_seed=0, record=RECORD_ARM):
     """((keep rate, SE), (halving rate, SE), note) of a true effect at library *level*, from one
     set of draws: :func:`keep_rate` and :func:`halving_rate` at once."""
-    kept, halved, note = _gate_draws(model, tests, effect, level, packings, confirm_seeds, False, draws, rng_seed)
+    kept, halved, note = _gate_draws(model, tests, effect, level, packings, confirm_seeds, False, draws, rng_seed,
+                                     record)
     return _binomial(kept, draws), _binomial(halved, draws), note
 
 
-def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False, draws=KEEP_DRAWS, rng_seed=0):
+def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False, draws=KEEP_DRAWS, rng_seed=0,
+              record=RECORD_ARM):
     """(rate, binomial SE, note): how often the loop's DEM-confirmation gate
     (:func:`cutting.library_loop.confirms`: the noise-weighted squared error, all tests
     training, each force weighted by its record's variance -- one cut's of the arm the record
@@ -298,8 +330,10 @@ def keep_rate(model, tests, effect, level, packings, confirm_seeds, clean=False,
     disjoint seeds while the library has enough, otherwise they share some (the note says so).
     Not modelled: the strength update (s = 1 in both arms) and the estimate's own error (the
     gate sees the effect at its true level), so for a true effect this is the gate's rate at
-    best; a wear land is put on every test at the level, not grown with the cut order."""
-    kept, _, note = _gate_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed)
+    best; a wear land is put on every test at the level, not grown with the cut order.  *record*
+    (RECORD_RULES): the record's variance the gate is given -- RECORD_ARM the arm's per-cut
+    scatter over K as above, RECORD_OWN the drawn cuts' own batch-means variances over K."""
+    kept, _, note = _gate_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed, record)
     return (*_binomial(kept, draws), note)
 
 
@@ -314,9 +348,10 @@ def halving_rate(model, tests, effect, level, packings, confirm_seeds, draws=KEE
                      draws)
 
 
-def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS):
+def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS, record=RECORD_ARM):
     """Markdown lines: the confirmation gate's keep rate (:func:`keep_rate`) at every library
-    level of every candidate, per K: the effect true, and a clean record (a wrong effect)."""
+    level of every candidate, per K: the effect true, and a clean record (a wrong effect);
+    *record*: the record variance the resampled gate is given (RECORD_RULES)."""
     lines = ["", f"DEM confirmation gate (an effect over the threshold is kept only if its cuts on "
              f"{confirm_seeds} model seed(s) lower the noise-weighted squared error of the training forces): keep rate "
              f"resampled from the library's cuts, the effect confirmed at its true level on every test, "
@@ -324,15 +359,18 @@ def keep_table(model, tests, packings, confirm_seeds, draws=KEEP_DRAWS):
              "estimate's error, so for a true effect the rate at best. Over the threshold x this rate is "
              "about the share of campaigns that name the effect. Last column: how often the true effect's "
              "cuts bring the mean of the Fc and Ft MAPEs to half the baseline's or less (halving_rate), the "
-             "best the loop-check's \"error after <= half\" can about do:", "",
+             "best the loop-check's \"error after <= half\" can about do. A record's variance in the gate: "
+             + ("the drawn cuts' own batch-means variances over K, as the loop's gate under the own rule takes "
+                "a record's (--gate-record own):" if record == RECORD_OWN else
+                "one cut's seed-to-seed scatter of the arm it is made of, over K (--gate-record arm):"), "",
              "| K | effect level | kept, effect true | kept, clean record | error halved, effect true |",
              "|---|---|---|---|---|"]
     notes = set()
     for K in packings:
         for e in model.candidates:
             for lv in model.levels[e]:
-                (t, _), (h, _), n1 = gate_rates(model, tests, e, lv, K, confirm_seeds, draws=draws)
-                c, _, n2 = keep_rate(model, tests, e, lv, K, confirm_seeds, clean=True, draws=draws)
+                (t, _), (h, _), n1 = gate_rates(model, tests, e, lv, K, confirm_seeds, draws=draws, record=record)
+                c, _, n2 = keep_rate(model, tests, e, lv, K, confirm_seeds, clean=True, draws=draws, record=record)
                 notes |= {f"K = {K}: {n}" for n in (n1, n2) if n}
                 lines.append(f"| {K} | {e}={lv:g} {library.ARM_UNIT.get(e, '')} | {t:.2f} | {c:.2f} | {h:.2f} |")
     return lines + [f"({n})" for n in sorted(notes)]
@@ -421,6 +459,10 @@ def _main(argv=None):
                     help="leave out the projection to more model seeds (its curves are most of the run time)")
     ap.add_argument("--confirm-seeds", type=int, default=None, metavar="N",
                     help="the keep rate of the loop's DEM-confirmation gate with N model seeds (resampled)")
+    ap.add_argument("--gate-record", choices=RECORD_RULES, default=RECORD_ARM,
+                    help="the record variance the resampled DEM gate is given (--confirm-seeds): the arm's "
+                         "per-cut scatter over K, or the drawn cuts' own batch-means variances, as the loop's gate "
+                         "takes under the own rule")
     ap.add_argument("--estimate-at", action="append", metavar="NAME=V1,V2,...",
                     help="the loop's estimate (median, spread, share within the loop-check's tolerance) at these values, "
                          "from the model's own noise")
@@ -441,7 +483,7 @@ def _main(argv=None):
     estimate_at = parse_power_at(args.estimate_at, option="--estimate-at")
     sys.stdout.write(markdown(args.library, ks, args.width_mm, power_at=power_at, projection=args.projection,
                               confirm_seeds=args.confirm_seeds, tests_per_feed=args.tests_per_feed,
-                              estimate_at=estimate_at, per_seed=args.per_seed))
+                              estimate_at=estimate_at, per_seed=args.per_seed, gate_record=args.gate_record))
     return 0
 
 

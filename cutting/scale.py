@@ -77,7 +77,8 @@ def transform_model(model, ref=None):
         model, base=to_scale(model.base, ref),
         arms={e: to_scale(a, ref) for e, a in model.arms.items()},
         strength_slope=model.base * slope(model.base, ref),
-        base_se=None if model.base_se is None else model.base_se * slope(model.base, ref))   # delta method
+        base_se=None if model.base_se is None else model.base_se * slope(model.base, ref),   # delta method
+        arms_se=None)                                   # the arms' own SEs are the linear model's only
 
 
 def _library_feed(model, test):

@@ -1,6 +1,7 @@
 """The effect library (cutting.library): design, rows, staleness check; and, with YADE, a tiny
 library cut for real, loaded and tested by the noise-aware loop (cutting.gls)."""
 import json
+import math
 
 import numpy as np
 import pytest
@@ -497,10 +498,58 @@ def test_the_confirmation_gate_keep_rate_grows_with_the_effect_over_its_scatter(
     weighted = library_report.keep_rate(split, tests, "edge_radius", 40.0, 3, 2, draws=400)[0]
     _, draws = library_report._confirmation_draws(split, tests, "edge_radius", 40.0, 3, 2, False, 400, 0)
     idx = range(len(tests))
-    by_sum = np.mean([sum(mape(a, y, idx).values()) <= sum(mape(b, y, idx).values()) for a, b, y in draws])
+    by_sum = np.mean([sum(mape(a, y, idx).values()) <= sum(mape(b, y, idx).values()) for a, b, y, _ in draws])
     assert weighted > 0.97 and weighted > by_sum + 0.1
     with pytest.raises(SpecError, match="--confirm-seeds"):
         library_report.keep_rate(steady, tests, "edge_radius", 40.0, 7, 2, draws=10)
+
+
+def test_the_resampled_gate_can_take_a_records_own_variance_as_the_loops_gate_does():
+    """keep_rate(record=RECORD_OWN) gives each drawn record the mean of its cuts' own
+    batch-means variances over K (the rows' Fc_se / Ft_se), as the loop's gate under the own
+    rule takes a real record's.  Where every cut's own variance is its arm's seed-to-seed
+    variance, the two rules are the same gate on the same draws.  Where a cut that ran low
+    also ran steadily (own SE proportional to its force, the arm's scatter far larger: what
+    test 15 met in DEM), a low record outweighs the rest and vetoes the true effect's
+    confirmation more often than the arm rule says.  A library without SEs: one line."""
+    from cutting import library_report
+    design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"),
+                                   library.Arm("edge_radius", 40.0)), seeds=tuple(range(1001, 1013)))
+    rng = np.random.default_rng(7)
+    rows = _fake_rows(design)
+    for r in rows:
+        on = r["effect"] == "edge_radius"
+        sd = 0.6 if on else 0.1                          # the edge's cuts scatter six times more
+        r["Fc_N_per_mm"] = (2.0 + (1.5 if on else 0.0)) * float(np.exp(sd * rng.standard_normal()))
+        r["Ft_N_per_mm"] = (1.0 + (2.0 if on else 0.0)) * float(np.exp(sd * rng.standard_normal()))
+    model = gls.LibraryModel.from_rows(rows)
+    tests = library_report.design_tests(model)
+    # each cut's own SE set to its arm's per-cut SD at its feed: the two rules agree draw by draw
+    same = [dict(r) for r in rows]
+    for r in same:
+        arm = [x for x in rows if x["arm"] == r["arm"] and x["feed_mm"] == r["feed_mm"]]
+        for k in ("Fc", "Ft"):
+            r[f"{k}_se_N_per_mm"] = float(np.std([x[f"{k}_N_per_mm"] for x in arm], ddof=1))
+    equal = gls.LibraryModel.from_rows(same)
+    for clean in (False, True):
+        args = (equal, tests, "edge_radius", 40.0, 1, 3)
+        arm = library_report.keep_rate(*args, clean=clean, draws=300, record=library_report.RECORD_ARM)[0]
+        own = library_report.keep_rate(*args, clean=clean, draws=300, record=library_report.RECORD_OWN)[0]
+        assert own == pytest.approx(arm, abs=1e-12)
+    # own SE a tenth of each cut's force: steady low cuts, the arm's scatter 60 %
+    steady = [dict(r) for r in rows]
+    for r in steady:
+        for k in ("Fc", "Ft"):
+            r[f"{k}_se_N_per_mm"] = 0.1 * r[f"{k}_N_per_mm"]
+    low = gls.LibraryModel.from_rows(steady)
+    arm, se = library_report.keep_rate(low, tests, "edge_radius", 40.0, 1, 3, draws=600)[:2]
+    own, se_own = library_report.keep_rate(low, tests, "edge_radius", 40.0, 1, 3, draws=600,
+                                           record=library_report.RECORD_OWN)[:2]
+    assert own < arm - 3 * math.hypot(se, se_own)
+    bare = [{k: v for k, v in r.items() if not k.endswith("_se_N_per_mm")} for r in rows]
+    with pytest.raises(SpecError, match="--gate-record own"):
+        library_report.keep_rate(gls.LibraryModel.from_rows(bare), tests, "edge_radius", 40.0, 1, 3, draws=10,
+                                 record=library_report.RECORD_OWN)
 
 
 def test_the_estimate_spread_is_centred_on_the_truth_and_widens_with_the_scatter(tmp_path):
