@@ -274,18 +274,26 @@ def contributions(model: LibraryModel, tests, effect=None, value=0.0, level=None
     return Q
 
 
+def variance_at_tests(model: LibraryModel, tests, var_f):
+    """[..., 2n] N^2: per-feed variances *var_f* [..., f, k] ((N/mm)^2, k = Fc, Ft) taken to each
+    test's Fc and Ft at the test's own feed: interpolated with the feed weights, times the
+    test's width squared.  A cut at a feed between two library feeds is one cut, which scatters
+    as its neighbours do, not as the weighted mean of two independent cuts (whose variance,
+    sum w_f^2 var_f, is up to half as large).  Leading axes (seeds, say) are kept."""
+    var_f = np.asarray(var_f, dtype=float)
+    out = np.zeros(var_f.shape[:-2] + (2 * len(tests),))
+    for i, t in enumerate(tests):
+        out[..., 2 * i:2 * i + 2] = float(t["width_mm"]) ** 2 * np.einsum(
+            "f,...fk->...k", model.feed_weights(t), var_f)
+    return out
+
+
 def per_cut_variance(model: LibraryModel, tests, V=None):
     """[2n] one cut's seed-to-seed variance (N^2, ddof 1) of each test's Fc and Ft, at the
-    test's own feed: the library feeds' variances interpolated with the feed weights.  A cut
-    at a feed between two library feeds is one cut, which scatters as its neighbours do, not
-    as the weighted mean of two independent cuts (whose variance, sum w_f^2 var_f, is up to
-    half as large).  *V* [s, f, k] (N/mm): an arm's values (default the baseline)."""
+    test's own feed (:func:`variance_at_tests`).  *V* [s, f, k] (N/mm): an arm's values
+    (default the baseline)."""
     V = model.base if V is None else V
-    var_f = np.var(V, axis=0, ddof=1)                          # [f, k]
-    out = np.zeros(2 * len(tests))
-    for i, t in enumerate(tests):
-        out[2 * i:2 * i + 2] = float(t["width_mm"]) ** 2 * (model.feed_weights(t) @ var_f)
-    return out
+    return variance_at_tests(model, tests, np.var(V, axis=0, ddof=1))
 
 
 def _feed_block(Qf):
@@ -447,7 +455,7 @@ def _pseudo_records(model, tests, seeds):
     for t, s in zip(tests, seeds):
         j = model.seeds.index(s)
         F = contributions(model.subset([s]), [t]).sum(axis=0)[0]                 # [2] N
-        se2 = float(t["width_mm"]) ** 2 * (model.feed_weights(t) @ model.base_se[j] ** 2)
+        se2 = variance_at_tests(model, [t], model.base_se[j] ** 2)
         out[t["test_id"]] = {"Fc_N": float(F[0]), "Ft_N": float(F[1]), "cov_N2": np.diag(se2)}
     return out
 

@@ -237,10 +237,7 @@ def _own_variances(model, tests, effect, level):
     if se is None:
         raise SpecError("effect library: its rows carry no per-cut standard errors (Fc_se_N_per_mm, "
                         "Ft_se_N_per_mm); --gate-record own needs them")
-    out = np.zeros((se.shape[0], 2 * len(tests)))
-    for i, t in enumerate(tests):
-        out[:, 2 * i:2 * i + 2] = float(t["width_mm"]) ** 2 * np.einsum("f,sfk->sk", model.feed_weights(t), se ** 2)
-    return out
+    return gls.variance_at_tests(model, tests, se ** 2)
 
 
 def _confirmation_draws(model, tests, effect, level, packings, confirm_seeds, clean, draws, rng_seed,
