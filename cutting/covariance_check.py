@@ -69,7 +69,7 @@ def score(hidden, c):
 def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings=1, window_um=None,
           rules=None, null=gls.NULL_HALVES, cut_mm=None):
     """{case: {rule: [per-campaign rows]}} of every campaign of *loopcheck* (of its case
-    folders *cases* only, if given; clean always), the test run on *scale*
+    folders *cases* only, if given; clean whenever the folder holds clean campaigns), the test run on *scale*
     (:mod:`cutting.scale`: both the library and every record transformed alike); with
     *record_packings* K > 1 the model is one of records averaging K packings
     (:meth:`cutting.gls.LibraryModel.grouped`).  *window_um* ({feed_mm: um}, the library's cut
@@ -91,17 +91,18 @@ def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings
     test_model = transform_model(model) if scale == ASINH else model
     loopcheck = Path(loopcheck)
     camp_root, ans_root = loopcheck / "campaigns", loopcheck / "answers"
-    if not (camp_root / CLEAN).is_dir():
-        raise SpecError(f"{camp_root / CLEAN}: no clean campaigns (not a library loop-check folder?)")
+    case_dirs = sorted(p for p in camp_root.iterdir() if p.is_dir() and p.name != CLEAN) if camp_root.is_dir() else []
+    has_clean = (camp_root / CLEAN).is_dir()       # a folder of effect campaigns alone is checked as it is
+    if not (has_clean or case_dirs):
+        raise SpecError(f"{camp_root}: no campaigns, clean or of a case (not a library loop-check folder?)")
     calibrations = {}
     out = {}
-    case_dirs = sorted(p for p in camp_root.iterdir() if p.is_dir() and p.name != CLEAN)
     if cases:
         unknown = sorted(set(cases) - {p.name for p in case_dirs} - {CLEAN})
         if unknown:
             raise SpecError(f"--cases: no case folder {', '.join(unknown)} in {camp_root}")
         case_dirs = [p for p in case_dirs if p.name in cases]
-    for case_dir in [camp_root / CLEAN] + case_dirs:
+    for case_dir in ([camp_root / CLEAN] if has_clean else []) + case_dirs:
         for cdir in sorted(p for p in case_dir.iterdir() if p.is_dir()):
             answer = load_json_file(ans_root / case_dir.name / f"{cdir.name}.json", f"answer file of {cdir}")
             hidden = answer.get("hidden_effects") or {}
@@ -162,7 +163,7 @@ def _main(argv=None):
     ap.add_argument("--loopcheck", required=True, help="a library loop-check folder (campaigns/, answers/)")
     ap.add_argument("--out", default=None, help="where covariance.md/.json go (default: the loop-check folder)")
     ap.add_argument("--cases", nargs="+", default=None, metavar="FOLDER",
-                    help="case folders under campaigns/ to check (default all; clean always)")
+                    help="case folders under campaigns/ to check (default all; clean too whenever the folder holds clean campaigns)")
     ap.add_argument("--scale", choices=SCALES, default=LINEAR,
                     help="the scale the test runs on (cutting.scale; default linear, the loop's)")
     ap.add_argument("--record-packings", type=count_at_least_one, default=1, metavar="K",

@@ -37,13 +37,31 @@ def test_the_own_rule_is_the_loops_test_and_every_rule_is_tabled(tmp_path, capsy
     assert all(f"| edge_radius_60 | {r} |" in md for r in ("own", "pooled", "shrunk"))
 
 
-def test_a_folder_without_clean_campaigns_is_one_line_and_writes_nothing(tmp_path, capsys):
+def test_a_folder_without_campaigns_is_one_line_and_writes_nothing(tmp_path, capsys):
     (tmp_path / "campaigns").mkdir()
     assert covariance_check.main(["--library", str(LIB), "--loopcheck", str(tmp_path), "--out",
                                   str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "clean" in err
+    assert len(err.splitlines()) == 1 and "no campaigns" in err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_folder_of_effect_campaigns_alone_is_checked_without_a_clean_row(tmp_path):
+    """A loop-check run on one effect case (its clean campaigns in another folder) is checked
+    as it is: the effect's rows are those of the same campaigns checked beside clean ones."""
+    import shutil
+    case = "edge_radius_60"
+    for sub in ("campaigns", "answers"):
+        shutil.copytree(K3 / sub / case, tmp_path / "lc" / sub / case)
+    assert covariance_check.main(["--library", str(LIB), "--loopcheck", str(tmp_path / "lc"), "--out",
+                                  str(tmp_path / "alone"), "--cases", case]) == 0
+    assert covariance_check.main(["--library", str(LIB), "--loopcheck", str(K3), "--out",
+                                  str(tmp_path / "beside"), "--cases", case]) == 0
+    alone = json.loads((tmp_path / "alone" / "covariance.json").read_text())["cases"]
+    beside = json.loads((tmp_path / "beside" / "covariance.json").read_text())["cases"]
+    assert set(alone) == {case} and set(beside) == {"clean", case}
+    assert alone[case] == beside[case]
+    assert "| clean |" not in (tmp_path / "alone" / "covariance.md").read_text()
 
 
 def test_an_unknown_case_is_named(tmp_path, capsys):
