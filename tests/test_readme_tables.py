@@ -16,7 +16,9 @@ CHECKS = {"tiny_k3": "K = 3 on the 12-seed library", "tiny_k1_split": "K = 1 fro
           "tiny_k1_hybrid_split": "deciding on the linear scale, valuing on the asinh scale",
           "tiny_k1_fresh_hybrid": "deciding on the linear scale, valuing on the asinh scale",
           "tiny_k1_hybrid3_split": "the same hybrid with a three-seed DEM gate",
-          "tiny_k1_fresh_hybrid3": "the same hybrid with a three-seed DEM gate"}
+          "tiny_k1_fresh_hybrid3": "the same hybrid with a three-seed DEM gate",
+          "tiny24_k1_fresh_shrunk": "the test on the asinh scale under the shrunk rule, 24 model seeds",
+          "tiny24_k1_edge60_shrunk": "the test on the asinh scale under the shrunk rule, 24 model seeds"}
 
 
 @pytest.mark.parametrize("folder", sorted(CHECKS))
