@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library
 
 setup: $(STAMP)
 $(STAMP):
@@ -206,6 +206,16 @@ loop-check-shrunk24-test: setup
 loop-check-shrunk24: setup
 	$(PY) -m cutting.loopcheck $(SHRUNK24) --confirm-seeds 3 --cases clean --first-seed 649 --out $(S24_CLEAN)
 	$(PY) -m cutting.loopcheck $(SHRUNK24) --confirm-seeds 3 --cases edge_radius=60 --first-seed 697 --out $(S24_EDGE)
+
+# preregistered test 17 (docs/preregistered.md): tiny24's baseline arm on 48 more model seeds
+# (1025-1072), both feeds; the rows the baseline check cut (h 0.06 mm, 1025-1036) are kept
+baseline72-library: setup
+	@test -f cutting/libraries/tiny_baseline72/library.csv || (mkdir -p cutting/libraries/tiny_baseline72 && \
+	  awk -F, 'NR == 1 || $$6 >= 1025' cutting/libraries/tiny24/checks/baseline/new-baseline/library.csv \
+	  > cutting/libraries/tiny_baseline72/library.csv.tmp && mv cutting/libraries/tiny_baseline72/library.csv.tmp \
+	  cutting/libraries/tiny_baseline72/library.csv)
+	$(PY) -m cutting library --preset tiny --seeds 48 --first-model-seed 1025 --arms baseline --params $(LIBRARY_PARAMS) \
+	  --out cutting/libraries/tiny_baseline72
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)

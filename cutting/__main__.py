@@ -98,6 +98,9 @@ def _parser():
     lb = sub.add_parser("library", help="the effect library: arms x feeds x shared model seeds, cut once")
     _add_common(lb)
     lb.add_argument("--seeds", type=count_at_least_one, default=4, help="model packing seeds (from 1001; at least 3)")
+    lb.add_argument("--first-model-seed", type=int, default=None, metavar="S",
+                    help="the first of the --seeds model seeds (default 1001; never below it: campaigns use "
+                         "the seeds below), e.g. to extend one arm on seeds an earlier library did not cut")
     lb.add_argument("--arms", default=None, help="baseline,edge_radius=60,wear_land=40,... (default: the full design)")
     lb.add_argument("--feeds-mm", default=None, help="comma-separated feeds of the design (mm)")
     lb.add_argument("--speed-m-min", type=finite_float, default=None)

@@ -347,7 +347,12 @@ def summarise(rows):
 def design_from_options(args):
     """The LibraryDesign of the `cutting library` options (one line naming a bad option)."""
     from .gls import MIN_MODEL_SEEDS
-    kw = {"preset": args.preset, "seeds": tuple(MODEL_SEED_BASE + k for k in range(args.seeds))}
+    first = getattr(args, "first_model_seed", None)
+    first = MODEL_SEED_BASE if first is None else first
+    if first < MODEL_SEED_BASE:
+        raise SpecError(f"--first-model-seed must be >= {MODEL_SEED_BASE} (got {first}): the seeds below are "
+                        f"the measured campaigns' (docs/loop.md section 2)")
+    kw = {"preset": args.preset, "seeds": tuple(first + k for k in range(args.seeds))}
     if args.seeds < MIN_MODEL_SEEDS:
         raise SpecError(f"--seeds must be >= {MIN_MODEL_SEEDS} (got {args.seeds}): the paired test's model "
                         f"scatter needs them")

@@ -259,6 +259,22 @@ def test_a_library_cut_with_other_parameters_keeps_them(tmp_path):
         design_from_options(argparse.Namespace(params=str(tmp_path / "none.json"), **opts))
 
 
+def test_a_library_can_start_at_a_later_model_seed_and_never_below_the_model_range():
+    """--first-model-seed S: the design's seeds are S ... S+N-1, the cells' packings those seeds;
+    a first seed below 1001 (the campaigns' range) is one line naming the option."""
+    import argparse
+    from cutting.library import MODEL_SEED_BASE, design_from_options
+    opts = dict(preset="tiny", seeds=3, arms="baseline", feeds_mm="0.06", speed_m_min=None, duration_ms=None,
+                timestep_safety=None, mass_scaling=1.0, seed=1, params=None)
+    assert design_from_options(argparse.Namespace(**opts)).seeds == (MODEL_SEED_BASE, MODEL_SEED_BASE + 1,
+                                                                     MODEL_SEED_BASE + 2)
+    d = design_from_options(argparse.Namespace(first_model_seed=1025, **opts))
+    assert d.seeds == (1025, 1026, 1027)
+    assert [c[3].packing.seed for c in library.cells(d)] == [1025, 1026, 1027]
+    with pytest.raises(SpecError, match="--first-model-seed"):
+        design_from_options(argparse.Namespace(first_model_seed=MODEL_SEED_BASE - 1, **opts))
+
+
 def test_an_interrupted_extension_keeps_every_earlier_row(tmp_path, monkeypatch):
     """A new arm added to a library: the build stops after its first new cut (interrupted);
     library.csv must still hold every row it had, the later seeds' included."""
