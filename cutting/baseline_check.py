@@ -7,9 +7,10 @@
 The loop's false-alarm rate is calibrated by splitting the library's own seeds, so it is a rate
 *given* the library: it cannot see the library's baseline as a whole sitting off the baseline's
 true distribution, and then every clean campaign is judged against the same offset.  This check
-puts the clean K = 1 records of loop-check folders (each record one cut of the library
-baseline's own spec on a packing of its own) beside the library's baseline rows, per feed and
-force: count, mean, median, SD and the two-sided Mann-Whitney p against the library.  With
+puts the cuts of loop-check folders' clean campaigns (each one cut of the library baseline's own
+spec on a packing of its own; a record of K packings counts as its K parts) beside the library's
+baseline rows, per feed and force: count, mean, median, SD and the two-sided Mann-Whitney p
+against the library (:mod:`cutting.force_sets` does the same for two sets on one force).  With
 ``--new-seeds`` it first cuts the baseline (the library's spec) on new seeds at ``--feeds-mm``
 (cached by spec hash, as the library's cuts are; ``OUT/new-baseline`` is a library folder of
 them), each comma-separated seed range its own group: new seeds in the library's range and
@@ -27,37 +28,36 @@ import numpy as np
 from slipcast.cli_util import main_guard
 from slipcast.errors import SpecError
 
+from slipcast.io import load_json_file, read_csv_rows
+
+from . import force_sets
 from .signature_check import CLEAN
 
 #: the forces compared, as the library's columns name them (N/mm)
-FORCES = ("Fc", "Ft")
+FORCES = force_sets.FORCES
 #: the reference group every other is compared with
 LIBRARY_GROUP = "library baseline"
 
 
-def mann_whitney_p(x, y):
-    """Two-sided Mann-Whitney p of samples *x* and *y* (scipy's, asymptotic with ties)."""
-    from scipy import stats
-    return float(stats.mannwhitneyu(np.asarray(x, float), np.asarray(y, float), alternative="two-sided").pvalue)
-
-
 def compare(groups, reference=LIBRARY_GROUP):
-    """[rows] one per (feed, force, group): n, mean, median, SD and the Mann-Whitney p of the
-    group against *reference*.  *groups*: {name: {feed_mm: {force: values}}}."""
+    """[rows] one per (feed, force, group): n, mean, median, SD and the two-sided Mann-Whitney p
+    of the group against *reference* (:func:`cutting.force_sets.compare`, the statistic the
+    preregistered tests use).  *groups*: {name: {feed_mm: {force: values}}}."""
     if reference not in groups:
         raise SpecError(f"baseline check: no '{reference}' group to compare with")
     out = []
     for feed in sorted(groups[reference]):
         for force in FORCES:
-            ref = np.asarray(groups[reference][feed][force], float)
+            ref = [(None, None, v) for v in groups[reference][feed][force]]
             for name, by_feed in groups.items():
-                x = np.asarray(by_feed.get(feed, {}).get(force, []), float)
+                x = list(by_feed.get(feed, {}).get(force, []))
                 if len(x) < 2:
                     continue
-                out.append({"feed_mm": feed, "force": force, "group": name, "n": int(len(x)),
-                            "mean_N_per_mm": float(x.mean()), "median_N_per_mm": float(np.median(x)),
-                            "sd_N_per_mm": float(x.std(ddof=1)),
-                            "p_vs_reference": None if name == reference else mann_whitney_p(x, ref)})
+                c = force_sets.compare([(None, None, v) for v in x], ref)
+                out.append({"feed_mm": feed, "force": force, "group": name, "n": c["first"]["n"],
+                            "mean_N_per_mm": c["first"]["mean"], "median_N_per_mm": c["first"]["median"],
+                            "sd_N_per_mm": float(np.std(x, ddof=1)),
+                            "p_vs_reference": None if name == reference else c["p_mann_whitney"]})
     return out
 
 
@@ -74,32 +74,29 @@ def library_group(rows):
 
 
 def clean_records(folder, seen):
-    """{feed: {force: values}} of a loop-check folder's clean K = 1 records (N/mm: the record's
-    mean over the test's width); a record whose packing seeds are in *seen* (another folder's
-    copy of the same campaign) is skipped, and its seeds are added to *seen*."""
-    from slipcast.io import load_json_file, read_csv_rows
-    from . import measured
-    camp_root, ans_root = Path(folder) / "campaigns" / CLEAN, Path(folder) / "answers" / CLEAN
+    """{feed: {force: values}} of a loop-check folder's clean campaigns, one value per cut (N/mm:
+    a record of K packings cut into its K parts, :func:`cutting.force_sets.campaign_parts`); a
+    cut whose packing seed is in *seen* (another folder's copy of the same campaign) is skipped,
+    and its seed is added to *seen*."""
+    camp_root = Path(folder) / "campaigns" / CLEAN
     if not camp_root.is_dir():
         raise SpecError(f"{camp_root}: no clean campaigns (--loopcheck takes a library loop-check folder)")
     g = {}
     for cdir in sorted(p for p in camp_root.iterdir() if p.is_dir()):
-        ans = load_json_file(ans_root / f"{cdir.name}.json", f"answer file of {cdir}")
-        seeds = ans.get("packing_seeds") or {}
-        tests = {t["test_id"]: t for _, t in read_csv_rows(cdir / "tests.csv", "tests.csv")[1]}
-        means = measured.measured_means(measured.load(cdir))
-        for tid, m in means.items():
-            s = tuple(seeds.get(tid, ()))
-            if len(s) != 1:
-                raise SpecError(f"{ans_root / (cdir.name + '.json')}: test {tid} joins {len(s)} packings; "
-                                f"this check compares single-cut (K = 1) records with library cuts")
-            if s in seen:
-                continue
-            seen.add(s)
-            width = float(tests[tid]["width_mm"])
-            by = g.setdefault(float(tests[tid]["feed_mm"]), {f: [] for f in FORCES})
-            for f in FORCES:
-                by[f].append(m[f"{f}_N"] / width)
+        meta = load_json_file(cdir / "campaign.json", f"campaign file of {cdir}")
+        if meta.get("steady_only") is not True:
+            raise SpecError(f"{cdir / 'campaign.json'}: steady_only is not true: its records hold whole cuts, "
+                            f"entry included, and cannot stand beside the library's steady-window means")
+        feeds = sorted({float(t["feed_mm"]) for _, t in read_csv_rows(cdir / "tests.csv", "tests.csv")[1]})
+        for feed in feeds:
+            parts = {f: force_sets.campaign_parts(cdir, f, feed) for f in FORCES}
+            for (_, seed, fc), (_, _, ft) in zip(parts["Fc"], parts["Ft"]):
+                if seed in seen:
+                    continue
+                seen.add(seed)
+                by = g.setdefault(feed, {f: [] for f in FORCES})
+                by["Fc"].append(fc)
+                by["Ft"].append(ft)
     return g
 
 
@@ -158,7 +155,7 @@ def _main(argv=None):
     ap = OneLineParser(prog="cutting.baseline_check")
     ap.add_argument("--library", required=True, help="the effect library whose baseline is checked")
     ap.add_argument("--loopcheck", nargs="+", required=True, metavar="DIR",
-                    help="library loop-check folders whose clean K = 1 campaigns are compared (a campaign "
+                    help="library loop-check folders whose clean campaigns are compared, cut by cut (a campaign "
                          "copied into several folders counts once)")
     ap.add_argument("--new-seeds", default=None, metavar="A-B[,C-D]",
                     help="first cut the library's baseline on these seeds (each range a group)")
@@ -189,7 +186,7 @@ def _main(argv=None):
            + (f" --new-seeds {args.new_seeds}" if args.new_seeds else "")
            + (f" --feeds-mm {args.feeds_mm}" if args.feeds_mm else "") + f" --out {args.out}")
     lines = ["# The library's baseline beside clean single-cut records", "",
-             f"Library {args.library}: its baseline rows against every clean K = 1 record of the loop-check "
+             f"Library {args.library}: its baseline rows against every clean campaign cut of the loop-check "
              "folders (each one cut of the baseline's own spec on a packing of its own) and, if given, the "
              "baseline cut on new seeds. The p values are descriptive (two-sided Mann-Whitney against the "
              f"library's rows). `{cmd}`", ""] + table(result)

@@ -16,6 +16,7 @@ LIB24 = ROOT / "cutting" / "libraries" / "tiny24"
 FRESH = ROOT / "cutting" / "loopchecks" / "tiny_k1_fresh_asinh"          # seeds 601-648
 FRESH_COPY = ROOT / "cutting" / "loopchecks" / "tiny_k1_fresh_hybrid"    # the same campaigns, copied
 K3 = ROOT / "cutting" / "loopchecks" / "tiny_k3"
+WHOLE = ROOT / "cutting" / "loopchecks" / "tiny"      # an early loop-check: records of whole cuts
 
 
 def test_the_comparison_separates_a_shifted_sample_and_not_a_draw_of_the_same_one():
@@ -40,18 +41,28 @@ def test_clean_records_are_the_campaigns_forces_per_width_and_a_copied_campaign_
     assert len(seen) == 48
     again = baseline_check.clean_records(FRESH_COPY, seen)
     assert again == {}
-    # a record is its campaign's history averaged over the steady part, per mm of width
+    # a K = 1 record is its campaign's history averaged over the steady part, per mm of width
     from cutting import measured
     camp = FRESH / "campaigns" / "clean" / "c0"
     m = measured.measured_means(measured.load(camp))
     with open(camp / "tests.csv", newline="") as fh:
         widths = {t["test_id"]: float(t["width_mm"]) for t in csv.DictReader(fh)}
-    assert any(abs(v - m["D1"]["Fc_N"] / widths["D1"]) < 1e-12 for v in g[0.03]["Fc"])
+    assert min(abs(v - m["D1"]["Fc_N"] / widths["D1"]) for v in g[0.03]["Fc"]) < 1e-9 * abs(m["D1"]["Fc_N"])
 
 
-def test_records_of_several_packings_are_refused_in_one_line():
-    with pytest.raises(SpecError, match="K = 1"):
-        baseline_check.clean_records(K3, set())
+def test_a_record_of_several_packings_counts_as_its_parts():
+    """tiny_k3's clean records join 3 packings each: every packing is one cut of the group, as
+    cutting.force_sets reads them."""
+    from cutting import force_sets
+    g = baseline_check.clean_records(K3, set())
+    camp = K3 / "campaigns" / "clean" / "c0"
+    parts = force_sets.campaign_parts(camp, "Ft", 0.06)
+    assert len(parts) == 6 and all(v in g[0.06]["Ft"] for _, _, v in parts)       # 2 tests x 3 packings
+
+
+def test_records_of_whole_cuts_are_refused_in_one_line_naming_the_field():
+    with pytest.raises(SpecError, match="steady_only"):
+        baseline_check.clean_records(WHOLE, set())
 
 
 def test_the_cli_tables_every_group_and_writes_both_files(tmp_path, capsys):
