@@ -28,10 +28,10 @@ import numpy as np
 from slipcast.cli_util import main_guard
 from slipcast.errors import SpecError
 
-from slipcast.io import load_json_file, read_csv_rows
+from slipcast.io import load_json_file
 
-from . import force_sets
-from .signature_check import CLEAN
+from . import force_sets, measured
+from .signature_check import CLEAN, campaign_cuts
 
 #: the forces compared, as the library's columns name them (N/mm)
 FORCES = force_sets.FORCES
@@ -87,16 +87,15 @@ def clean_records(folder, seen):
         if meta.get("steady_only") is not True:
             raise SpecError(f"{cdir / 'campaign.json'}: steady_only is not true: its records hold whole cuts, "
                             f"entry included, and cannot stand beside the library's steady-window means")
-        feeds = sorted({float(t["feed_mm"]) for _, t in read_csv_rows(cdir / "tests.csv", "tests.csv")[1]})
-        for feed in feeds:
-            parts = {f: force_sets.campaign_parts(cdir, f, feed) for f in FORCES}
-            for (_, seed, fc), (_, _, ft) in zip(parts["Fc"], parts["Ft"]):
-                if seed in seen:
-                    continue
-                seen.add(seed)
-                by = g.setdefault(feed, {f: [] for f in FORCES})
-                by["Fc"].append(fc)
-                by["Ft"].append(ft)
+        answer = force_sets.campaign_answer(cdir)
+        cuts = campaign_cuts(measured.load(cdir), load_json_file(answer, f"answer file of {cdir}"))
+        for (_, seed), (feed, _, _, v) in sorted(cuts.items()):     # the campaign read once, both forces
+            if seed in seen:
+                continue
+            seen.add(seed)
+            by = g.setdefault(feed, {f: [] for f in FORCES})
+            for f, x in zip(FORCES, v):
+                by[f].append(float(x))
     return g
 
 
