@@ -112,6 +112,13 @@ class LibraryModel:
     #: arm's cuts reports as its own variance (the loop's gate under the own rule;
     #: :func:`cutting.library_report.keep_rate` with RECORD_OWN).  Linear scale only.
     arms_se: dict = None
+    #: the baseline on more seeds than the paired ones (docs/preregistered.md, test 17): a model
+    #: of the baseline arm alone, on its own seeds (disjoint from *seeds*) at the same feeds.  Its
+    #: cuts join the paired seeds' baseline cuts in the baseline's level and scatter: an arm's mean
+    #: is its paired difference to the baseline over *seeds* plus the baseline's mean over all
+    #: the baseline seeds (:func:`predict`), and a cut's seed-to-seed scatter is the baseline's over
+    #: all of them (:func:`per_cut_variance`, :func:`record_covariance`).  None: the paired seeds alone.
+    extension: "LibraryModel" = None
 
     @classmethod
     def from_rows(cls, rows, seeds=None):
@@ -153,7 +160,74 @@ class LibraryModel:
                    base_se=se_grid("baseline"),
                    arms_se=None if any(v is None for v in ses.values()) else ses)
 
+    @classmethod
+    def from_library(cls, rows, extension_rows=None, seeds=None):
+        """:meth:`from_rows` of a library's *rows* (on *seeds* only, if given), extended by the
+        baseline rows of a baseline extension (*extension_rows*; :meth:`extended`) when given."""
+        model = cls.from_rows(rows, seeds=seeds)
+        return model if extension_rows is None else model.extended(cls.from_rows(extension_rows))
+
+    def extended(self, extension):
+        """This model with *extension* (a baseline-only :class:`LibraryModel` on other seeds at the
+        same feeds) as its baseline's extra seeds; one line naming what does not fit."""
+        if extension.levels:
+            raise SpecError(f"baseline extension: it holds arms beside the baseline ({', '.join(extension.levels)}); "
+                            "it extends the baseline only")
+        if extension.extension is not None:
+            raise SpecError("baseline extension: it is itself extended; give its seeds in one library")
+        if not np.allclose(extension.feeds, self.feeds):
+            raise SpecError(f"baseline extension: feeds {list(extension.feeds)} mm, the library's are "
+                            f"{list(self.feeds)} mm")
+        shared = sorted(set(extension.seeds) & set(self.seeds))
+        if shared:
+            raise SpecError(f"baseline extension: seed(s) {shared[:5]} are the library's paired seeds too; "
+                            "the extension's seeds must be others")
+        return dataclasses.replace(self, extension=extension)
+
+    @property
+    def baseline_seeds(self):
+        """Every seed the baseline was cut on: the paired seeds, then the extension's."""
+        return self.seeds + (self.extension.seeds if self.extension is not None else ())
+
+    @property
+    def all_base(self):
+        """[s, f, k] the baseline on :attr:`baseline_seeds` (N/mm, or the model's scale)."""
+        return self.base if self.extension is None else np.concatenate([self.base, self.extension.base])
+
+    @property
+    def all_base_se(self):
+        """[s, f, k] the baseline cuts' own SEs on :attr:`baseline_seeds`; None when any lacks one."""
+        if self.extension is None:
+            return self.base_se
+        if self.base_se is None or self.extension.base_se is None:
+            return None
+        return np.concatenate([self.base_se, self.extension.base_se])
+
+    @property
+    def all_strength_slope(self):
+        """[s, f, k] the strength slope on :attr:`baseline_seeds` (None: the force itself)."""
+        if self.extension is None or self.strength_slope is None:
+            return self.strength_slope
+        if self.extension.strength_slope is None:
+            raise SpecError("baseline extension: the library carries a strength slope and its extension none "
+                            "(transform both alike)")
+        return np.concatenate([self.strength_slope, self.extension.strength_slope])
+
+    def baseline_only(self):
+        """The baseline on :attr:`baseline_seeds` as one model without arms or extension."""
+        return LibraryModel(feeds=self.feeds, seeds=self.baseline_seeds, base=self.all_base, levels={}, arms={},
+                            strength_slope=self.all_strength_slope, base_se=self.all_base_se)
+
+    def cut_values(self, effect, level):
+        """V[s, f, k] of the cuts whose seed-to-seed scatter a cut at *level* of *effect* has: the
+        baseline's over every baseline seed at the origin (or without an effect), else the paired
+        seeds' values interpolated (:meth:`values_at`)."""
+        if effect is None or np.isclose(level, LEVEL_ORIGIN.get(effect, 0.0)):
+            return self.all_base
+        return self.values_at(effect, level)
+
     def subset(self, seeds):
+        """The model on the paired *seeds* only (the extension, if any, kept whole)."""
         idx = [self.seeds.index(s) for s in seeds]
         return dataclasses.replace(self, seeds=tuple(seeds), base=self.base[idx],
                                    arms={e: a[:, idx] for e, a in self.arms.items()},
@@ -182,7 +256,8 @@ class LibraryModel:
             a = np.moveaxis(a, axis, 0)[:n * k]
             return np.moveaxis(a.reshape((n, k) + a.shape[1:]).mean(axis=1), 0, axis)
         return dataclasses.replace(
-            self, seeds=tuple(self.seeds[j * k] for j in range(n)), base=mean_of_groups(self.base, 0),
+            self, extension=None if self.extension is None else self.extension.grouped(k),
+            seeds=tuple(self.seeds[j * k] for j in range(n)), base=mean_of_groups(self.base, 0),
             arms={e: mean_of_groups(a, 1) for e, a in self.arms.items()},
             strength_slope=None if self.strength_slope is None else mean_of_groups(self.strength_slope, 0),
             base_se=None if self.base_se is None else np.sqrt(mean_of_groups(self.base_se ** 2, 0) / k),
@@ -291,8 +366,8 @@ def variance_at_tests(model: LibraryModel, tests, var_f):
 def per_cut_variance(model: LibraryModel, tests, V=None):
     """[2n] one cut's seed-to-seed variance (N^2, ddof 1) of each test's Fc and Ft, at the
     test's own feed (:func:`variance_at_tests`).  *V* [s, f, k] (N/mm): an arm's values
-    (default the baseline)."""
-    V = model.base if V is None else V
+    (default the baseline, on every baseline seed: its extension's too)."""
+    V = model.all_base if V is None else V
     return variance_at_tests(model, tests, np.var(V, axis=0, ddof=1))
 
 
@@ -313,12 +388,49 @@ def _feed_block(Qf):
     return C
 
 
+def _cross_block(Df, Bf):
+    """The symmetrised cross-covariance over seeds (ddof 1) of two feeds' contributions [seeds, 2n]
+    on the same seeds, Cov(D, B) + Cov(B, D); only its diagonal when the seeds are too few for a
+    full sample covariance (as :func:`_feed_block`)."""
+    active = np.flatnonzero(np.any(Df != 0, axis=0) | np.any(Bf != 0, axis=0))
+    n = Df.shape[1]
+    C = np.zeros((n, n))
+    if len(active) == 0 or Df.shape[0] < 2:
+        return C
+    d = Df[:, active] - Df[:, active].mean(axis=0)
+    b = Bf[:, active] - Bf[:, active].mean(axis=0)
+    X = d.T @ b / (Df.shape[0] - 1)
+    X = X + X.T
+    if Df.shape[0] <= len(active):
+        X = np.diag(np.diag(X))
+    C[np.ix_(active, active)] = X
+    return C
+
+
 def predict(model, tests, effect=None, value=0.0):
-    """(mean forces mu [2n], model covariance [2n, 2n]) of the campaign's tests (N)."""
+    """(mean forces mu [2n], model covariance [2n, 2n]) of the campaign's tests (N).
+
+    With a baseline extension (:attr:`LibraryModel.extension`; docs/preregistered.md, test 17)
+    the mean is the paired difference D = arm - baseline over the n paired seeds plus the
+    baseline B over all m baseline seeds, and its covariance
+
+        Cov(D)/n + Cov(B)/m + (Cov(D, B) + Cov(B, D))/m,
+
+    the last from the paired seeds, which are in both means (Cov(mean D, mean B) = Cov(D, B)/m).
+    Without an effect it is the baseline's over m seeds alone."""
     Q = contributions(model, tests, effect, value)
-    mu = Q.sum(axis=0).mean(axis=0)
     S = Q.shape[1]
-    C = sum(_feed_block(Q[f]) for f in range(Q.shape[0])) / S
+    if model.extension is None:
+        mu = Q.sum(axis=0).mean(axis=0)
+        C = sum(_feed_block(Q[f]) for f in range(Q.shape[0])) / S
+        return mu, C
+    Q0 = contributions(model, tests)
+    D = Q - Q0
+    B = contributions(model.baseline_only(), tests)                     # [f, m, 2n], paired seeds first
+    M = B.shape[1]
+    mu = D.sum(axis=0).mean(axis=0) + B.sum(axis=0).mean(axis=0)
+    C = sum(_feed_block(D[f]) / S + _feed_block(B[f]) / M + _cross_block(D[f], Q0[f]) / M
+            for f in range(Q.shape[0]))
     return mu, C
 
 
@@ -333,7 +445,7 @@ def strength_direction(model, tests):
         return (Q1.sum(axis=0).mean(axis=0) - Q0.sum(axis=0).mean(axis=0)) / math.log(lv)
     if model.strength_slope is None:
         return predict(model, tests)[0]
-    slope = model.strength_slope.mean(axis=0)                  # [f, k]
+    slope = model.all_strength_slope.mean(axis=0)              # [f, k], every baseline seed
     g = np.zeros(2 * len(tests))
     for i, t in enumerate(tests):
         g[2 * i:2 * i + 2] = float(t["width_mm"]) * (model.feed_weights(t) @ slope)
@@ -451,6 +563,9 @@ def _pseudo_records(model, tests, seeds):
     if model.base_se is None:
         raise SpecError("effect library: its rows carry no per-cut standard errors (Fc_se_N_per_mm, "
                         "Ft_se_N_per_mm); the null at the campaign's design needs them")
+    if model.extension is not None:
+        raise SpecError("the records null with a baseline extension: not defined (docs/preregistered.md, "
+                        "test 17, fixes the halves null for it); use --null halves")
     out = {}
     for t, s in zip(tests, seeds):
         j = model.seeds.index(s)
@@ -492,7 +607,10 @@ def split_null(model: LibraryModel, tests, max_splits=70, points=41, design=NULL
     *max_splits*; :func:`_pseudo_measured`); NULL_RECORDS: one seed per test as a single-cut
     record with its own error, the model on the rest (:func:`_pseudo_records`).  Returns
     (chi2/dof of the baseline fit, largest evidence over candidates) per split; with the
-    covariances right chi2/dof scatters about 1.  With too few seeds the halves give no splits
+    covariances right chi2/dof scatters about 1.  With a baseline extension the halves null
+    splits its seeds in halves too (:func:`_extension_halves`): the model half is extended by one,
+    the pseudo-measured half is the baseline cuts of the other paired half and the other extension
+    half (docs/preregistered.md, test 17).  With too few seeds the halves give no splits
     (empty arrays: the Gaussian null alone sets the threshold); the records null refuses, since
     it is asked for by name."""
     if design not in NULL_DESIGNS:
@@ -511,15 +629,40 @@ def split_null(model: LibraryModel, tests, max_splits=70, points=41, design=NULL
             return np.array([]), np.array([])
         splits = [(list(m), [s for s in model.seeds if s not in m])
                   for m in itertools.islice(itertools.combinations(model.seeds, k), max_splits)]
+    ext_splits = _extension_halves(model.extension, len(splits)) if design == NULL_HALVES else None
     chi, T = [], []
-    for mod_seeds, rest in splits:
-        meas = _pseudo_records(model, tests, rest) if design == NULL_RECORDS else _pseudo_measured(model, tests, rest)
+    for i, (mod_seeds, rest) in enumerate(splits):
+        half = model.subset(list(mod_seeds))
+        if ext_splits:                      # each half's baseline level from its own seeds of both sets
+            ext_mod, ext_rest = ext_splits[i]
+            half = dataclasses.replace(half, extension=model.extension.subset(ext_mod))
+            pm = dataclasses.replace(model.subset(rest), extension=model.extension.subset(ext_rest)).baseline_only()
+            meas = _pseudo_measured(pm, tests, pm.seeds)
+        elif design == NULL_RECORDS:
+            meas = _pseudo_records(model, tests, rest)
+        else:
+            meas = _pseudo_measured(model, tests, rest)
         y, C_meas = measured_vector(tests, meas)
-        fx = Fixed.build(model.subset(list(mod_seeds)), tests, C_meas, points=points)
+        fx = Fixed.build(half, tests, C_meas, points=points)
         ev, D0 = fx.evidence(y[None])
         chi.append(float((D0[0] - fx.inv0[1]) / (len(y) - 1)))
         T.append(float(max(v[0][0] for v in ev.values())))
     return np.array(chi), np.array(T)
+
+
+def _extension_halves(extension, n_splits):
+    """[(model half, pseudo-measured half)] of a baseline extension's seeds, one per split of the
+    paired seeds: distinct halves drawn at random (fixed seed, :func:`_record_splits`; in
+    lexicographic order the first would all hold the first seeds), repeated in turn when the
+    extension has fewer halves than there are splits.  None without an extension."""
+    if extension is None or not n_splits:
+        return None
+    seeds = list(extension.seeds)
+    k = len(seeds) // 2
+    if k < 1:
+        raise SpecError(f"baseline extension: {len(seeds)} seed(s) cannot be split in halves")
+    halves = _record_splits(seeds, k, n_splits)
+    return [(h, [s for s in seeds if s not in h]) for h in itertools.islice(itertools.cycle(halves), n_splits)]
 
 
 def inflation(chi2_splits):
@@ -626,12 +769,12 @@ def record_covariance(model, tests, packings, effect=None, value=0.0, diagonal=F
     C = np.zeros((2 * len(tests), 2 * len(tests)))
     for i, t in enumerate(tests):
         if effect is None:
-            c = _cut_covariance(model, t, model.base)
+            c = _cut_covariance(model, t, model.all_base)
         else:
             c = 0.0
             for wgt, lev in model.bracket(effect, level_of(effect, value, t)):
                 if wgt > 0:
-                    c = c + wgt * _cut_covariance(model, t, model.values_at(effect, lev))
+                    c = c + wgt * _cut_covariance(model, t, model.cut_values(effect, lev))
         c = c / packings
         drop = diagonal or len(model.seeds) < MIN_SEEDS_FOR_CORRELATION      # 2 seeds: a rank-1 2 x 2
         C[2 * i:2 * i + 2, 2 * i:2 * i + 2] = np.diag(np.diag(c)) if drop else c
@@ -665,7 +808,7 @@ def library_record_covariances(model, tests, measured, window_um):
 def shrink_to_library(model, tests, measured, window_um, packings=1):
     """*measured* under the covariance rule "shrunk" (:func:`cutting.uncertainty.shrunk_covariances`):
     each record's own covariance pooled with what *model* says a record of its length scatters by,
-    with the model's seeds - 1 degrees of freedom.  *model*, *tests* and *measured* on one scale
+    with the model's baseline seeds - 1 degrees of freedom (its extension's counted).  *model*, *tests* and *measured* on one scale
     (on a non-linear one the transformed model and campaign: pooled in N and carried to z by each
     record's own slope, a low record would get a large error -- docs/preregistered.md, test 9);
     *packings*: the cuts each of the model's seeds averages (a grouped model's K), so a record
@@ -679,7 +822,7 @@ def shrink_to_library(model, tests, measured, window_um, packings=1):
     if not prior:
         raise SpecError("the campaign's tests have no force history (declared averages only): the covariance "
                         "rule 'shrunk' pools a record's own batch-means error, and there is none")
-    return shrunk_covariances(tests, measured, prior, len(model.seeds) - 1)
+    return shrunk_covariances(tests, measured, prior, len(model.baseline_seeds) - 1)
 
 
 def design_detection_limit(model, tests, effect, packings, diagonal=False, points=SCAN_POINTS // 2,

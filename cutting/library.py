@@ -272,6 +272,38 @@ def load(folder, bond=None, check=True):
     return design, rows
 
 
+#: the design fields a baseline extension shares with the library it extends (docs/preregistered.md,
+#: test 17): the same cuts but for the seed; its arms are the baseline alone and its seeds others
+EXTENSION_SHARED = ("preset", "feeds_mm", "speed_m_min", "duration_ms", "width_mm", "rake_deg", "clearance_deg",
+                    "timestep_safety", "params")
+
+
+def load_extension(design: LibraryDesign, folder, bond=None):
+    """The rows of *folder*, a library of the baseline arm alone on other seeds made with *design*'s
+    cut conditions (EXTENSION_SHARED): a baseline extension of the library of *design*.  Every
+    row checked as :func:`load` checks it; one line naming the field otherwise."""
+    ext, rows = load(folder, bond)
+    meta = Path(folder) / "library.json"
+    for field in EXTENSION_SHARED:
+        if getattr(ext, field) != getattr(design, field):
+            raise SpecError(f"{meta}: design field '{field}' is {getattr(ext, field)!r}, the library's is "
+                            f"{getattr(design, field)!r}: not a baseline extension of it")
+    if tuple(ext.arms) != (Arm(BASELINE),):
+        raise SpecError(f"{meta}: design field 'arms' is {', '.join(a.name for a in ext.arms)}: a baseline "
+                        "extension holds the baseline arm alone")
+    overlap = sorted(set(ext.seeds) & set(design.seeds))
+    if overlap:
+        raise SpecError(f"{meta}: design field 'seeds' shares {overlap[:5]} with the library: a baseline "
+                        "extension's seeds are others")
+    have = {(float(r["feed_mm"]), int(r["seed"])) for r in rows}
+    missing = [(f, s) for s in ext.seeds for f in ext.feeds_mm if (float(f), int(s)) not in have]
+    if missing:                        # a part-built extension would move the baseline's level silently
+        raise SpecError(f"{Path(folder) / 'library.csv'}: {len(missing)} of its design's {len(ext.seeds) * len(ext.feeds_mm)} "
+                        f"cells are not cut (first: h {missing[0][0]:g} mm, seed {missing[0][1]}): a baseline "
+                        "extension is used complete; build it to the end first")
+    return rows
+
+
 def seeds_in_range(rows, text, option="--model-seeds"):
     """The library's seeds from FIRST to LAST of *text* ("FIRST-LAST"), sorted; at least two
     (a model scatter needs them), else one line naming *option*."""

@@ -50,8 +50,9 @@ def other_scale(test_scale, estimate_scale):
 
 
 def reference(model):
-    """F_ref [f, k] (N/mm): the baseline's median over the model's seeds, per feed and force."""
-    ref = np.median(model.base, axis=0)
+    """F_ref [f, k] (N/mm): the baseline's median over the model's baseline seeds (a baseline
+    extension's counted, :attr:`cutting.gls.LibraryModel.baseline_seeds`), per feed and force."""
+    ref = np.median(model.all_base, axis=0)
     if np.any(ref <= 0):
         f, k = np.argwhere(ref <= 0)[0]
         raise SpecError(f"effect library: the baseline's median {'Fc' if k == 0 else 'Ft'} at feed "
@@ -71,10 +72,12 @@ def slope(F, ref):
 
 
 def transform_model(model, ref=None):
-    """The library model on the asinh scale (values dimensionless), its strength slope set."""
+    """The library model on the asinh scale (values dimensionless), its strength slope set; a
+    baseline extension transformed cut by cut with the same reference."""
     ref = reference(model) if ref is None else ref
     return dataclasses.replace(
-        model, base=to_scale(model.base, ref),
+        model, extension=None if model.extension is None else transform_model(model.extension, ref),
+        base=to_scale(model.base, ref),
         arms={e: to_scale(a, ref) for e, a in model.arms.items()},
         strength_slope=model.base * slope(model.base, ref),
         base_se=None if model.base_se is None else model.base_se * slope(model.base, ref),   # delta method
