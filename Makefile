@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test
 
 setup: $(STAMP)
 $(STAMP):
@@ -216,6 +216,24 @@ baseline72-library: setup
 	  cutting/libraries/tiny_baseline72/library.csv)
 	$(PY) -m cutting library --preset tiny --seeds 48 --first-model-seed 1025 --arms baseline --params $(LIBRARY_PARAMS) \
 	  --out cutting/libraries/tiny_baseline72
+
+# preregistered test 17's campaigns and readings (docs/preregistered.md): 12 new clean K = 1
+# campaigns on seeds 757-804 under the extended model, then the test alone on them and on test
+# 16's edge campaigns (697-744), both scales; beside, not judged: the seen clean sets 601-648 and
+# 649-696. The extension is used complete (make baseline72-library first; a part-built one is refused)
+B72 = --baseline-extension cutting/libraries/tiny_baseline72
+T17_CLEAN = cutting/loopchecks/tiny24_k1_fresh_b72
+loop-check-b72-test: setup
+	$(PY) -m cutting.loopcheck $(SHRUNK24) $(B72) --confirm-seeds 0 --cases clean --first-seed 757 --out $(T17_CLEAN)
+	for sc in asinh linear; do \
+	  $(PY) -m cutting.covariance_check --library $(T24) $(B72) --loopcheck $(T17_CLEAN) --scale $$sc \
+	    --out $(T17_CLEAN)/check-$$sc && \
+	  $(PY) -m cutting.covariance_check --library $(T24) $(B72) --loopcheck $(S24_EDGE) --scale $$sc \
+	    --cases edge_radius_60 --out $(S24_EDGE)/check-$$sc-b72 && \
+	  $(PY) -m cutting.covariance_check --library $(T24) $(B72) --loopcheck $(S24_CLEAN) --scale $$sc \
+	    --out $(S24_CLEAN)/check-$$sc-b72 && \
+	  $(PY) -m cutting.covariance_check --library $(T24) $(B72) --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh \
+	    --scale $$sc --out cutting/loopchecks/tiny_k1_fresh_asinh/check-$$sc-b72 || exit 1; done
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)

@@ -95,6 +95,9 @@ def _parser():
     lp.add_argument("--estimate-scale", choices=SCALES, default=None,
                     help="with --library: value the candidate the test decides on on this scale (default: the "
                          "test's own); e.g. --scale linear --estimate-scale asinh (docs/loop.md section 3)")
+    lp.add_argument("--baseline-extension", default=None, metavar="DIR",
+                    help="with --library: " + "a library folder of the baseline arm alone on other seeds (e.g. cutting/libraries/tiny_baseline72): its "
+                         "cuts join the baseline's level and scatter, the signatures stay paired (docs/preregistered.md, test 17)")
     lb = sub.add_parser("library", help="the effect library: arms x feeds x shared model seeds, cut once")
     _add_common(lb)
     lb.add_argument("--seeds", type=count_at_least_one, default=4, help="model packing seeds (from 1001; at least 3)")
@@ -171,7 +174,7 @@ def _loop(args, out):
                          max_steps=args.max_steps, scatter_seeds=args.scatter_seeds, train=args.train,
                          library=args.library, confirm_seeds=args.confirm_seeds,
                          covariance=args.measured_covariance, test_scale=args.scale,
-                         estimate_scale=args.estimate_scale)
+                         estimate_scale=args.estimate_scale, baseline_extension=args.baseline_extension)
     check_outputs(out)
     rep = pipeline.execute(plan, out)["report"]
     print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "

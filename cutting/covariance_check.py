@@ -157,7 +157,7 @@ def table(result):
 def _main(argv=None):
     from slipcast.cli_util import OneLineParser, count_at_least_one
     from slipcast.io import atomic_write_json, atomic_write_text
-    from .library import load as load_library, seeds_in_range
+    from .library import load as load_library, load_extension, seeds_in_range
     ap = OneLineParser(prog="cutting.covariance_check")
     ap.add_argument("--library", required=True, help="the effect library the loop-check ran on")
     ap.add_argument("--loopcheck", required=True, help="a library loop-check folder (campaigns/, answers/)")
@@ -174,15 +174,21 @@ def _main(argv=None):
                          "a single-cut record with its own error, the model on the rest (records)")
     ap.add_argument("--model-seeds", default=None, metavar="FIRST-LAST",
                     help="the library's seeds from FIRST to LAST only (default: all its complete seeds)")
+    ap.add_argument("--baseline-extension", default=None, metavar="DIR",
+                    help="a library folder of the baseline arm alone on other seeds: its cuts join the baseline's "
+                         "level and scatter, the signatures stay paired (docs/preregistered.md, test 17)")
     args = ap.parse_args(argv)
     design, rows = load_library(args.library)
-    model = gls.LibraryModel.from_rows(
-        rows, seeds=None if args.model_seeds is None else seeds_in_range(rows, args.model_seeds))
+    model = gls.LibraryModel.from_library(
+        rows, load_extension(design, args.baseline_extension) if args.baseline_extension else None,
+        seeds=None if args.model_seeds is None else seeds_in_range(rows, args.model_seeds))
     # everything computed before anything is written
     result = check(model, args.loopcheck, args.cases, scale=args.scale, record_packings=args.record_packings,
                    window_um=library_windows(rows), null=args.null, cut_mm=library_cut_mm(design))
     lines = ["# The test's calls under each measured-covariance rule", "",
-             f"Library {args.library} ({len(model.seeds)} model seeds, {model.seeds[0]}-{model.seeds[-1]}); campaigns of {args.loopcheck}. "
+             f"Library {args.library} ({len(model.seeds)} model seeds, {model.seeds[0]}-{model.seeds[-1]}"
+             + (f"; its baseline on {len(model.baseline_seeds)} seeds with the extension {args.baseline_extension}"
+                if args.baseline_extension else "") + f"); campaigns of {args.loopcheck}. "
              "`own`: each record's batch-means covariance; `pooled`: one noise level per cutting "
              "condition (cutting.uncertainty.pooled_covariances); `shrunk`: the record's own pooled with the "
              "library's per-record scatter on the test's scale, weighted by degrees of freedom "
@@ -191,6 +197,7 @@ def _main(argv=None):
              f"{args.library} --loopcheck {args.loopcheck}"
              + (f" --cases {' '.join(args.cases)}" if args.cases else "")
              + (f" --model-seeds {args.model_seeds}" if args.model_seeds else "")
+             + (f" --baseline-extension {args.baseline_extension}" if args.baseline_extension else "")
              + (f" --scale {args.scale}" if args.scale != LINEAR else "")
              + (f" --record-packings {args.record_packings}" if args.record_packings != 1 else "")
              + (f" --null {args.null}" if args.null != gls.NULL_HALVES else "") + "`."
@@ -202,6 +209,7 @@ def _main(argv=None):
     atomic_write_json(out / "covariance.json", {"library": str(args.library), "loopcheck": str(args.loopcheck),
                                                 "scale": args.scale, "record_packings": args.record_packings,
                                                 "null": args.null,
+                                                "baseline_extension": args.baseline_extension,
                                                 "cases": result})
     atomic_write_text(out / "covariance.md", "\n".join(lines) + "\n")
     print("\n".join(lines))

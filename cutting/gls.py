@@ -417,7 +417,10 @@ def predict(model, tests, effect=None, value=0.0):
         Cov(D)/n + Cov(B)/m + (Cov(D, B) + Cov(B, D))/m,
 
     the last from the paired seeds, which are in both means (Cov(mean D, mean B) = Cov(D, B)/m).
-    Without an effect it is the baseline's over m seeds alone."""
+    Without an effect it is the baseline's over m seeds alone.  Its three terms are estimated
+    from different seed sets, so their sum need not be positive semi-definite on few seeds (a toy
+    of 3 paired seeds made a negative variance); it is projected onto the nearest one
+    (:func:`_nearest_psd`), which leaves a PSD estimate as it is."""
     Q = contributions(model, tests, effect, value)
     S = Q.shape[1]
     if model.extension is None:
@@ -431,7 +434,17 @@ def predict(model, tests, effect=None, value=0.0):
     mu = D.sum(axis=0).mean(axis=0) + B.sum(axis=0).mean(axis=0)
     C = sum(_feed_block(D[f]) / S + _feed_block(B[f]) / M + _cross_block(D[f], Q0[f]) / M
             for f in range(Q.shape[0]))
-    return mu, C
+    return mu, _nearest_psd(C)
+
+
+def _nearest_psd(C):
+    """The symmetric matrix nearest *C* (Frobenius) with no negative eigenvalue: C itself when it
+    has none."""
+    C = (C + C.T) / 2
+    w, v = np.linalg.eigh(C)
+    if w.min() >= 0:
+        return C
+    return (v * np.clip(w, 0.0, None)) @ v.T
 
 
 def strength_direction(model, tests):

@@ -304,6 +304,26 @@ def load_extension(design: LibraryDesign, folder, bond=None):
     return rows
 
 
+def load_model(folder, extension=None, seeds=None, bond=None):
+    """(design, rows, model): a library folder, its rows and its :class:`cutting.gls.LibraryModel`
+    (on *seeds* only, if given), extended by the baseline extension folder *extension* when given
+    (:func:`load_extension`; docs/preregistered.md, test 17)."""
+    from .gls import LibraryModel
+    design, rows = load(folder, bond)
+    ext_rows = load_extension(design, extension, bond) if extension else None
+    return design, rows, LibraryModel.from_library(rows, ext_rows, seeds=seeds)
+
+
+def extension_identity(folder, bond=None):
+    """What a result computed with the baseline extension *folder* must match to be kept: the
+    hash of its cut set (None without one)."""
+    if not folder:
+        return None
+    import hashlib
+    _, rows = load(folder, bond)
+    return hashlib.sha256(",".join(sorted(r["spec_hash"] for r in rows)).encode()).hexdigest()[:12]
+
+
 def seeds_in_range(rows, text, option="--model-seeds"):
     """The library's seeds from FIRST to LAST of *text* ("FIRST-LAST"), sorted; at least two
     (a model scatter needs them), else one line naming *option*."""

@@ -145,11 +145,12 @@ def check_seeds(first_seed, campaigns, n_tests, packings):
 
 
 def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, test_scale="linear",
-             estimate_scale=None, covariance=OWN_RULE):
+             estimate_scale=None, covariance=OWN_RULE, extension=None):
     """What a stored result must match to be kept; the test's scale is part of it when it is not
     the linear one (so results scored before the scale existed keep their identity), and so are
     the estimate's scale and the call of a decision valued at no effect when the estimate's scale
-    is not the test's, and the measured-covariance rule when it is not the records' own."""
+    is not the test's, the measured-covariance rule when it is not the records' own, and the hash of
+    a baseline extension's cuts (*extension*, :func:`cutting.library.extension_identity`) when one is used."""
     from .library_loop import GATE_RULE
     from .scale import LINEAR, other_scale
     from .synthetic import RECORD_RULE
@@ -160,7 +161,8 @@ def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, te
             **({"test_scale": test_scale} if test_scale != LINEAR else {}),
             **({"estimate_scale": estimate_scale, "estimate_none": VALUED_AT_NONE}
                if other_scale(test_scale, estimate_scale) else {}),
-            **({"measured_covariance": covariance} if covariance != OWN_RULE else {})}
+            **({"measured_covariance": covariance} if covariance != OWN_RULE else {}),
+            **({"baseline_extension": extension} if extension else {})}
 
 
 def rows_hash(rows):
@@ -234,7 +236,8 @@ def run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log)
     plan = pipeline.plan(camp, design.preset, duration_ms=design.duration_ms, timestep_safety=design.timestep_safety,
                          library=str(lib_dir), confirm_seeds=args.confirm_seeds, log=log,
                          test_scale=getattr(args, "scale", "linear"),
-                         estimate_scale=getattr(args, "estimate_scale", None), covariance=_rule(args))
+                         estimate_scale=getattr(args, "estimate_scale", None), covariance=_rule(args),
+                         baseline_extension=getattr(args, "baseline_extension", None))
     rep = pipeline.execute(plan, out / "loops" / case / tag)["report"]
     return {"identity": ident, **score(hidden, rep), "wall_s": rep["wall_s"]}
 
@@ -358,11 +361,10 @@ def short_table(rows):
 def main(args, log=print):
     """The CLI of the library loop-check (cutting.loopcheck --library)."""
     from slipcast.cli_util import check_outputs
-    from . import gls
-    from .library import load as load_library
+    from .library import extension_identity, load_model
     lib_dir = Path(args.library)
-    design, lib_rows = load_library(lib_dir)
-    model = gls.LibraryModel.from_rows(lib_rows)
+    extension = getattr(args, "baseline_extension", None)
+    design, lib_rows, model = load_model(lib_dir, extension)
     rows = design_rows(design, model)
     if args.campaigns < 1:
         raise SpecError(f"--campaigns must be >= 1 (got {args.campaigns})")
@@ -393,6 +395,7 @@ def main(args, log=print):
     out = Path(args.out)
     check_outputs(out)
     h = rows_hash(lib_rows)
+    ext_hash = extension_identity(extension)
 
     def jobs():                              # campaign-major: a stopped check holds paired cases
         for c in range(args.campaigns):
@@ -400,7 +403,7 @@ def main(args, log=print):
             for label, hidden, _, _ in cases:
                 ident = identity(h, label, hidden, seed, args.packings, args.confirm_seeds, design,
                                  getattr(args, "scale", "linear"), getattr(args, "estimate_scale", None),
-                                 _rule(args))
+                                 _rule(args), ext_hash)
 
                 def run(label=label, hidden=hidden, c=c, seed=seed, ident=ident):
                     log(f"[loopcheck] campaign {c + 1}/{args.campaigns}, {label} (seeds from {seed})")
@@ -410,7 +413,8 @@ def main(args, log=print):
                     {"campaigns": args.campaigns, "library": str(lib_dir),
                      "test_scale": getattr(args, "scale", "linear"),
                      **({"estimate_scale": args.estimate_scale} if _valued_elsewhere(args) else {}),
-                     **({"measured_covariance": _rule(args)} if _rule(args) != OWN_RULE else {})},
+                     **({"measured_covariance": _rule(args)} if _rule(args) != OWN_RULE else {}),
+                     **({"baseline_extension": str(extension)} if extension else {})},
                     getattr(args, "table_only", False))
     return 0
 

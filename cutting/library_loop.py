@@ -37,7 +37,7 @@ from slipcast.errors import SpecError
 from slipcast.units import M_PER_MIN
 
 from . import gls
-from .library import MODEL_SEED_BASE, load as load_library
+from .library import MODEL_SEED_BASE, load_model
 from .scale import LINEAR, SCALES, back_to_newtons, on_scale, other_scale, record_packings, seed_location
 from .uncertainty import own_covariances, pooled_covariances
 
@@ -185,7 +185,7 @@ def estimate_on(scale_name, model, tests, means, name, log, window_um, k):
 
 
 def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, test_scale=LINEAR,
-        covariance="own", estimate_scale=None):
+        covariance="own", estimate_scale=None, baseline_extension=None):
     """The report of the library loop (module docstring); *test_scale*: the scale the test
     runs on (cutting.scale.SCALES).  On the linear scale *means* carry the rule "pooled"
     already (the pipeline pooled them); on another, *means* hold each record's own covariance
@@ -194,17 +194,19 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     the test's scale, and in N for the gate and the report.  *estimate_scale* (another of
     SCALES, or None): the test decides on *test_scale*, and the candidate it decides on is
     then valued on *estimate_scale* (:func:`estimate_on`; value and interval reported, the
-    errors after and the DEM confirmation at that value; docs/preregistered.md, test 14)."""
+    errors after and the DEM confirmation at that value; docs/preregistered.md, test 14).
+    *baseline_extension*: a library folder of the baseline arm alone on other seeds, whose cuts
+    join the baseline's level and scatter (:func:`cutting.library.load_model`; test 17)."""
     if test_scale not in SCALES:
         raise SpecError(f"test scale '{test_scale}': expected one of {', '.join(SCALES)}")
     if estimate_scale is not None and estimate_scale not in SCALES:
         raise SpecError(f"--estimate-scale '{estimate_scale}': expected one of {', '.join(SCALES)}")
-    design, rows = load_library(library_dir)
-    model = gls.LibraryModel.from_rows(rows)
+    design, rows, model = load_model(library_dir, baseline_extension)
     for t in tests:
         model.feed_weights(t)                         # a test the library cannot predict: one line
     log(f"[loop] library {library_dir}: {len(model.seeds)} paired seeds, feeds {list(model.feeds)}, "
-        f"candidates {', '.join(model.candidates)}")
+        f"candidates {', '.join(model.candidates)}"
+        + (f"; the baseline on {len(model.baseline_seeds)} seeds with {baseline_extension}" if baseline_extension else ""))
     windows = library_windows(rows)
 
     def packings_on(sc):                              # a record of K packings on a non-linear scale
@@ -326,9 +328,10 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
             "per_test": per_test,
             "library_errors": library_errors, "confirmation_runs": runs, "gate": gate,
             "not_confirmed": ({"errors_after": dem_after, "verdict": rejected} if rejected else None),
-            "library": {"dir": str(library_dir),
-                                                                   "seeds": list(model.seeds),
-                                                                   "design": design.to_json()}}
+            "library": {"dir": str(library_dir), "seeds": list(model.seeds), "design": design.to_json(),
+                        **({"baseline_extension": {"dir": str(baseline_extension),
+                                                   "seeds": list(model.extension.seeds)}}
+                           if baseline_extension else {})}}
 
 
 def _seed_mean(i, V):

@@ -83,6 +83,9 @@ def _main(argv=None):
     ap.add_argument("--measured-covariance", choices=COVARIANCE_RULES, default=COVARIANCE_RULES[0],
                     help="each record's measured covariance in the loop (--library; cutting.uncertainty): its own "
                          "batch means (default), pooled over its condition, or shrunk with the library's scatter")
+    ap.add_argument("--baseline-extension", default=None, metavar="DIR",
+                    help="with --library: " + "a library folder of the baseline arm alone on other seeds (e.g. cutting/libraries/tiny_baseline72): its "
+                         "cuts join the baseline's level and scatter, the signatures stay paired (docs/preregistered.md, test 17)")
     ap.add_argument("--split-from", default=None,
                     help="a library loop-check folder at a multiple of --packings: its records split into "
                          "campaigns of --packings packings, no new measured cut (--library; cutting.split_check)")
@@ -100,6 +103,9 @@ def _main(argv=None):
     if args.campaigns_only and not args.split_from:
         from slipcast.errors import SpecError
         raise SpecError("--campaigns-only needs --split-from (the campaigns it derives)")
+    if args.baseline_extension and (not args.library or args.split_from):
+        from slipcast.errors import SpecError
+        raise SpecError("--baseline-extension needs --library and no --split-from (it extends the library loop-check's model)")
     if args.split_from and not args.library:
         from slipcast.errors import SpecError
         raise SpecError("--split-from needs --library (the library the split campaigns are scored on)")

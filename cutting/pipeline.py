@@ -44,6 +44,8 @@ class Pipeline:
     test_scale: str = "linear"
     #: the scale the decided candidate is valued on (None: the test's own)
     estimate_scale: str | None = None
+    #: a baseline extension of the library (cutting.library.load_model; None: its paired seeds alone)
+    baseline_extension: str | None = None
 
     @property
     def tests(self):
@@ -52,7 +54,7 @@ class Pipeline:
 
 def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep_safety=None, max_steps=None,
          scatter_seeds=loop.SCATTER_SEEDS, train=None, log=print, library=None, confirm_seeds=0,
-         covariance="own", test_scale="linear", estimate_scale=None) -> Pipeline:
+         covariance="own", test_scale="linear", estimate_scale=None, baseline_extension=None) -> Pipeline:
     """Load and check the campaign folder *experiments* and every reference cut (and the
     effect *library*, every row against the current code, every test within its feeds);
     run nothing.  *train*: comma-separated test ids used for updating (default all).
@@ -60,7 +62,9 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
     (:func:`cutting.uncertainty.pooled_covariances`), or "shrunk" with the library's per-record
     scatter (:func:`cutting.gls.shrink_to_library`; only with *library*, applied by the loop).  *test_scale*: the scale of the library
     loop's test (:mod:`cutting.scale`; only with *library*); *estimate_scale*: the scale the
-    candidate it decides on is valued on (:func:`cutting.library_loop.estimate_on`; only with *library*)."""
+    candidate it decides on is valued on (:func:`cutting.library_loop.estimate_on`; only with *library*);
+    *baseline_extension*: the library's baseline on more seeds (:func:`cutting.library.load_model`;
+    only with *library*)."""
     from .scale import LINEAR, SCALES
     from .uncertainty import COVARIANCE_RULES, LIBRARY_RULES, pooled_covariances
     from slipcast.errors import SpecError
@@ -75,6 +79,8 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
     if estimate_scale is not None and not library:
         raise SpecError(f"--estimate-scale {estimate_scale}: the estimate on a scale runs on an effect library; "
                         "give --library")
+    if baseline_extension and not library:
+        raise SpecError(f"--baseline-extension {baseline_extension}: it extends an effect library; give --library")
     if covariance in LIBRARY_RULES and not library:
         raise SpecError(f"--measured-covariance {covariance}: the rule pools with an effect library's per-cut "
                         "scatter; give --library")
@@ -92,14 +98,13 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
     sim.check(camp["tests"])
     if library:
         from . import gls
-        from .library import bond_of, load as load_library
+        from .library import bond_of, load_model
         from slipcast.bond import load_params
         from slipcast.errors import SpecError
-        design, lib_rows = load_library(library)
+        design, lib_rows, model = load_model(library, baseline_extension)
         if params is not None and load_params(params) != bond_of(design):
             raise SpecError(f"--params {params}: the library {library} was cut with other bond parameters "
                             f"({design.params or 'the default set'}); its model is those")
-        model = gls.LibraryModel.from_rows(lib_rows)
         try:
             for t in camp["tests"]:
                 model.feed_weights(t)
@@ -118,7 +123,7 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
         except SpecError as exc:                           # name the campaign the test is in
             raise SpecError(f"{source}: {exc}") from None
     return Pipeline(str(experiments), camp, means, sim, preset, seed, dem, scatter_seeds, train_ids, log,
-                    library, confirm_seeds, covariance, test_scale, estimate_scale)
+                    library, confirm_seeds, covariance, test_scale, estimate_scale, baseline_extension)
 
 
 def execute(p: Pipeline, out, **loop_options) -> dict:
@@ -154,9 +159,10 @@ def _execute_on_library(p: Pipeline, out, t0) -> dict:
     from . import library_loop
     rep = library_loop.run(p.tests, p.means, p.library, train_ids=p.train_ids, confirm_seeds=p.confirm_seeds,
                            log=p.log, test_scale=p.test_scale, covariance=p.covariance,
-                           estimate_scale=p.estimate_scale)
+                           estimate_scale=p.estimate_scale, baseline_extension=p.baseline_extension)
     rep["wall_s"] = time.time() - t0
     rep["settings"] = {"preset": p.preset, "experiments": p.experiments, "library": p.library,
+                       **({"baseline_extension": p.baseline_extension} if p.baseline_extension else {}),
                        "measured_covariance": p.covariance, "test_scale": p.test_scale,
                        "estimate_scale": p.estimate_scale or p.test_scale}
     rep["history_checks"] = (loop.history_checks(p.campaign["histories"], p.dem["steady_only"])

@@ -172,3 +172,24 @@ def test_a_baseline_extension_folder_is_checked_against_the_library_it_extends(t
         library.load_extension(MAIN, tmp_path / "part")
     meta = json.loads((tmp_path / "ext" / "library.json").read_text())
     assert meta["design"]["seeds"] == list(EXT.seeds)
+
+
+def test_on_few_seeds_the_model_covariance_stays_positive_semi_definite(monkeypatch):
+    """Its three terms come from different seed sets: on 3 paired seeds their sum can have a
+    negative eigenvalue; predict returns the nearest PSD matrix then, and a PSD sum unchanged."""
+    rng = np.random.default_rng(2)
+    tests = [dict(TEST[0], test_id=f"T{k}", width_mm=1.0 + k) for k in range(2)]
+    raw = []
+    monkeypatch.setattr(gls, "_nearest_psd", lambda C: raw.append(C) or C)
+    for _ in range(400):
+        m = gls.LibraryModel.from_library(_toy_rows(rng, PAIRED[:3]), _toy_rows(rng, EXTRA[:3], with_arm=False))
+        gls.predict(m, tests, "edge_radius", ARM_LEVEL)
+        if np.linalg.eigvalsh(raw[-1]).min() < -1e-9:
+            break
+    else:
+        pytest.fail("no toy library of 3 paired seeds gave a non-PSD sum in 400 draws")
+    monkeypatch.undo()
+    _, C = gls.predict(m, tests, "edge_radius", ARM_LEVEL)
+    assert np.linalg.eigvalsh(C).min() > -1e-12
+    good = np.array([[2.0, 0.5], [0.5, 1.0]])
+    assert gls._nearest_psd(good) == pytest.approx(good)

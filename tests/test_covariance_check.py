@@ -4,6 +4,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from cutting import covariance_check
@@ -184,3 +185,83 @@ def load_model(lib):
 def windows(lib):
     from cutting.library_loop import library_windows
     return library_windows(load_library(lib)[1])
+
+
+LIB24_ALL = ROOT / "cutting" / "libraries" / "tiny24"
+BASE72 = ROOT / "cutting" / "libraries" / "tiny_baseline72"
+
+
+def _extension_folder(tmp_path):
+    """A baseline extension of tiny24 from the committed tiny_baseline72 rows of its seeds cut at
+    every feed (the whole folder once it is complete; a part of it while it is being cut)."""
+    import dataclasses
+    from cutting import library
+    design, rows = load_library(BASE72)
+    have = {}
+    for r in rows:
+        have.setdefault(r["seed"], set()).add(r["feed_mm"])
+    seeds = tuple(s for s in design.seeds if have.get(s) == set(design.feeds_mm))
+    assert len(seeds) >= 3
+    part = dataclasses.replace(design, seeds=seeds)
+    library.write(part, [r for r in rows if r["seed"] in seeds], tmp_path / "ext")
+    return tmp_path / "ext", seeds
+
+
+def _toy_clean_folder(root):
+    """One clean campaign of four single-cut records at tiny24's feeds (made-up values near its
+    baseline; measured seeds far from the model's)."""
+    from toy_loopcheck import campaign
+    tests = {"T1": 0.03, "T2": 0.03, "T3": 0.06, "T4": 0.06}
+    seeds = {t: [10 + k] for k, t in enumerate(tests)}
+    campaign(root, "clean", "c0", tests, seeds, lambda feed, s: np.array([2.0 + 40 * feed + 0.1 * s, 0.5 + 10 * feed]), {})
+    return root
+
+
+def test_the_check_takes_a_baseline_extension_and_says_so(tmp_path, capsys):
+    """--baseline-extension (docs/preregistered.md, test 17): the model's baseline takes the
+    extension's cuts (its threshold and estimates move), the JSON and the command name it; an
+    extension that is not one (tiny24 itself: arms beside the baseline) is one line, exit 2,
+    nothing written."""
+    ext, seeds = _extension_folder(tmp_path)
+    lc = _toy_clean_folder(tmp_path / "lc")
+    base = ["--library", str(LIB24_ALL), "--loopcheck", str(lc), "--scale", "asinh"]
+    assert covariance_check.main(base + ["--out", str(tmp_path / "plain")]) == 0
+    assert covariance_check.main(base + ["--out", str(tmp_path / "ext_out"), "--baseline-extension", str(ext)]) == 0
+    plain = json.loads((tmp_path / "plain" / "covariance.json").read_text())
+    with_ext = json.loads((tmp_path / "ext_out" / "covariance.json").read_text())
+    assert with_ext["baseline_extension"] == str(ext) and plain["baseline_extension"] is None
+    assert f"--baseline-extension {ext}" in (tmp_path / "ext_out" / "covariance.md").read_text()
+    assert f"its baseline on {24 + len(seeds)} seeds" in (tmp_path / "ext_out" / "covariance.md").read_text()
+    a, b = plain["cases"]["clean"]["shrunk"][0], with_ext["cases"]["clean"]["shrunk"][0]
+    assert a["threshold"] != pytest.approx(b["threshold"]) and a["chi2_per_dof"] != pytest.approx(b["chi2_per_dof"])
+    capsys.readouterr()
+    assert covariance_check.main(base + ["--out", str(tmp_path / "bad"), "--baseline-extension", str(LIB24_ALL)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "design field 'arms'" in err and "library.json" in err
+    assert not (tmp_path / "bad").exists()
+
+
+def test_the_loop_cli_takes_a_baseline_extension_into_its_report(tmp_path, monkeypatch):
+    """`cutting loop --baseline-extension DIR` (with --library): no cut started; the report's
+    library entry names the extension and its seeds, and the model mean it reports is the
+    extended baseline's (the toy campaign's before-errors differ from the unextended loop's)."""
+    from slipcast import launcher
+    from cutting.__main__ import main
+
+    def no_simulation(*a, **k):
+        raise AssertionError("the library loop started a simulation")
+    monkeypatch.setattr(launcher, "run", no_simulation)
+    ext, seeds = _extension_folder(tmp_path)
+    camp = _toy_clean_folder(tmp_path / "lc") / "campaigns" / "clean" / "c0"
+    args = ["loop", "--preset", "tiny", "--experiments", str(camp), "--library", str(LIB24_ALL),
+            "--measured-covariance", "shrunk"]
+    assert main(args + ["--out", str(tmp_path / "plain")]) == 0
+    assert main(args + ["--out", str(tmp_path / "ext_loop"), "--baseline-extension", str(ext)]) == 0
+    rep = json.loads((tmp_path / "ext_loop" / "loop_report.json").read_text())
+    plain = json.loads((tmp_path / "plain" / "loop_report.json").read_text())
+    assert rep["library"]["baseline_extension"] == {"dir": str(ext), "seeds": list(seeds)}
+    assert rep["settings"]["baseline_extension"] == str(ext) and "baseline_extension" not in plain["library"]
+    assert rep["per_test"][0]["Fc_N_before"] != pytest.approx(plain["per_test"][0]["Fc_N_before"])
+    with pytest.raises(SpecError, match="--baseline-extension .* give --library"):
+        from cutting import pipeline
+        pipeline.plan(camp, "tiny", baseline_extension=str(ext))

@@ -240,3 +240,44 @@ def test_the_measured_covariance_rule_reaches_the_loop_and_is_part_of_a_results_
     calls.clear()
     library_check.main(_args(lib, tmp_path / "chk", measured_covariance="shrunk"), log=lambda m: None)
     assert calls == []                                                  # and kept under the same rule
+
+
+def test_a_baseline_extension_reaches_the_loop_and_is_part_of_a_results_identity(tmp_path, monkeypatch):
+    """`cutting.loopcheck --library L --baseline-extension E` runs the loop on L extended by E
+    (pipeline.plan's baseline_extension) and scores every campaign again; without it the
+    identity is the one results had before the option (so they are kept)."""
+    import dataclasses
+    from cutting import pipeline, synthetic
+    lib = _library(tmp_path)
+    ext_design = dataclasses.replace(DESIGN, arms=(library.Arm("baseline"),),
+                                     seeds=tuple(s + 100 for s in DESIGN.seeds))
+    rng = np.random.default_rng(8)
+    library.write(ext_design, [{"arm": "baseline", "effect": "baseline", "level": 0.0, "unit": "", "feed_mm": f,
+                                "seed": s, "spec_hash": sp.hash, "Fc_N_per_mm": 40 * f * (1 + 0.15 * rng.standard_normal()),
+                                "Ft_N_per_mm": 0.6, "Fc_se_N_per_mm": 0.1, "Ft_se_N_per_mm": 0.1, "window_um": 50.0,
+                                "cracks_tensile": 1, "cracks_shear": 0, "n_chips": 1}
+                               for a, f, s, sp in library.cells(ext_design)], tmp_path / "ext")
+    seen = {}
+    monkeypatch.setattr(synthetic, "generate", lambda *a, **kw: None)
+    monkeypatch.setattr(pipeline, "plan", _stop_recording(seen))
+    args = argparse.Namespace(packings=1, confirm_seeds=0, baseline_extension=str(tmp_path / "ext"))
+    with pytest.raises(_Stop):
+        library_check.run_campaign(lib, DESIGN, [], "clean", {}, 0, args, {"first_seed": 1}, tmp_path, print)
+    assert seen["baseline_extension"] == str(tmp_path / "ext")
+    plain = library_check.identity("h", "clean", {}, 1, 1, 0, DESIGN)
+    assert "baseline_extension" not in plain
+    h = library.extension_identity(tmp_path / "ext")
+    assert library_check.identity("h", "clean", {}, 1, 1, 0, DESIGN, extension=h)["baseline_extension"] == h
+    calls = []
+
+    def fake_campaign(lib_dir, design, rows, label, hidden, c, a, ident, out, log):
+        calls.append(ident.get("baseline_extension"))
+        return {"identity": ident, **library_check.score(hidden, _report()), "wall_s": 0.0}
+    monkeypatch.setattr(library_check, "run_campaign", fake_campaign)
+    library_check.main(_args(lib, tmp_path / "chk", confirm_seeds=0), log=lambda m: None)
+    n = len(calls)
+    library_check.main(_args(lib, tmp_path / "chk", confirm_seeds=0, baseline_extension=str(tmp_path / "ext")),
+                       log=lambda m: None)
+    assert len(calls) == 2 * n and calls[n:] == [h] * n                 # every campaign scored again
+    meta = json.loads((tmp_path / "chk" / "loopcheck.json").read_text())
+    assert meta["baseline_extension"] == str(tmp_path / "ext")
