@@ -217,7 +217,8 @@ baseline72-library: setup
 	$(PY) -m cutting library --preset tiny --seeds 48 --first-model-seed 1025 --arms baseline --params $(LIBRARY_PARAMS) \
 	  --out cutting/libraries/tiny_baseline72
 
-# preregistered test 17's campaigns and readings (docs/preregistered.md): 12 new clean K = 1
+# preregistered tests 17 and 18's campaigns and readings (docs/preregistered.md; 18: the halves
+# null drawn at random, with the extension and, beside, without it): 12 new clean K = 1
 # campaigns on seeds 757-804 under the extended model, then the test alone on them and on test
 # 16's edge campaigns (697-744), both scales; beside, not judged: the seen clean sets 601-648 and
 # 649-696. The extension is used complete (make baseline72-library first; a part-built one is refused)
@@ -234,6 +235,16 @@ loop-check-b72-test: setup
 	    --out $(S24_CLEAN)/check-$$sc-b72 && \
 	  $(PY) -m cutting.covariance_check --library $(T24) $(B72) --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh \
 	    --scale $$sc --out cutting/loopchecks/tiny_k1_fresh_asinh/check-$$sc-b72 || exit 1; done
+	for sc in asinh linear; do for ext in "$(B72)" ""; do x=$${ext:+-b72}; \
+	  $(PY) -m cutting.covariance_check --library $(T24) $$ext --null random_halves --loopcheck $(T17_CLEAN) \
+	    --scale $$sc --out $(T17_CLEAN)/check-$$sc$$x-random && \
+	  $(PY) -m cutting.covariance_check --library $(T24) $$ext --null random_halves --loopcheck $(S24_EDGE) \
+	    --scale $$sc --cases edge_radius_60 --out $(S24_EDGE)/check-$$sc$$x-random && \
+	  $(PY) -m cutting.covariance_check --library $(T24) $$ext --null random_halves --loopcheck $(S24_CLEAN) \
+	    --scale $$sc --out $(S24_CLEAN)/check-$$sc$$x-random && \
+	  $(PY) -m cutting.covariance_check --library $(T24) $$ext --null random_halves \
+	    --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh --scale $$sc \
+	    --out cutting/loopchecks/tiny_k1_fresh_asinh/check-$$sc$$x-random || exit 1; done; done
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)

@@ -170,8 +170,9 @@ def _main(argv=None):
                     help="model the records as averages of K packings: the library's seeds in disjoint "
                          "groups of K (gls.LibraryModel.grouped; default 1, single cuts)")
     ap.add_argument("--null", choices=gls.NULL_DESIGNS, default=gls.NULL_HALVES,
-                    help="the seed-split null: model and pseudo-measured halves (default), or one seed per test as "
-                         "a single-cut record with its own error, the model on the rest (records)")
+                    help="the seed-split null: model and pseudo-measured halves (default: the first in lexicographic "
+                         "order; random_halves: drawn at random), or one seed per test as a single-cut record with its "
+                         "own error, the model on the rest (records)")
     ap.add_argument("--model-seeds", default=None, metavar="FIRST-LAST",
                     help="the library's seeds from FIRST to LAST only (default: all its complete seeds)")
     ap.add_argument("--baseline-extension", default=None, metavar="DIR",
@@ -202,7 +203,9 @@ def _main(argv=None):
              + (f" --record-packings {args.record_packings}" if args.record_packings != 1 else "")
              + (f" --null {args.null}" if args.null != gls.NULL_HALVES else "") + "`."
              + (" The threshold from the null at the campaign's design (one seed per test as a single-cut record "
-                "with its own error; cutting.gls.split_null)." if args.null != gls.NULL_HALVES else "")
+                "with its own error; cutting.gls.split_null)." if args.null == gls.NULL_RECORDS else "")
+             + (" The threshold from the halves null with its halves drawn at random (cutting.gls.split_null; "
+                "docs/preregistered.md, test 18)." if args.null == gls.NULL_RANDOM_HALVES else "")
              + (" The test on the asinh scale (cutting.scale), library and records alike." if args.scale != LINEAR else ""),
              ""] + table(result)
     out = Path(args.out or args.loopcheck)

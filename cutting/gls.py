@@ -593,16 +593,22 @@ def _pseudo_records(model, tests, seeds):
 #: errors, the design of the campaign judged (:func:`_pseudo_records`; docs/preregistered.md, test 11)
 NULL_HALVES = "halves"
 NULL_RECORDS = "records"
-NULL_DESIGNS = (NULL_HALVES, NULL_RECORDS)
+#: the halves null with its halves drawn at random, without repetition (fixed seed): the first
+#: combinations in lexicographic order (NULL_HALVES) share most seeds -- for 24 seeds all of the
+#: first 70 model halves hold the same 10 of their 12 (docs/preregistered.md, test 18)
+NULL_RANDOM_HALVES = "random_halves"
+NULL_DESIGNS = (NULL_HALVES, NULL_RECORDS, NULL_RANDOM_HALVES)
 #: the seed combinations of the records null are drawn by this seed, without repetition (in
 #: lexicographic order the first ones would all hold the first seed)
 RECORDS_NULL_RNG_SEED = 0
+#: ... and a baseline extension's halves by this one (a stream of its own, not the paired seeds')
+EXTENSION_HALVES_RNG_SEED = 1
 
 
-def _record_splits(seeds, n, max_splits):
-    """Up to *max_splits* distinct n-seed combinations of *seeds*, drawn at random (fixed seed)."""
+def _record_splits(seeds, n, max_splits, rng_seed=RECORDS_NULL_RNG_SEED):
+    """Up to *max_splits* distinct n-seed combinations of *seeds*, drawn at random (fixed *rng_seed*)."""
     total = math.comb(len(seeds), n)
-    rng = np.random.default_rng(RECORDS_NULL_RNG_SEED)
+    rng = np.random.default_rng(rng_seed)
     if total <= max_splits:
         return [list(c) for c in itertools.combinations(seeds, n)]
     picked, out = set(), []
@@ -617,7 +623,8 @@ def _record_splits(seeds, n, max_splits):
 def split_null(model: LibraryModel, tests, max_splits=70, points=41, design=NULL_HALVES):
     """The measured null: the library's seeds split into a model part and a pseudo-measured
     part with no effect in either -- *design* NULL_HALVES: halves, every way (up to
-    *max_splits*; :func:`_pseudo_measured`); NULL_RECORDS: one seed per test as a single-cut
+    *max_splits*, the first in lexicographic order; :func:`_pseudo_measured`); NULL_RANDOM_HALVES:
+    the same with *max_splits* distinct halves drawn at random; NULL_RECORDS: one seed per test as a single-cut
     record with its own error, the model on the rest (:func:`_pseudo_records`).  Returns
     (chi2/dof of the baseline fit, largest evidence over candidates) per split; with the
     covariances right chi2/dof scatters about 1.  With a baseline extension the halves null
@@ -640,9 +647,10 @@ def split_null(model: LibraryModel, tests, max_splits=70, points=41, design=NULL
         k = S // 2
         if k < 2 or S - k < 2:
             return np.array([]), np.array([])
-        splits = [(list(m), [s for s in model.seeds if s not in m])
-                  for m in itertools.islice(itertools.combinations(model.seeds, k), max_splits)]
-    ext_splits = _extension_halves(model.extension, len(splits)) if design == NULL_HALVES else None
+        halves = (_record_splits(list(model.seeds), k, max_splits) if design == NULL_RANDOM_HALVES
+                  else itertools.islice(itertools.combinations(model.seeds, k), max_splits))
+        splits = [(list(m), [s for s in model.seeds if s not in m]) for m in halves]
+    ext_splits = _extension_halves(model.extension, len(splits)) if design != NULL_RECORDS else None
     chi, T = [], []
     for i, (mod_seeds, rest) in enumerate(splits):
         half = model.subset(list(mod_seeds))
@@ -674,7 +682,7 @@ def _extension_halves(extension, n_splits):
     k = len(seeds) // 2
     if k < 1:
         raise SpecError(f"baseline extension: {len(seeds)} seed(s) cannot be split in halves")
-    halves = _record_splits(seeds, k, n_splits)
+    halves = _record_splits(seeds, k, n_splits, EXTENSION_HALVES_RNG_SEED)
     return [(h, [s for s in seeds if s not in h]) for h in itertools.islice(itertools.cycle(halves), n_splits)]
 
 

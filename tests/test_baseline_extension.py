@@ -193,3 +193,24 @@ def test_on_few_seeds_the_model_covariance_stays_positive_semi_definite(monkeypa
     assert np.linalg.eigvalsh(C).min() > -1e-12
     good = np.array([[2.0, 0.5], [0.5, 1.0]])
     assert gls._nearest_psd(good) == pytest.approx(good)
+
+
+def test_the_random_halves_null_draws_halves_that_do_not_all_share_the_first_seeds(monkeypatch):
+    """NULL_RANDOM_HALVES (docs/preregistered.md, test 18): distinct model halves drawn at random;
+    the lexicographic halves' first ones all hold the same first seeds."""
+    rng = np.random.default_rng(4)
+    seeds = tuple(range(7001, 7013))                                  # 12 paired seeds
+    model = gls.LibraryModel.from_library(_toy_rows(rng, seeds), _toy_rows(rng, EXTRA, with_arm=False))
+    tests = [dict(TEST[0], test_id=f"T{k}") for k in range(2)]
+    halves = {}
+    real_build = gls.Fixed.build
+    for design in (gls.NULL_HALVES, gls.NULL_RANDOM_HALVES):
+        got = halves.setdefault(design, [])
+        monkeypatch.setattr(gls.Fixed, "build", classmethod(
+            lambda cls, m, *a, got=got, **kw: got.append(m.seeds) or real_build(m, *a, **kw)))
+        chi, T = gls.split_null(model, tests, max_splits=20, points=9, design=design)
+        assert len(chi) == 20 and np.all(np.isfinite(T))
+    first = set.intersection(*map(set, halves[gls.NULL_HALVES]))
+    drawn = set.intersection(*map(set, halves[gls.NULL_RANDOM_HALVES]))
+    assert len(first) >= 3 and not drawn                               # lexicographic: 7001-7003 in all 20
+    assert len(set(halves[gls.NULL_RANDOM_HALVES])) == 20
