@@ -150,8 +150,13 @@ def per_seed_table(rows):
 
 
 def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, power_at=None, projection=True,
-             confirm_seeds=None, tests_per_feed=2, estimate_at=None, per_seed=False, gate_record=RECORD_ARM):
+             confirm_seeds=None, tests_per_feed=2, estimate_at=None, per_seed=False, gate_record=RECORD_ARM,
+             baseline_extension=None):
     design, rows = library.load(folder)
+    ext_rows = library.load_extension(design, baseline_extension) if baseline_extension else None
+    if ext_rows and (confirm_seeds or estimate_at):
+        raise SpecError(f"--baseline-extension {baseline_extension}: the resampled gate and estimate tables "
+                        "(--confirm-seeds, --estimate-at) draw the paired seeds alone; not defined with an extension")
     candidates = sorted({a.effect for a in design.arms} - {library.BASELINE, gls.STRENGTH_EFFECT})
     for opt, named in (("--power-at", power_at), ("--estimate-at", estimate_at)):
         bad = sorted(set(named or {}) - set(candidates))
@@ -159,7 +164,10 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
             raise SpecError(f"{opt}: '{bad[0]}' is not a candidate of {folder} ({', '.join(candidates)})")
     lines = [f"# Effect library {folder}", "",
              f"{len(rows)} cuts: preset {design.preset}, feeds {list(design.feeds_mm)} mm, "
-             f"{design.speed_m_min:g} m/min, {design.duration_ms:g} ms, seeds {list(design.seeds)}.", "",
+             f"{design.speed_m_min:g} m/min, {design.duration_ms:g} ms, seeds {list(design.seeds)}."
+             + (f" The detection limits below take the baseline extension {baseline_extension} "
+                f"({len({r['seed'] for r in ext_rows})} more baseline seeds: its level and scatter; "
+                "docs/loop.md section 3); the tables above are the library's own." if ext_rows else ""), "",
              "| arm | h mm | n | Fc N/mm | Ft N/mm | seed SD Fc / Ft | paired dFc | paired dFt | paired SD dFc / dFt | "
              "r with baseline Fc / Ft | paired / unpaired variance Fc / Ft |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -186,7 +194,7 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
                      f"{d['Ft_cv']:.2f} | {d[f'Ft_K_for_{t}']} | {d['Fc_within_rse']:.2f} | "
                      f"{d[f'Fc_K_within_for_{t}']} | {d['Ft_within_rse']:.2f} | {d[f'Ft_K_within_for_{t}']} |")
     try:
-        model = gls.LibraryModel.from_rows(rows)
+        model = gls.LibraryModel.from_library(rows, ext_rows)
     except SpecError as exc:
         lines += ["", f"No detection limits yet: {exc}."]
         return "\n".join(lines) + "\n"
@@ -219,9 +227,12 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
         lines += keep_table(model, tests, packings, confirm_seeds, record=gate_record)
     if estimate_at:
         lines += estimate_table(model, tests, packings, estimate_at)
-    if projection:
+    if projection and not ext_rows:
         lines += design_projection(model, tests, packings, projected_seeds)
     else:
+        if ext_rows:
+            lines += ["", "No projection to more paired seeds: with a baseline extension the model's covariance "
+                      "is not one seed set's scatter over its number."]
         lines += ["", BELOW_LEVEL_NOTE]
     return "\n".join(lines) + "\n"
 
@@ -463,6 +474,9 @@ def _main(argv=None):
     ap.add_argument("--estimate-at", action="append", metavar="NAME=V1,V2,...",
                     help="the loop's estimate (median, spread, share within the loop-check's tolerance) at these values, "
                          "from the model's own noise")
+    ap.add_argument("--baseline-extension", default=None, metavar="DIR",
+                    help="a library of the baseline arm alone on other seeds: the detection limits take its level and "
+                         "scatter (docs/loop.md section 3)")
     ap.add_argument("--per-seed", action="store_true",
                     help="every cut's forces by seed, with each arm's median paired difference (tails, two kinds of cut)")
     args = ap.parse_args(argv)
@@ -480,7 +494,8 @@ def _main(argv=None):
     estimate_at = parse_power_at(args.estimate_at, option="--estimate-at")
     sys.stdout.write(markdown(args.library, ks, args.width_mm, power_at=power_at, projection=args.projection,
                               confirm_seeds=args.confirm_seeds, tests_per_feed=args.tests_per_feed,
-                              estimate_at=estimate_at, per_seed=args.per_seed, gate_record=args.gate_record))
+                              estimate_at=estimate_at, per_seed=args.per_seed, gate_record=args.gate_record,
+                              baseline_extension=args.baseline_extension))
     return 0
 
 

@@ -644,3 +644,36 @@ def test_a_seed_range_picks_the_librarys_seeds_in_it_or_is_named():
         library.seeds_in_range(rows, "1001-x")
     with pytest.raises(SpecError, match="1 of the library's seeds"):
         library.seeds_in_range(rows, "1014-1020")
+
+
+def test_the_library_report_takes_a_baseline_extension_into_its_limits(tmp_path):
+    """--baseline-extension: the detection limits take the extension's baseline scatter (a scatter
+    three times the library's makes the edge harder to detect), the report says so, and the
+    tables that draw paired seeds alone are refused in one line."""
+    import dataclasses
+    from cutting import library_report
+    design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"),
+                                   library.Arm("edge_radius", 60.0)), seeds=(1001, 1002, 1003, 1004, 1005, 1006))
+    ext = dataclasses.replace(design, arms=(library.Arm("baseline"),), seeds=tuple(range(1101, 1113)))
+    rng = np.random.default_rng(12)
+    for d, cv, out in ((design, 0.1, tmp_path / "lib"), (ext, 0.3, tmp_path / "ext")):
+        rows = _fake_rows(d)
+        for r in rows:
+            bump = 1.0 if r["effect"] == "edge_radius" else 0.0
+            r["Fc_N_per_mm"] = 300 * r["feed_mm"] * (1 + cv * rng.standard_normal()) + bump
+            r["Ft_N_per_mm"] = 3.0 * (1 + cv * rng.standard_normal()) + 2 * bump
+        library.write(d, rows, out)
+    plain = library_report.markdown(tmp_path / "lib", packings=(1,), projection=False)
+    wide = library_report.markdown(tmp_path / "lib", packings=(1,), projection=False,
+                                   baseline_extension=tmp_path / "ext")
+    assert "12 more baseline seeds" in wide and "baseline extension" not in plain
+
+    def limit(text):
+        row = next(line for line in text.splitlines() if line.startswith("| 1 |"))
+        cell = row.split("|")[2].strip()
+        import re
+        number = re.match(r"[0-9.]+", cell)                    # "39*": a limit below the first level
+        return float(number.group()) if number else math.inf
+    assert limit(wide) > limit(plain)
+    with pytest.raises(SpecError, match="--confirm-seeds, --estimate-at"):
+        library_report.markdown(tmp_path / "lib", packings=(1,), confirm_seeds=1, baseline_extension=tmp_path / "ext")
