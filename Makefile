@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated
 
 setup: $(STAMP)
 $(STAMP):
@@ -245,6 +245,17 @@ loop-check-b72-test: setup
 	  $(PY) -m cutting.covariance_check --library $(T24) $$ext --null random_halves \
 	    --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh --scale $$sc \
 	    --out cutting/loopchecks/tiny_k1_fresh_asinh/check-$$sc$$x-random || exit 1; done; done
+
+# test 17's gated stage (docs/preregistered.md): the same campaigns (copied, re-used, not re-cut)
+# with the three-seed DEM gate under the extended model
+T17_GATED = $(SHRUNK24) $(B72) --confirm-seeds 3
+loop-check-b72-gated: setup
+	for d in tiny24_k1_fresh_b72:tiny24_k1_fresh_b72_gated tiny24_k1_edge60_shrunk:tiny24_k1_edge60_b72_gated; do \
+	  src=cutting/loopchecks/$${d%%:*}; dst=cutting/loopchecks/$${d##*:}; mkdir -p $$dst; \
+	  test -d $$dst/campaigns || cp -r $$src/campaigns $$src/answers $$dst/ || exit 1; done
+	$(PY) -m cutting.loopcheck $(T17_GATED) --cases clean --first-seed 757 --out cutting/loopchecks/tiny24_k1_fresh_b72_gated
+	$(PY) -m cutting.loopcheck $(T17_GATED) --cases edge_radius=60 --first-seed 697 \
+	  --out cutting/loopchecks/tiny24_k1_edge60_b72_gated
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)
