@@ -18,7 +18,8 @@ CHECKS = {"tiny_k3": "K = 3 on the 12-seed library", "tiny_k1_split": "K = 1 fro
           "tiny_k1_hybrid3_split": "the same hybrid with a three-seed DEM gate",
           "tiny_k1_fresh_hybrid3": "the same hybrid with a three-seed DEM gate",
           "tiny24_k1_fresh_shrunk": "the test on the asinh scale under the shrunk rule, 24 model seeds",
-          "tiny24_k1_edge60_shrunk": "the test on the asinh scale under the shrunk rule, 24 model seeds"}
+          "tiny24_k1_edge60_shrunk": "the test on the asinh scale under the shrunk rule, 24 model seeds",
+          "tiny24_k1_fresh_b72": "the shrunk rule on the asinh scale, the baseline from 72 seeds"}
 
 
 @pytest.mark.parametrize("folder", sorted(CHECKS))
@@ -42,3 +43,18 @@ def test_short_table_marks_what_does_not_apply():
     assert c == "| clean | 3 | 1 / 3 | - | - | - | 0 / 3 | - | 12.3 -> 12.3 % |"
     assert e == "| edge_radius=9 | 2 | 2 / 2 | 1 / 2 | 0 / 2 | 1 / 2 | - | 0 / 2 | 50.0 -> 20.0 % |"
     assert len(re.findall(r"\|", head)) == len(re.findall(r"\|", c))
+
+
+def test_readme_states_test_17s_edge_reading_as_committed():
+    """The README's sentence on tests 17/18's edge reading is the committed covariance check's."""
+    import numpy as np
+    res = json.loads((ROOT / "cutting" / "loopchecks" / "tiny24_k1_edge60_shrunk" / "check-asinh-b72"
+                      / "covariance.json").read_text())
+    rows = res["cases"]["edge_radius_60"]["shrunk"]
+    assert res["baseline_extension"] == "cutting/libraries/tiny_baseline72" and res["scale"] == "asinh"
+    n = len(rows)
+    over, within = sum(r["over"] for r in rows), sum(r["within"] for r in rows)
+    med = float(np.median([r["estimate"] for r in rows]))
+    readme = (ROOT / "README.md").read_text()
+    assert (f"over the threshold {over} / {n}, the 60 um edge within 25 % in {within} / {n} "
+            f"(median {med:.1f} um") in readme
