@@ -165,7 +165,13 @@ class LibraryModel:
         """:meth:`from_rows` of a library's *rows* (on *seeds* only, if given), extended by the
         baseline rows of a baseline extension (*extension_rows*; :meth:`extended`) when given."""
         model = cls.from_rows(rows, seeds=seeds)
-        return model if extension_rows is None else model.extended(cls.from_rows(extension_rows))
+        if extension_rows is None:
+            return model
+        try:
+            extension = cls.from_rows(extension_rows)
+        except SpecError as exc:
+            raise SpecError(f"baseline extension: {exc}") from None
+        return model.extended(extension)
 
     def extended(self, extension):
         """This model with *extension* (a baseline-only :class:`LibraryModel` on other seeds at the
@@ -175,7 +181,7 @@ class LibraryModel:
                             "it extends the baseline only")
         if extension.extension is not None:
             raise SpecError("baseline extension: it is itself extended; give its seeds in one library")
-        if not np.allclose(extension.feeds, self.feeds):
+        if extension.feeds.shape != self.feeds.shape or not np.allclose(extension.feeds, self.feeds):
             raise SpecError(f"baseline extension: feeds {list(extension.feeds)} mm, the library's are "
                             f"{list(self.feeds)} mm")
         shared = sorted(set(extension.seeds) & set(self.seeds))
@@ -658,7 +664,7 @@ def split_null(model: LibraryModel, tests, max_splits=70, points=41, design=NULL
             ext_mod, ext_rest = ext_splits[i]
             half = dataclasses.replace(half, extension=model.extension.subset(ext_mod))
             pm = dataclasses.replace(model.subset(rest), extension=model.extension.subset(ext_rest)).baseline_only()
-            meas = _pseudo_measured(pm, tests, pm.seeds)
+            meas = _pseudo_measured(pm, tests, _interleaved(list(rest), list(ext_rest)))
         elif design == NULL_RECORDS:
             meas = _pseudo_records(model, tests, rest)
         else:
@@ -669,6 +675,24 @@ def split_null(model: LibraryModel, tests, max_splits=70, points=41, design=NULL
         chi.append(float((D0[0] - fx.inv0[1]) / (len(y) - 1)))
         T.append(float(max(v[0][0] for v in ev.values())))
     return np.array(chi), np.array(T)
+
+
+#: how a split's pseudo-measured seeds of the two sets are shared among its tests (part of a loop
+#: result's identity with an extension: results before the shares were interleaved are stale)
+EXTENSION_SHARES = "interleaved"
+
+
+def _interleaved(first, second):
+    """*first* and *second* merged so that every contiguous run holds the two in about their
+    overall ratio (each seed placed at its list's fractional position): the disjoint shares
+    :func:`_pseudo_measured` cuts from the front then each mix the paired and the extension
+    seeds alike.  Taken one list after the other, the first test at a feed drew from the paired
+    seeds and the second from the extension alone, so a level difference between the two sets
+    (tiny24's low paired baseline) became a difference between tests in every split, and the
+    null's threshold rose with it (7.1 against 4.3 interleaved on tiny24 + tiny_baseline72)."""
+    keyed = [((i + 0.5) / len(first), 0, s) for i, s in enumerate(first)] + \
+            [((i + 0.5) / len(second), 1, s) for i, s in enumerate(second)]
+    return [s for _, _, s in sorted(keyed)]
 
 
 def _extension_halves(extension, n_splits):

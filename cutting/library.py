@@ -316,12 +316,15 @@ def load_model(folder, extension=None, seeds=None, bond=None):
 
 def extension_identity(folder, bond=None):
     """What a result computed with the baseline extension *folder* must match to be kept: the
-    hash of its cut set (None without one)."""
+    hash of its cut set and how the seed-split null shares its seeds among a campaign's tests
+    (:data:`cutting.gls.EXTENSION_SHARES`); None without one."""
     if not folder:
         return None
     import hashlib
+    from .gls import EXTENSION_SHARES
     _, rows = load(folder, bond)
-    return hashlib.sha256(",".join(sorted(r["spec_hash"] for r in rows)).encode()).hexdigest()[:12]
+    return hashlib.sha256(",".join(sorted(r["spec_hash"] for r in rows)).encode()).hexdigest()[:12] + \
+        f"/{EXTENSION_SHARES}"
 
 
 def seeds_in_range(rows, text, option="--model-seeds"):

@@ -378,7 +378,10 @@ def main(args, log=print):
         if len(set(args.cases)) != len(args.cases):
             raise SpecError(f"--cases names a case twice ({' '.join(args.cases)})")
         cases, notes, limits = given_cases(model, rows, args.packings, args.cases)
-    if args.confirm_seeds > 0:
+    if args.confirm_seeds > 0 and model.extension is not None:
+        notes = notes + ["The resampled DEM gate's keep rates are not given: they draw the paired seeds' cuts "
+                         "alone, and the model's baseline takes the extension's too."]
+    elif args.confirm_seeds > 0:
         notes = notes + keep_notes(model, rows, args.packings, args.confirm_seeds, cases)
     notes = notes + estimate_notes(model, rows, args.packings, cases)
     from .scale import LINEAR

@@ -154,9 +154,9 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
              baseline_extension=None):
     design, rows = library.load(folder)
     ext_rows = library.load_extension(design, baseline_extension) if baseline_extension else None
-    if ext_rows and (confirm_seeds or estimate_at):
-        raise SpecError(f"--baseline-extension {baseline_extension}: the resampled gate and estimate tables "
-                        "(--confirm-seeds, --estimate-at) draw the paired seeds alone; not defined with an extension")
+    if ext_rows and confirm_seeds:
+        raise SpecError(f"--baseline-extension {baseline_extension}: the resampled DEM gate (--confirm-seeds) "
+                        "draws the paired seeds' cuts alone; not defined with an extension")
     candidates = sorted({a.effect for a in design.arms} - {library.BASELINE, gls.STRENGTH_EFFECT})
     for opt, named in (("--power-at", power_at), ("--estimate-at", estimate_at)):
         bad = sorted(set(named or {}) - set(candidates))

@@ -214,3 +214,25 @@ def test_the_random_halves_null_draws_halves_that_do_not_all_share_the_first_see
     drawn = set.intersection(*map(set, halves[gls.NULL_RANDOM_HALVES]))
     assert len(first) >= 3 and not drawn                               # lexicographic: 7001-7003 in all 20
     assert len(set(halves[gls.NULL_RANDOM_HALVES])) == 20
+
+
+def test_every_pseudo_measured_test_of_a_split_mixes_the_two_seed_sets_alike(monkeypatch):
+    """The halves null's pseudo-measured tests each take a disjoint share of the split's seeds;
+    with an extension every share holds paired and extension seeds in the same ratio (taken one
+    set after the other, one test drew the paired seeds alone, and a level difference between the
+    sets read as a difference between tests in every split)."""
+    model = _model(np.random.default_rng(6))
+    tests = [dict(TEST[0], test_id=f"T{k}") for k in range(3)]
+    shares = []
+    real = gls.contributions
+
+    def spy(m, t, *a, **kw):
+        if len(t) == 1 and len(m.seeds) < len(PAIRED + EXTRA) // 2:      # one test's share
+            shares.append(set(m.seeds))
+        return real(m, t, *a, **kw)
+    monkeypatch.setattr(gls, "contributions", spy)
+    gls.split_null(model, tests, max_splits=4, points=5)
+    assert shares
+    for s in shares:                                   # 3 paired + 6 extension seeds, 3 tests: 1 + 2 each
+        assert len(s & set(PAIRED)) == 1 and len(s & set(EXTRA)) == 2
+    assert gls._interleaved([1, 2], [10, 11, 12, 13]) == [10, 1, 11, 12, 2, 13]

@@ -675,5 +675,5 @@ def test_the_library_report_takes_a_baseline_extension_into_its_limits(tmp_path)
         number = re.match(r"[0-9.]+", cell)                    # "39*": a limit below the first level
         return float(number.group()) if number else math.inf
     assert limit(wide) > limit(plain)
-    with pytest.raises(SpecError, match="--confirm-seeds, --estimate-at"):
+    with pytest.raises(SpecError, match="resampled DEM gate .--confirm-seeds."):
         library_report.markdown(tmp_path / "lib", packings=(1,), confirm_seeds=1, baseline_extension=tmp_path / "ext")
