@@ -27,6 +27,7 @@ from .spec_build import cut_spec, RESULT_FILES
 from .tool import DEFAULT_FRICTION
 from .uncertainty import COVARIANCE_RULES
 from .scale import SCALES
+from .gls import NULL_DESIGNS, NULL_HALVES
 
 
 def _add_common(p):
@@ -95,6 +96,9 @@ def _parser():
     lp.add_argument("--estimate-scale", choices=SCALES, default=None,
                     help="with --library: value the candidate the test decides on on this scale (default: the "
                          "test's own); e.g. --scale linear --estimate-scale asinh (docs/loop.md section 3)")
+    lp.add_argument("--null", choices=NULL_DESIGNS, default=NULL_HALVES,
+                    help="with --library: the seed-split null, halves in lexicographic order (default), or drawn at "
+                         "random (random_halves; docs/preregistered.md, test 18), or one record per test (records)")
     lp.add_argument("--baseline-extension", default=None, metavar="DIR",
                     help="with --library: " + "a library folder of the baseline arm alone on other seeds (e.g. cutting/libraries/tiny_baseline72): its "
                          "cuts join the baseline's level and scatter, the signatures stay paired (docs/preregistered.md, test 17)")
@@ -174,7 +178,8 @@ def _loop(args, out):
                          max_steps=args.max_steps, scatter_seeds=args.scatter_seeds, train=args.train,
                          library=args.library, confirm_seeds=args.confirm_seeds,
                          covariance=args.measured_covariance, test_scale=args.scale,
-                         estimate_scale=args.estimate_scale, baseline_extension=args.baseline_extension)
+                         estimate_scale=args.estimate_scale, baseline_extension=args.baseline_extension,
+                         null=args.null)
     check_outputs(out)
     rep = pipeline.execute(plan, out)["report"]
     print(f"{rep['verdict']}; Fc MAPE {rep['baseline']['Fc_mape']:.1f} -> {rep['after']['Fc_mape']:.1f} %, "

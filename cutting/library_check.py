@@ -145,7 +145,7 @@ def check_seeds(first_seed, campaigns, n_tests, packings):
 
 
 def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, test_scale="linear",
-             estimate_scale=None, covariance=OWN_RULE, extension=None):
+             estimate_scale=None, covariance=OWN_RULE, extension=None, null="halves"):
     """What a stored result must match to be kept; the test's scale is part of it when it is not
     the linear one (so results scored before the scale existed keep their identity), and so are
     the estimate's scale and the call of a decision valued at no effect when the estimate's scale
@@ -162,7 +162,8 @@ def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, te
             **({"estimate_scale": estimate_scale, "estimate_none": VALUED_AT_NONE}
                if other_scale(test_scale, estimate_scale) else {}),
             **({"measured_covariance": covariance} if covariance != OWN_RULE else {}),
-            **({"baseline_extension": extension} if extension else {})}
+            **({"baseline_extension": extension} if extension else {}),
+            **({"null": null} if null != "halves" else {})}
 
 
 def rows_hash(rows):
@@ -237,7 +238,8 @@ def run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log)
                          library=str(lib_dir), confirm_seeds=args.confirm_seeds, log=log,
                          test_scale=getattr(args, "scale", "linear"),
                          estimate_scale=getattr(args, "estimate_scale", None), covariance=_rule(args),
-                         baseline_extension=getattr(args, "baseline_extension", None))
+                         baseline_extension=getattr(args, "baseline_extension", None),
+                         null=getattr(args, "null", "halves"))
     rep = pipeline.execute(plan, out / "loops" / case / tag)["report"]
     return {"identity": ident, **score(hidden, rep), "wall_s": rep["wall_s"]}
 
@@ -406,7 +408,7 @@ def main(args, log=print):
             for label, hidden, _, _ in cases:
                 ident = identity(h, label, hidden, seed, args.packings, args.confirm_seeds, design,
                                  getattr(args, "scale", "linear"), getattr(args, "estimate_scale", None),
-                                 _rule(args), ext_hash)
+                                 _rule(args), ext_hash, getattr(args, "null", "halves"))
 
                 def run(label=label, hidden=hidden, c=c, seed=seed, ident=ident):
                     log(f"[loopcheck] campaign {c + 1}/{args.campaigns}, {label} (seeds from {seed})")

@@ -147,45 +147,46 @@ def library_cut_mm(design):
     return design.speed_m_min * M_PER_MIN * design.duration_ms
 
 
-def _test(model, tests, means, test_scale, log, covariance="own", window_um=None, packings=1):
+def _test(model, tests, means, test_scale, log, covariance="own", window_um=None, packings=1, null=gls.NULL_HALVES):
     """(the test's result, its Fixed, the measured vector on its scale, the map of a prediction
     on that scale back to N): on *test_scale* (:mod:`cutting.scale`) the decision, estimate,
     limits, chi2/dof and the strength fit are the scale's; the forces reported (predictions,
     errors) are that scale's location mapped back to N.  *model*: the records' model (on a
     non-linear scale already grouped to the records' packings, *packings* of them a seed).
     The rule "shrunk" pools each record's covariance with the model's per-record scatter on the
-    test's scale (*window_um*: the library's cut windows)."""
+    test's scale (*window_um*: the library's cut windows).  *null*: the seed-split null's design
+    (:data:`cutting.gls.NULL_DESIGNS`)."""
     if test_scale == LINEAR:
         if covariance == "shrunk":
             means = gls.shrink_to_library(model, tests, means, window_um, packings)
-        cal = gls.calibrate(model, tests)
+        cal = gls.calibrate(model, tests, design=null)
         log(f"[loop] seed-split null: {len(cal.max_evidence)} splits, inflation {cal.inflation:.2f}")
         res = gls.test_campaign(model, tests, means, calibration=cal)
         return res, res.pop("fixed"), gls.measured_vector(tests, means)[0], _identity
     zmodel, ztests, zmeans = on_scale(test_scale, model, tests, means, rule=covariance, window_um=window_um,
                                       packings=packings)
-    cal = gls.calibrate(zmodel, ztests)
+    cal = gls.calibrate(zmodel, ztests, design=null)
     log(f"[loop] seed-split null on the {test_scale} scale: {len(cal.max_evidence)} splits, "
         f"inflation {cal.inflation:.2f}")
     res = gls.test_campaign(zmodel, ztests, zmeans, calibration=cal)
     return res, res.pop("fixed"), gls.measured_vector(ztests, zmeans)[0], back_to_newtons(model, tests)
 
 
-def estimate_on(scale_name, model, tests, means, name, log, window_um, k):
+def estimate_on(scale_name, model, tests, means, name, log, window_um, k, null=gls.NULL_HALVES):
     """The value and 95 % interval of candidate *name* fitted alone on *scale_name* (the same
     test as the loop's, own rule, a record of *k* packings against k-seed groups there), for a
     loop that decides on one scale and estimates on another: {scale, value, ci_low, ci_high,
     evidence, call, record_packings} (evidence and call are the estimate scale's, for the report)."""
     own = own_covariances(means)
     records = model.grouped(k) if k > 1 else model
-    res = _test(records, tests, own, scale_name, log, "own", window_um, k)[0]
+    res = _test(records, tests, own, scale_name, log, "own", window_um, k, null)[0]
     c = next(c for c in res["candidates"] if c["name"] == name)
     return {"scale": scale_name, "value": c["value"], "ci_low": c["ci_low"], "ci_high": c["ci_high"],
             "evidence": c["evidence"], "call": c["call"], "record_packings": k}
 
 
 def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, test_scale=LINEAR,
-        covariance="own", estimate_scale=None, baseline_extension=None):
+        covariance="own", estimate_scale=None, baseline_extension=None, null=gls.NULL_HALVES):
     """The report of the library loop (module docstring); *test_scale*: the scale the test
     runs on (cutting.scale.SCALES).  On the linear scale *means* carry the rule "pooled"
     already (the pipeline pooled them); on another, *means* hold each record's own covariance
@@ -196,7 +197,10 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     then valued on *estimate_scale* (:func:`estimate_on`; value and interval reported, the
     errors after and the DEM confirmation at that value; docs/preregistered.md, test 14).
     *baseline_extension*: a library folder of the baseline arm alone on other seeds, whose cuts
-    join the baseline's level and scatter (:func:`cutting.library.load_model`; test 17)."""
+    join the baseline's level and scatter (:func:`cutting.library.load_model`; test 17).  *null*: the
+    seed-split null's design (:data:`cutting.gls.NULL_DESIGNS`; NULL_RANDOM_HALVES: test 18)."""
+    if null not in gls.NULL_DESIGNS:
+        raise SpecError(f"--null '{null}': expected one of {', '.join(gls.NULL_DESIGNS)}")
     if test_scale not in SCALES:
         raise SpecError(f"test scale '{test_scale}': expected one of {', '.join(SCALES)}")
     if estimate_scale is not None and estimate_scale not in SCALES:
@@ -216,7 +220,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     records = model.grouped(k_rec) if k_rec > 1 else model  # a record of K packings: K-seed groups
     if k_rec > 1:
         log(f"[loop] records of {k_rec} library-length cuts: the model's {len(records.seeds)} groups of {k_rec} seeds")
-    res, fx, y_t, to_n = _test(records, tests, means, test_scale, log, covariance, windows, k_rec)
+    res, fx, y_t, to_n = _test(records, tests, means, test_scale, log, covariance, windows, k_rec, null)
     y, C_meas_N = gls.measured_vector(tests, means)
     if test_scale != LINEAR and covariance == "pooled":     # the gate and the report in N: pooled in N,
         C_meas_N = gls.measured_vector(tests, pooled_covariances(tests, means))[1]   # as on the linear scale
@@ -236,7 +240,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     found = res["effect_found"]
     estimate = None
     if found and k_est is not None:                           # decided here, valued on the other scale
-        estimate = estimate_on(estimate_scale, model, tests, means, found["name"], log, windows, k_est)
+        estimate = estimate_on(estimate_scale, model, tests, means, found["name"], log, windows, k_est, null)
         estimate["value_on_test_scale"] = found["value"]
         log(f"[loop] {found['name']} decided on the {test_scale} scale at {found['value']:.3g}; valued on the "
             f"{estimate_scale} scale: {estimate['value']:.3g} [{estimate['ci_low']:.3g}, {estimate['ci_high']:.3g}]")
@@ -323,7 +327,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
             "detection_limit": {c["name"]: c["detection_limit"] for c in cands},
             "candidates": cands, "chi2_per_dof": res["chi2_per_dof"], "chi2_flag": res["chi2_flag"],
             "threshold": res["threshold"], "alpha": res["alpha"], "false_alarm_rate": res["false_alarm_rate"],
-            "null": res["null"], "test_scale": test_scale, "record_packings": k_rec, "dem_cuts": dem_cuts,
+            "null": {**res["null"], "design": null}, "test_scale": test_scale, "record_packings": k_rec, "dem_cuts": dem_cuts,
             "estimate_scale": estimate_scale or test_scale, "estimate": estimate,
             "per_test": per_test,
             "library_errors": library_errors, "confirmation_runs": runs, "gate": gate,

@@ -46,6 +46,8 @@ class Pipeline:
     estimate_scale: str | None = None
     #: a baseline extension of the library (cutting.library.load_model; None: its paired seeds alone)
     baseline_extension: str | None = None
+    #: the library loop's seed-split null (cutting.gls.NULL_DESIGNS)
+    null: str = "halves"
 
     @property
     def tests(self):
@@ -54,7 +56,8 @@ class Pipeline:
 
 def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep_safety=None, max_steps=None,
          scatter_seeds=loop.SCATTER_SEEDS, train=None, log=print, library=None, confirm_seeds=0,
-         covariance="own", test_scale="linear", estimate_scale=None, baseline_extension=None) -> Pipeline:
+         covariance="own", test_scale="linear", estimate_scale=None, baseline_extension=None,
+         null="halves") -> Pipeline:
     """Load and check the campaign folder *experiments* and every reference cut (and the
     effect *library*, every row against the current code, every test within its feeds);
     run nothing.  *train*: comma-separated test ids used for updating (default all).
@@ -79,6 +82,11 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
     if estimate_scale is not None and not library:
         raise SpecError(f"--estimate-scale {estimate_scale}: the estimate on a scale runs on an effect library; "
                         "give --library")
+    from .gls import NULL_DESIGNS, NULL_HALVES
+    if null not in NULL_DESIGNS:
+        raise SpecError(f"--null: '{null}' is not one of {', '.join(NULL_DESIGNS)}")
+    if null != NULL_HALVES and not library:
+        raise SpecError(f"--null {null}: the seed-split null is the library loop's; give --library")
     if baseline_extension and not library:
         raise SpecError(f"--baseline-extension {baseline_extension}: it extends an effect library; give --library")
     if covariance in LIBRARY_RULES and not library:
@@ -123,7 +131,7 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
         except SpecError as exc:                           # name the campaign the test is in
             raise SpecError(f"{source}: {exc}") from None
     return Pipeline(str(experiments), camp, means, sim, preset, seed, dem, scatter_seeds, train_ids, log,
-                    library, confirm_seeds, covariance, test_scale, estimate_scale, baseline_extension)
+                    library, confirm_seeds, covariance, test_scale, estimate_scale, baseline_extension, null)
 
 
 def execute(p: Pipeline, out, **loop_options) -> dict:
@@ -159,10 +167,11 @@ def _execute_on_library(p: Pipeline, out, t0) -> dict:
     from . import library_loop
     rep = library_loop.run(p.tests, p.means, p.library, train_ids=p.train_ids, confirm_seeds=p.confirm_seeds,
                            log=p.log, test_scale=p.test_scale, covariance=p.covariance,
-                           estimate_scale=p.estimate_scale, baseline_extension=p.baseline_extension)
+                           estimate_scale=p.estimate_scale, baseline_extension=p.baseline_extension, null=p.null)
     rep["wall_s"] = time.time() - t0
     rep["settings"] = {"preset": p.preset, "experiments": p.experiments, "library": p.library,
                        **({"baseline_extension": p.baseline_extension} if p.baseline_extension else {}),
+                       "null": p.null,
                        "measured_covariance": p.covariance, "test_scale": p.test_scale,
                        "estimate_scale": p.estimate_scale or p.test_scale}
     rep["history_checks"] = (loop.history_checks(p.campaign["histories"], p.dem["steady_only"])

@@ -265,3 +265,19 @@ def test_the_loop_cli_takes_a_baseline_extension_into_its_report(tmp_path, monke
     with pytest.raises(SpecError, match="--baseline-extension .* give --library"):
         from cutting import pipeline
         pipeline.plan(camp, "tiny", baseline_extension=str(ext))
+
+
+def test_the_loop_cli_takes_the_random_halves_null_and_reports_it(tmp_path, monkeypatch):
+    """`cutting loop --null random_halves`: no cut started; the report names the design and its
+    threshold is that null's (not the lexicographic halves')."""
+    from slipcast import launcher
+    from cutting.__main__ import main
+    monkeypatch.setattr(launcher, "run", lambda *a, **k: (_ for _ in ()).throw(AssertionError("a simulation")))
+    camp = _toy_clean_folder(tmp_path / "lc") / "campaigns" / "clean" / "c0"
+    args = ["loop", "--preset", "tiny", "--experiments", str(camp), "--library", str(LIB24_ALL)]
+    assert main(args + ["--out", str(tmp_path / "lex")]) == 0
+    assert main(args + ["--out", str(tmp_path / "rnd"), "--null", "random_halves"]) == 0
+    lex, rnd = (json.loads((tmp_path / d / "loop_report.json").read_text()) for d in ("lex", "rnd"))
+    assert rnd["null"]["design"] == "random_halves" and lex["null"]["design"] == "halves"
+    assert rnd["settings"]["null"] == "random_halves"
+    assert rnd["threshold"] != pytest.approx(lex["threshold"])

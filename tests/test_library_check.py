@@ -281,3 +281,21 @@ def test_a_baseline_extension_reaches_the_loop_and_is_part_of_a_results_identity
     assert len(calls) == 2 * n and calls[n:] == [h] * n                 # every campaign scored again
     meta = json.loads((tmp_path / "chk" / "loopcheck.json").read_text())
     assert meta["baseline_extension"] == str(tmp_path / "ext")
+
+
+def test_the_loops_null_design_reaches_the_loop_and_is_part_of_a_results_identity(tmp_path, monkeypatch):
+    """`cutting.loopcheck --null random_halves` (docs/preregistered.md, test 18) hands the loop its
+    null (pipeline.plan's null); the default (lexicographic halves) keeps the identity results had
+    before the option."""
+    from cutting import pipeline, synthetic
+    lib = _library(tmp_path)
+    seen = {}
+    monkeypatch.setattr(synthetic, "generate", lambda *a, **kw: None)
+    monkeypatch.setattr(pipeline, "plan", _stop_recording(seen))
+    args = argparse.Namespace(packings=1, confirm_seeds=0, null="random_halves")
+    with pytest.raises(_Stop):
+        library_check.run_campaign(lib, DESIGN, [], "clean", {}, 0, args, {"first_seed": 1}, tmp_path, print)
+    assert seen["null"] == "random_halves"
+    plain = library_check.identity("h", "clean", {}, 1, 1, 0, DESIGN)
+    assert "null" not in plain and library_check.identity("h", "clean", {}, 1, 1, 0, DESIGN, null="halves") == plain
+    assert library_check.identity("h", "clean", {}, 1, 1, 0, DESIGN, null="random_halves")["null"] == "random_halves"
