@@ -209,18 +209,25 @@ def test_a_campaign_folder_its_cuts_would_make_again_is_re_used_not_re_cut(tmp_p
     assert len(generated) == 1 and generated[0]["rng_seed"] == c   # a file missing: made again
 
 
+def _plan_options(lib, tmp_path, monkeypatch, **options):
+    """The keyword arguments run_campaign hands pipeline.plan for a clean campaign under the
+    loop-check options *options* (no campaign cut, no loop run)."""
+    from cutting import pipeline, synthetic
+    seen = {}
+    monkeypatch.setattr(synthetic, "generate", lambda *a, **kw: None)
+    monkeypatch.setattr(pipeline, "plan", _stop_recording(seen))
+    args = argparse.Namespace(packings=1, **options)
+    with pytest.raises(_Stop):
+        library_check.run_campaign(lib, DESIGN, [], "clean", {}, 0, args, {"first_seed": 1}, tmp_path, print)
+    return seen
+
+
 def test_the_measured_covariance_rule_reaches_the_loop_and_is_part_of_a_results_identity(tmp_path, monkeypatch):
     """`cutting.loopcheck --measured-covariance R` runs the loop under rule R (pipeline.plan's
     covariance) and scores every campaign again; the default (the records' own) keeps the
     identity results had before the option existed, so they are kept."""
-    from cutting import pipeline, synthetic
     lib = _library(tmp_path)
-    seen = {}
-    monkeypatch.setattr(synthetic, "generate", lambda *a, **kw: None)
-    monkeypatch.setattr(pipeline, "plan", _stop_recording(seen))
-    args = argparse.Namespace(packings=1, confirm_seeds=1, measured_covariance="shrunk")
-    with pytest.raises(_Stop):
-        library_check.run_campaign(lib, DESIGN, [], "clean", {}, 0, args, {"first_seed": 1}, tmp_path, print)
+    seen = _plan_options(lib, tmp_path, monkeypatch, confirm_seeds=1, measured_covariance="shrunk")
     assert seen["covariance"] == "shrunk"
     own = library_check.identity("h", "clean", {}, 1, 1, 1, DESIGN)
     assert "measured_covariance" not in own                             # results from before the option hold
@@ -247,7 +254,6 @@ def test_a_baseline_extension_reaches_the_loop_and_is_part_of_a_results_identity
     (pipeline.plan's baseline_extension) and scores every campaign again; without it the
     identity is the one results had before the option (so they are kept)."""
     import dataclasses
-    from cutting import pipeline, synthetic
     lib = _library(tmp_path)
     ext_design = dataclasses.replace(DESIGN, arms=(library.Arm("baseline"),),
                                      seeds=tuple(s + 100 for s in DESIGN.seeds))
@@ -257,12 +263,7 @@ def test_a_baseline_extension_reaches_the_loop_and_is_part_of_a_results_identity
                                 "Ft_N_per_mm": 0.6, "Fc_se_N_per_mm": 0.1, "Ft_se_N_per_mm": 0.1, "window_um": 50.0,
                                 "cracks_tensile": 1, "cracks_shear": 0, "n_chips": 1}
                                for a, f, s, sp in library.cells(ext_design)], tmp_path / "ext")
-    seen = {}
-    monkeypatch.setattr(synthetic, "generate", lambda *a, **kw: None)
-    monkeypatch.setattr(pipeline, "plan", _stop_recording(seen))
-    args = argparse.Namespace(packings=1, confirm_seeds=0, baseline_extension=str(tmp_path / "ext"))
-    with pytest.raises(_Stop):
-        library_check.run_campaign(lib, DESIGN, [], "clean", {}, 0, args, {"first_seed": 1}, tmp_path, print)
+    seen = _plan_options(lib, tmp_path, monkeypatch, confirm_seeds=0, baseline_extension=str(tmp_path / "ext"))
     assert seen["baseline_extension"] == str(tmp_path / "ext")
     plain = library_check.identity("h", "clean", {}, 1, 1, 0, DESIGN)
     assert "baseline_extension" not in plain
@@ -287,14 +288,8 @@ def test_the_loops_null_design_reaches_the_loop_and_is_part_of_a_results_identit
     """`cutting.loopcheck --null random_halves` (docs/preregistered.md, test 18) hands the loop its
     null (pipeline.plan's null); the default (lexicographic halves) keeps the identity results had
     before the option."""
-    from cutting import pipeline, synthetic
     lib = _library(tmp_path)
-    seen = {}
-    monkeypatch.setattr(synthetic, "generate", lambda *a, **kw: None)
-    monkeypatch.setattr(pipeline, "plan", _stop_recording(seen))
-    args = argparse.Namespace(packings=1, confirm_seeds=0, null="random_halves")
-    with pytest.raises(_Stop):
-        library_check.run_campaign(lib, DESIGN, [], "clean", {}, 0, args, {"first_seed": 1}, tmp_path, print)
+    seen = _plan_options(lib, tmp_path, monkeypatch, confirm_seeds=0, null="random_halves")
     assert seen["null"] == "random_halves"
     plain = library_check.identity("h", "clean", {}, 1, 1, 0, DESIGN)
     assert "null" not in plain and library_check.identity("h", "clean", {}, 1, 1, 0, DESIGN, null="halves") == plain
