@@ -320,11 +320,14 @@ def extension_identity(folder, bond=None):
     (:data:`cutting.gls.EXTENSION_SHARES`); None without one."""
     if not folder:
         return None
-    import hashlib
     from .gls import EXTENSION_SHARES
-    _, rows = load(folder, bond)
-    return hashlib.sha256(",".join(sorted(r["spec_hash"] for r in rows)).encode()).hexdigest()[:12] + \
-        f"/{EXTENSION_SHARES}"
+    return f"{rows_hash(load(folder, bond)[1])}/{EXTENSION_SHARES}"
+
+
+def rows_hash(rows):
+    """One hash of a library's cut set (its rows' spec hashes)."""
+    import hashlib
+    return hashlib.sha256(",".join(sorted(r["spec_hash"] for r in rows)).encode()).hexdigest()[:12]
 
 
 def seeds_in_range(rows, text, option="--model-seeds"):

@@ -32,7 +32,6 @@ standard error.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import time
@@ -44,6 +43,7 @@ from slipcast.errors import SpecError
 
 from . import gls
 from .library_loop import NOT_CONFIRMED, VALUED_AT_NONE
+from .library import rows_hash  # noqa: F401  (re-exported: loop-check identities and their tests use it here)
 from .scores import ERROR_RATIO, PARAM_TOL, first_named, mean_mape, spread, tol_text
 from .uncertainty import OWN_RULE
 
@@ -164,11 +164,6 @@ def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, te
             **({"measured_covariance": covariance} if covariance != OWN_RULE else {}),
             **({"baseline_extension": extension} if extension else {}),
             **({"null": null} if null != "halves" else {})}
-
-
-def rows_hash(rows):
-    """One hash of the library's cut set (its rows' spec hashes)."""
-    return hashlib.sha256(",".join(sorted(r["spec_hash"] for r in rows)).encode()).hexdigest()[:12]
 
 
 def score(hidden, rep):
