@@ -27,6 +27,13 @@ test: setup
 test-fast: setup
 	$(PYTEST) -q -m unit tests
 
+# the seed-split null drawn at random (--null random_halves) and the baseline extension a library
+# names (cutting/libraries/tiny24/baseline_extension.json) became the loop's defaults after
+# tests 17 and 18 (docs/preregistered.md); the targets of the tables made before them pass the
+# settings those tables were made with, so they re-make them (and keep their stored results)
+BEFORE_T18 = --null halves
+NO_EXT = --no-baseline-extension
+
 # the physics checks -> validation/report.md, report.json (commit them); WORKERS=1 beside another job
 WORKERS ?= 2
 validate: setup
@@ -56,14 +63,14 @@ LOOPCHECK_CAMPAIGNS ?= 10
 LOOPCHECK_PACKINGS ?= 1
 LOOPCHECK_OUT ?= cutting/loopchecks/tiny$(if $(filter-out 1,$(LOOPCHECK_PACKINGS)),_k$(LOOPCHECK_PACKINGS))
 loop-check: setup
-	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --campaigns $(LOOPCHECK_CAMPAIGNS) \
+	$(PY) -m cutting.loopcheck $(BEFORE_T18) --library cutting/libraries/tiny --campaigns $(LOOPCHECK_CAMPAIGNS) \
 	  --packings $(LOOPCHECK_PACKINGS) --out $(LOOPCHECK_OUT)
 
 # the K = 1 loop-check made from the K = 3 check's records (cutting.split_check: each record's
 # three packings are three K = 1 campaigns; no new measured cut, only the confirmation cuts on
 # the model seeds, one seed each): cases clean, edge_radius=60 (above the K = 1 limit of 54 um),
 # edge_radius=6.3 (below it)
-SPLIT_ARGS = --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
+SPLIT_ARGS = $(BEFORE_T18) --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
   --campaigns 12 --cases clean edge_radius=60 edge_radius=6.3 --confirm-seeds 1 --out cutting/loopchecks/tiny_k1_split
 loop-check-split: setup
 	$(PY) -m cutting.loopcheck $(SPLIT_ARGS)
@@ -105,9 +112,9 @@ edge60-library: setup
 	  --out cutting/libraries/tiny_edge60
 	$(PY) -m cutting.loopcheck $(SPLIT_ARGS) --campaigns-only
 	for lc in tiny_k3 tiny_k1_split; do \
-	  $(PY) -m cutting.covariance_check --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/$$lc \
+	  $(PY) -m cutting.covariance_check $(BEFORE_T18) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/$$lc \
 	    --cases edge_radius_60 --model-seeds 1001-1012 --out cutting/libraries/tiny_edge60/$$lc-seeds12 && \
-	  $(PY) -m cutting.covariance_check --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/$$lc \
+	  $(PY) -m cutting.covariance_check $(BEFORE_T18) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/$$lc \
 	    --cases edge_radius_60 --out cutting/libraries/tiny_edge60/$$lc-seeds24 || exit 1; done
 
 # the test on the asinh scale (cutting.scale; tests 4-8 of docs/preregistered.md): no DEM cut,
@@ -132,52 +139,52 @@ T24 = cutting/libraries/tiny24
 library24-check: library24
 	$(PY) -m cutting.loopcheck $(SPLIT_ARGS) --campaigns-only
 	for sc in asinh linear; do \
-	  $(PY) -m cutting.covariance_check --library $(T24) --loopcheck cutting/loopchecks/tiny_k1_split --scale $$sc \
+	  $(PY) -m cutting.covariance_check $(BEFORE_T18) --library $(T24) $(NO_EXT) --loopcheck cutting/loopchecks/tiny_k1_split --scale $$sc \
 	    --cases edge_radius_60 edge_radius_6.3 --out $(T24)/checks/tiny_k1_split-$$sc && \
-	  $(PY) -m cutting.covariance_check --library $(T24) --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh --scale $$sc \
+	  $(PY) -m cutting.covariance_check $(BEFORE_T18) --library $(T24) $(NO_EXT) --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh --scale $$sc \
 	    --out $(T24)/checks/tiny_k1_fresh-$$sc || exit 1; done
-	$(SCALE_CHECK) --library $(T24) --loopcheck cutting/loopchecks/tiny_k3 --record-packings 3 \
+	$(SCALE_CHECK) $(BEFORE_T18) --library $(T24) $(NO_EXT) --loopcheck cutting/loopchecks/tiny_k3 --record-packings 3 \
 	  --out $(T24)/checks/tiny_k3-asinh-grouped3
-	$(SCALE_CHECK) --library $(T24) --loopcheck cutting/loopchecks/tiny_k1_split --model-seeds 1013-1024 \
+	$(SCALE_CHECK) $(BEFORE_T18) --library $(T24) $(NO_EXT) --loopcheck cutting/loopchecks/tiny_k1_split --model-seeds 1013-1024 \
 	  --cases edge_radius_60 edge_radius_6.3 --out $(T24)/checks/tiny_k1_split-asinh-seeds1013
-	$(SCALE_CHECK) --library $(T24) --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh --model-seeds 1013-1024 \
+	$(SCALE_CHECK) $(BEFORE_T18) --library $(T24) $(NO_EXT) --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh --model-seeds 1013-1024 \
 	  --out $(T24)/checks/tiny_k1_fresh-asinh-seeds1013
 
 scale-check: setup
 	$(PY) -m cutting.loopcheck $(SPLIT_ARGS) --campaigns-only
-	$(SCALE_CHECK) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/tiny_k1_split \
+	$(SCALE_CHECK) $(BEFORE_T18) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/tiny_k1_split \
 	  --cases edge_radius_60 edge_radius_6.3 --out cutting/libraries/tiny_edge60/tiny_k1_split-asinh
-	$(SCALE_CHECK) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/tiny_k3 \
+	$(SCALE_CHECK) $(BEFORE_T18) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/tiny_k3 \
 	  --cases edge_radius_60 edge_radius_6.3 --out cutting/libraries/tiny_edge60/tiny_k3-asinh
-	$(SCALE_CHECK) --library cutting/libraries/tiny --loopcheck cutting/loopchecks/tiny_k1_split \
+	$(SCALE_CHECK) $(BEFORE_T18) --library cutting/libraries/tiny --loopcheck cutting/loopchecks/tiny_k1_split \
 	  --cases edge_radius_60 edge_radius_6.3 --out cutting/libraries/tiny/checks/tiny_k1_split-asinh
-	$(SCALE_CHECK) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/tiny_k1_split \
+	$(SCALE_CHECK) $(BEFORE_T18) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/tiny_k1_split \
 	  --cases edge_radius_60 edge_radius_6.3 --model-seeds 1001-1012 \
 	  --out cutting/libraries/tiny_edge60/tiny_k1_split-asinh-seeds12
-	$(SCALE_CHECK) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/tiny_k3 \
+	$(SCALE_CHECK) $(BEFORE_T18) --library cutting/libraries/tiny_edge60 --loopcheck cutting/loopchecks/tiny_k3 \
 	  --record-packings 3 --out cutting/libraries/tiny_edge60/tiny_k3-asinh-grouped3
-	$(PY) -m cutting.covariance_check --library cutting/libraries/tiny --loopcheck cutting/loopchecks/tiny_k1_split \
+	$(PY) -m cutting.covariance_check $(BEFORE_T18) --library cutting/libraries/tiny --loopcheck cutting/loopchecks/tiny_k1_split \
 	  --cases edge_radius_60 edge_radius_6.3 --out cutting/libraries/tiny/checks/tiny_k1_split-linear
-	for sc in asinh linear; do $(PY) -m cutting.covariance_check --library cutting/libraries/tiny \
+	for sc in asinh linear; do $(PY) -m cutting.covariance_check $(BEFORE_T18) --library cutting/libraries/tiny \
 	  --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh --scale $$sc --out cutting/loopchecks/tiny_k1_fresh_asinh/check-$$sc \
 	  || exit 1; done
 	$(SCALE_CHECK) --library cutting/libraries/tiny --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh --null records \
 	  --out cutting/loopchecks/tiny_k1_fresh_asinh/check-asinh-records
-	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
+	$(PY) -m cutting.loopcheck $(BEFORE_T18) --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
 	  --campaigns 12 --cases clean edge_radius=60 edge_radius=6.3 --confirm-seeds 0 --scale asinh \
 	  --out cutting/loopchecks/tiny_k1_asinh_split
 
 # the K = 1 split loop-check with the test on the asinh scale AND its DEM gate (one confirmation
 # seed): the confirmation cuts are new (about 2-4 per campaign that passes the threshold)
 loop-check-asinh: setup
-	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
+	$(PY) -m cutting.loopcheck $(BEFORE_T18) --library cutting/libraries/tiny --packings 1 --split-from cutting/loopchecks/tiny_k3 \
 	  --campaigns 12 --cases clean edge_radius=60 edge_radius=6.3 --confirm-seeds 1 --scale asinh \
 	  --out cutting/loopchecks/tiny_k1_asinh_gate_split
 
 # test 14 (docs/preregistered.md): the loop deciding on the linear scale and valuing on the asinh
 # scale, with its DEM gate (one confirmation seed), on the K = 1 split campaigns' 60 um edge and
 # on test 13's fresh clean campaigns (their cuts re-used where cached; new: the confirmation cuts)
-HYBRID = --library cutting/libraries/tiny --packings 1 --campaigns 12 --confirm-seeds 1 --estimate-scale asinh
+HYBRID = $(BEFORE_T18) --library cutting/libraries/tiny --packings 1 --campaigns 12 --confirm-seeds 1 --estimate-scale asinh
 loop-check-hybrid: setup
 	$(PY) -m cutting.loopcheck $(HYBRID) --split-from cutting/loopchecks/tiny_k3 --cases edge_radius=60 \
 	  --out cutting/loopchecks/tiny_k1_hybrid_split
@@ -193,19 +200,19 @@ loop-check-hybrid3: setup
 # test 16 (docs/preregistered.md): the asinh scale under the shrunk rule on the 24-seed library,
 # on new campaigns (clean: seeds 649-696; a hidden 60 um edge: 697-744).  Stage 1 cuts them and
 # reads the test alone; stage 2 adds the three-seed DEM gate (campaigns re-used)
-SHRUNK24 = --library cutting/libraries/tiny24 --packings 1 --campaigns 12 --scale asinh --measured-covariance shrunk
+SHRUNK24 = $(BEFORE_T18) --library cutting/libraries/tiny24 --packings 1 --campaigns 12 --scale asinh --measured-covariance shrunk
 S24_CLEAN = cutting/loopchecks/tiny24_k1_fresh_shrunk
 S24_EDGE = cutting/loopchecks/tiny24_k1_edge60_shrunk
 loop-check-shrunk24-test: setup
-	$(PY) -m cutting.loopcheck $(SHRUNK24) --confirm-seeds 0 --cases clean --first-seed 649 --out $(S24_CLEAN)
-	$(PY) -m cutting.loopcheck $(SHRUNK24) --confirm-seeds 0 --cases edge_radius=60 --first-seed 697 --out $(S24_EDGE)
-	$(PY) -m cutting.covariance_check --library cutting/libraries/tiny24 --loopcheck $(S24_CLEAN) --scale asinh \
+	$(PY) -m cutting.loopcheck $(SHRUNK24) $(NO_EXT) --confirm-seeds 0 --cases clean --first-seed 649 --out $(S24_CLEAN)
+	$(PY) -m cutting.loopcheck $(SHRUNK24) $(NO_EXT) --confirm-seeds 0 --cases edge_radius=60 --first-seed 697 --out $(S24_EDGE)
+	$(PY) -m cutting.covariance_check $(BEFORE_T18) --library cutting/libraries/tiny24 $(NO_EXT) --loopcheck $(S24_CLEAN) --scale asinh \
 	  --out $(S24_CLEAN)/check-asinh
-	$(PY) -m cutting.covariance_check --library cutting/libraries/tiny24 --loopcheck $(S24_EDGE) --scale asinh \
+	$(PY) -m cutting.covariance_check $(BEFORE_T18) --library cutting/libraries/tiny24 $(NO_EXT) --loopcheck $(S24_EDGE) --scale asinh \
 	  --cases edge_radius_60 --out $(S24_EDGE)/check-asinh
 loop-check-shrunk24: setup
-	$(PY) -m cutting.loopcheck $(SHRUNK24) --confirm-seeds 3 --cases clean --first-seed 649 --out $(S24_CLEAN)
-	$(PY) -m cutting.loopcheck $(SHRUNK24) --confirm-seeds 3 --cases edge_radius=60 --first-seed 697 --out $(S24_EDGE)
+	$(PY) -m cutting.loopcheck $(SHRUNK24) $(NO_EXT) --confirm-seeds 3 --cases clean --first-seed 649 --out $(S24_CLEAN)
+	$(PY) -m cutting.loopcheck $(SHRUNK24) $(NO_EXT) --confirm-seeds 3 --cases edge_radius=60 --first-seed 697 --out $(S24_EDGE)
 
 # preregistered test 17 (docs/preregistered.md): tiny24's baseline arm on 48 more model seeds
 # (1025-1072), both feeds; the rows the baseline check cut (h 0.06 mm, 1025-1036) are kept
@@ -227,15 +234,15 @@ T17_CLEAN = cutting/loopchecks/tiny24_k1_fresh_b72
 loop-check-b72-test: setup
 	$(PY) -m cutting.loopcheck $(SHRUNK24) $(B72) --confirm-seeds 0 --cases clean --first-seed 757 --out $(T17_CLEAN)
 	for sc in asinh linear; do \
-	  $(PY) -m cutting.covariance_check --library $(T24) $(B72) --loopcheck $(T17_CLEAN) --scale $$sc \
+	  $(PY) -m cutting.covariance_check $(BEFORE_T18) --library $(T24) $(B72) --loopcheck $(T17_CLEAN) --scale $$sc \
 	    --out $(T17_CLEAN)/check-$$sc && \
-	  $(PY) -m cutting.covariance_check --library $(T24) $(B72) --loopcheck $(S24_EDGE) --scale $$sc \
+	  $(PY) -m cutting.covariance_check $(BEFORE_T18) --library $(T24) $(B72) --loopcheck $(S24_EDGE) --scale $$sc \
 	    --cases edge_radius_60 --out $(S24_EDGE)/check-$$sc-b72 && \
-	  $(PY) -m cutting.covariance_check --library $(T24) $(B72) --loopcheck $(S24_CLEAN) --scale $$sc \
+	  $(PY) -m cutting.covariance_check $(BEFORE_T18) --library $(T24) $(B72) --loopcheck $(S24_CLEAN) --scale $$sc \
 	    --out $(S24_CLEAN)/check-$$sc-b72 && \
-	  $(PY) -m cutting.covariance_check --library $(T24) $(B72) --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh \
+	  $(PY) -m cutting.covariance_check $(BEFORE_T18) --library $(T24) $(B72) --loopcheck cutting/loopchecks/tiny_k1_fresh_asinh \
 	    --scale $$sc --out cutting/loopchecks/tiny_k1_fresh_asinh/check-$$sc-b72 || exit 1; done
-	for sc in asinh linear; do for ext in "$(B72)" ""; do x=$${ext:+-b72}; \
+	for sc in asinh linear; do for x in -b72 ""; do ext="$(NO_EXT)"; test -z "$$x" || ext="$(B72)"; \
 	  $(PY) -m cutting.covariance_check --library $(T24) $$ext --null random_halves --loopcheck $(T17_CLEAN) \
 	    --scale $$sc --out $(T17_CLEAN)/check-$$sc$$x-random && \
 	  $(PY) -m cutting.covariance_check --library $(T24) $$ext --null random_halves --loopcheck $(S24_EDGE) \

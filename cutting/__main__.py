@@ -27,7 +27,8 @@ from .spec_build import cut_spec, RESULT_FILES
 from .tool import DEFAULT_FRICTION
 from .uncertainty import COVARIANCE_RULES
 from .scale import SCALES
-from .gls import NULL_DESIGNS, NULL_HALVES
+from .gls import DEFAULT_NULL, NULL_DESIGNS
+from .library import add_extension_options
 
 
 def _add_common(p):
@@ -96,12 +97,11 @@ def _parser():
     lp.add_argument("--estimate-scale", choices=SCALES, default=None,
                     help="with --library: value the candidate the test decides on on this scale (default: the "
                          "test's own); e.g. --scale linear --estimate-scale asinh (docs/loop.md section 3)")
-    lp.add_argument("--null", choices=NULL_DESIGNS, default=NULL_HALVES,
-                    help="with --library: the seed-split null, halves in lexicographic order (default), or drawn at "
-                         "random (random_halves; docs/preregistered.md, test 18), or one record per test (records)")
-    lp.add_argument("--baseline-extension", default=None, metavar="DIR",
-                    help="with --library: " + "a library folder of the baseline arm alone on other seeds (e.g. cutting/libraries/tiny_baseline72): its "
-                         "cuts join the baseline's level and scatter, the signatures stay paired (docs/preregistered.md, test 17)")
+    lp.add_argument("--null", choices=NULL_DESIGNS, default=DEFAULT_NULL,
+                    help="with --library: the seed-split null, halves drawn at random (random_halves, the default; "
+                         "docs/preregistered.md, test 18), the first halves in lexicographic order (halves, the "
+                         "default before test 18), or one record per test (records)")
+    add_extension_options(lp, "the loop's model")
     lb = sub.add_parser("library", help="the effect library: arms x feeds x shared model seeds, cut once")
     _add_common(lb)
     lb.add_argument("--seeds", type=count_at_least_one, default=4, help="model packing seeds (from 1001; at least 3)")

@@ -67,7 +67,7 @@ def score(hidden, c):
 
 
 def check(model, loopcheck, cases=None, log=print, scale=LINEAR, record_packings=1, window_um=None,
-          rules=None, null=gls.NULL_HALVES, cut_mm=None):
+          rules=None, null=gls.DEFAULT_NULL, cut_mm=None):
     """{case: {rule: [per-campaign rows]}} of every campaign of *loopcheck* (of its case
     folders *cases* only, if given; clean whenever the folder holds clean campaigns), the test run on *scale*
     (:mod:`cutting.scale`: both the library and every record transformed alike); with
@@ -157,7 +157,8 @@ def table(result):
 def _main(argv=None):
     from slipcast.cli_util import OneLineParser, count_at_least_one
     from slipcast.io import atomic_write_json, atomic_write_text
-    from .library import load as load_library, load_extension, seeds_in_range
+    from .library import (add_extension_options, extension_option, load as load_library, load_extension,
+                          resolve_extension, seeds_in_range)
     ap = OneLineParser(prog="cutting.covariance_check")
     ap.add_argument("--library", required=True, help="the effect library the loop-check ran on")
     ap.add_argument("--loopcheck", required=True, help="a library loop-check folder (campaigns/, answers/)")
@@ -169,16 +170,16 @@ def _main(argv=None):
     ap.add_argument("--record-packings", type=count_at_least_one, default=1, metavar="K",
                     help="model the records as averages of K packings: the library's seeds in disjoint "
                          "groups of K (gls.LibraryModel.grouped; default 1, single cuts)")
-    ap.add_argument("--null", choices=gls.NULL_DESIGNS, default=gls.NULL_HALVES,
-                    help="the seed-split null: model and pseudo-measured halves (default: the first in lexicographic "
-                         "order; random_halves: drawn at random), or one seed per test as a single-cut record with its "
-                         "own error, the model on the rest (records)")
+    ap.add_argument("--null", choices=gls.NULL_DESIGNS, default=gls.DEFAULT_NULL,
+                    help="the seed-split null: model and pseudo-measured halves drawn at random (random_halves, the "
+                         "default; docs/preregistered.md, test 18), the first halves in lexicographic order (halves, "
+                         "the default before test 18), or one seed per test as a single-cut record with its own "
+                         "error, the model on the rest (records)")
     ap.add_argument("--model-seeds", default=None, metavar="FIRST-LAST",
                     help="the library's seeds from FIRST to LAST only (default: all its complete seeds)")
-    ap.add_argument("--baseline-extension", default=None, metavar="DIR",
-                    help="a library folder of the baseline arm alone on other seeds: its cuts join the baseline's "
-                         "level and scatter, the signatures stay paired (docs/preregistered.md, test 17)")
+    add_extension_options(ap, "the test's model")
     args = ap.parse_args(argv)
+    args.baseline_extension = resolve_extension(args.library, args.baseline_extension)
     design, rows = load_library(args.library)
     model = gls.LibraryModel.from_library(
         rows, load_extension(design, args.baseline_extension) if args.baseline_extension else None,
@@ -198,10 +199,10 @@ def _main(argv=None):
              f"{args.library} --loopcheck {args.loopcheck}"
              + (f" --cases {' '.join(args.cases)}" if args.cases else "")
              + (f" --model-seeds {args.model_seeds}" if args.model_seeds else "")
-             + (f" --baseline-extension {args.baseline_extension}" if args.baseline_extension else "")
+             + extension_option(args.library, args.baseline_extension)
              + (f" --scale {args.scale}" if args.scale != LINEAR else "")
              + (f" --record-packings {args.record_packings}" if args.record_packings != 1 else "")
-             + (f" --null {args.null}" if args.null != gls.NULL_HALVES else "") + "`."
+             + (f" --null {args.null}" if args.null != gls.DEFAULT_NULL else "") + "`."
              + (" The threshold from the null at the campaign's design (one seed per test as a single-cut record "
                 "with its own error; cutting.gls.split_null)." if args.null == gls.NULL_RECORDS else "")
              + (" The threshold from the halves null with its halves drawn at random (cutting.gls.split_null; "
@@ -212,7 +213,7 @@ def _main(argv=None):
     atomic_write_json(out / "covariance.json", {"library": str(args.library), "loopcheck": str(args.loopcheck),
                                                 "scale": args.scale, "record_packings": args.record_packings,
                                                 "null": args.null,
-                                                "baseline_extension": args.baseline_extension,
+                                                "baseline_extension": args.baseline_extension or None,
                                                 "cases": result})
     atomic_write_text(out / "covariance.md", "\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -604,6 +604,10 @@ NULL_RECORDS = "records"
 #: first 70 model halves hold the same 10 of their 12 (docs/preregistered.md, test 18)
 NULL_RANDOM_HALVES = "random_halves"
 NULL_DESIGNS = (NULL_HALVES, NULL_RECORDS, NULL_RANDOM_HALVES)
+#: the seed-split null the loop and its checks use unless told otherwise: the random halves
+#: (docs/preregistered.md, test 18 passed; the lexicographic halves, the default before it, stay
+#: available as NULL_HALVES to reproduce the tables made with them)
+DEFAULT_NULL = NULL_RANDOM_HALVES
 #: the seed combinations of the records null are drawn by this seed, without repetition (in
 #: lexicographic order the first ones would all hold the first seed)
 RECORDS_NULL_RNG_SEED = 0
@@ -626,7 +630,7 @@ def _record_splits(seeds, n, max_splits, rng_seed=RECORDS_NULL_RNG_SEED):
     return out
 
 
-def split_null(model: LibraryModel, tests, max_splits=70, points=41, design=NULL_HALVES):
+def split_null(model: LibraryModel, tests, max_splits=70, points=41, design=DEFAULT_NULL):
     """The measured null: the library's seeds split into a model part and a pseudo-measured
     part with no effect in either -- *design* NULL_HALVES: halves, every way (up to
     *max_splits*, the first in lexicographic order; :func:`_pseudo_measured`); NULL_RANDOM_HALVES:
@@ -736,7 +740,7 @@ class NullCalibration:
                 "max_evidence_quantile": self.quantile()}
 
 
-def calibrate(model, tests, max_splits=70, design=NULL_HALVES):
+def calibrate(model, tests, max_splits=70, design=DEFAULT_NULL):
     chi, T = split_null(model, tests, max_splits, design=design)
     return NullCalibration(tuple(float(c) for c in chi), tuple(float(t) for t in T))
 

@@ -304,6 +304,67 @@ def load_extension(design: LibraryDesign, folder, bond=None):
     return rows
 
 
+#: the file in a library folder that names its baseline extension: ``{"folder": DIR}``, DIR relative
+#: to the library folder.  The loop and its checks use the named extension unless told otherwise
+#: (``--no-baseline-extension``): docs/preregistered.md, tests 17 and 18 made it tiny24's default
+EXTENSION_FILE = "baseline_extension.json"
+#: an explicit "no baseline extension" (``--no-baseline-extension``); None means "the library's own"
+NO_EXTENSION = ""
+
+
+def named_extension(folder):
+    """The baseline extension folder the library *folder* names in :data:`EXTENSION_FILE`
+    (normalised, relative to the working directory as *folder* is), or None if it names none."""
+    import os
+    from slipcast.io import load_json_file
+    path = Path(folder) / EXTENSION_FILE
+    if not path.is_file():
+        return None
+    meta = load_json_file(path, "baseline extension file")
+    rel = meta.get("folder") if isinstance(meta, dict) else None
+    if not isinstance(rel, str) or not rel or Path(rel).is_absolute():
+        raise SpecError(f"{path}: field 'folder' must be the extension's library folder, relative to "
+                        f"{folder} (got {rel!r})")
+    target = os.path.normpath(Path(folder) / rel)
+    if not (Path(target) / "library.json").is_file():
+        raise SpecError(f"{path}: field 'folder' names {target}, which holds no library.json")
+    return target
+
+
+def resolve_extension(folder, extension=None):
+    """The baseline extension a run on the library *folder* uses: *extension* when given as a folder,
+    none when it is :data:`NO_EXTENSION`, else the one *folder* names (:func:`named_extension`).
+    The result is a folder or NO_EXTENSION, so resolving it again gives it back."""
+    if extension == NO_EXTENSION:
+        return NO_EXTENSION
+    if extension is not None:
+        return str(extension)
+    return (named_extension(folder) if folder else None) or NO_EXTENSION
+
+
+def add_extension_options(parser, what="the model"):
+    """``--baseline-extension DIR`` and ``--no-baseline-extension``, one help text for every CLI
+    that builds a library model (resolved by :func:`resolve_extension`)."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--baseline-extension", default=None, metavar="DIR",
+                       help=f"with --library: a library folder of the baseline arm alone on other seeds (e.g. "
+                            f"cutting/libraries/tiny_baseline72) whose cuts join the baseline's level and scatter in "
+                            f"{what}, the signatures staying paired (docs/preregistered.md, test 17); default: the "
+                            f"one the library names in its {EXTENSION_FILE}, if any")
+    group.add_argument("--no-baseline-extension", dest="baseline_extension", action="store_const",
+                       const=NO_EXTENSION, help="with --library: the library's paired seeds alone, even if it "
+                                                "names an extension")
+
+
+def extension_option(folder, extension):
+    """The command-line text that reproduces the resolved *extension* on the library *folder*:
+    the folder named explicitly, ``--no-baseline-extension`` where the library names one not used,
+    nothing where there is none to name."""
+    if extension:
+        return f" --baseline-extension {extension}"
+    return " --no-baseline-extension" if named_extension(folder) else ""
+
+
 def load_model(folder, extension=None, seeds=None, bond=None):
     """(design, rows, model): a library folder, its rows and its :class:`cutting.gls.LibraryModel`
     (on *seeds* only, if given), extended by the baseline extension folder *extension* when given

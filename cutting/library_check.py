@@ -42,6 +42,7 @@ import numpy as np
 from slipcast.errors import SpecError
 
 from . import gls
+from .gls import DEFAULT_NULL, NULL_HALVES
 from .library_loop import NOT_CONFIRMED, VALUED_AT_NONE
 from .library import rows_hash  # noqa: F401  (re-exported: loop-check identities and their tests use it here)
 from .scores import ERROR_RATIO, PARAM_TOL, first_named, mean_mape, spread, tol_text
@@ -145,7 +146,7 @@ def check_seeds(first_seed, campaigns, n_tests, packings):
 
 
 def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, test_scale="linear",
-             estimate_scale=None, covariance=OWN_RULE, extension=None, null="halves"):
+             estimate_scale=None, covariance=OWN_RULE, extension=None, null=NULL_HALVES):
     """What a stored result must match to be kept; the test's scale is part of it when it is not
     the linear one (so results scored before the scale existed keep their identity), and so are
     the estimate's scale and the call of a decision valued at no effect when the estimate's scale
@@ -163,7 +164,7 @@ def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, te
                if other_scale(test_scale, estimate_scale) else {}),
             **({"measured_covariance": covariance} if covariance != OWN_RULE else {}),
             **({"baseline_extension": extension} if extension else {}),
-            **({"null": null} if null != "halves" else {})}
+            **({"null": null} if null != NULL_HALVES else {})}     # the null stored results were made with
 
 
 def score(hidden, rep):
@@ -234,7 +235,7 @@ def run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log)
                          test_scale=getattr(args, "scale", "linear"),
                          estimate_scale=getattr(args, "estimate_scale", None), covariance=_rule(args),
                          baseline_extension=getattr(args, "baseline_extension", None),
-                         null=getattr(args, "null", "halves"))
+                         null=_null(args))
     rep = pipeline.execute(plan, out / "loops" / case / tag)["report"]
     return {"identity": ident, **score(hidden, rep), "wall_s": rep["wall_s"]}
 
@@ -358,9 +359,9 @@ def short_table(rows):
 def main(args, log=print):
     """The CLI of the library loop-check (cutting.loopcheck --library)."""
     from slipcast.cli_util import check_outputs
-    from .library import extension_identity, load_model
+    from .library import extension_identity, load_model, resolve_extension
     lib_dir = Path(args.library)
-    extension = getattr(args, "baseline_extension", None)
+    extension = args.baseline_extension = resolve_extension(lib_dir, getattr(args, "baseline_extension", None))
     design, lib_rows, model = load_model(lib_dir, extension)
     rows = design_rows(design, model)
     if args.campaigns < 1:
@@ -403,7 +404,7 @@ def main(args, log=print):
             for label, hidden, _, _ in cases:
                 ident = identity(h, label, hidden, seed, args.packings, args.confirm_seeds, design,
                                  getattr(args, "scale", "linear"), getattr(args, "estimate_scale", None),
-                                 _rule(args), ext_hash, getattr(args, "null", "halves"))
+                                 _rule(args), ext_hash, _null(args))
 
                 def run(label=label, hidden=hidden, c=c, seed=seed, ident=ident):
                     log(f"[loopcheck] campaign {c + 1}/{args.campaigns}, {label} (seeds from {seed})")
@@ -414,7 +415,8 @@ def main(args, log=print):
                      "test_scale": getattr(args, "scale", "linear"),
                      **({"estimate_scale": args.estimate_scale} if _valued_elsewhere(args) else {}),
                      **({"measured_covariance": _rule(args)} if _rule(args) != OWN_RULE else {}),
-                     **({"baseline_extension": str(extension)} if extension else {})},
+                     **({"baseline_extension": str(extension)} if extension else {}),
+                     **({"null": _null(args)} if _null(args) != NULL_HALVES else {})},
                     getattr(args, "table_only", False))
     return 0
 
@@ -422,6 +424,11 @@ def main(args, log=print):
 def _rule(args):
     """The loop's measured-covariance rule (cutting.uncertainty.COVARIANCE_RULES; the records' own by default)."""
     return getattr(args, "measured_covariance", OWN_RULE)
+
+
+def _null(args):
+    """The loop's seed-split null (cutting.gls.NULL_DESIGNS; the default's when not given)."""
+    return getattr(args, "null", DEFAULT_NULL)
 
 
 def _valued_elsewhere(args):

@@ -147,7 +147,7 @@ def library_cut_mm(design):
     return design.speed_m_min * M_PER_MIN * design.duration_ms
 
 
-def _test(model, tests, means, test_scale, log, covariance="own", window_um=None, packings=1, null=gls.NULL_HALVES):
+def _test(model, tests, means, test_scale, log, covariance="own", window_um=None, packings=1, null=gls.DEFAULT_NULL):
     """(the test's result, its Fixed, the measured vector on its scale, the map of a prediction
     on that scale back to N): on *test_scale* (:mod:`cutting.scale`) the decision, estimate,
     limits, chi2/dof and the strength fit are the scale's; the forces reported (predictions,
@@ -172,7 +172,7 @@ def _test(model, tests, means, test_scale, log, covariance="own", window_um=None
     return res, res.pop("fixed"), gls.measured_vector(ztests, zmeans)[0], back_to_newtons(model, tests)
 
 
-def estimate_on(scale_name, model, tests, means, name, log, window_um, k, null=gls.NULL_HALVES):
+def estimate_on(scale_name, model, tests, means, name, log, window_um, k, null=gls.DEFAULT_NULL):
     """The value and 95 % interval of candidate *name* fitted alone on *scale_name* (the same
     test as the loop's, own rule, a record of *k* packings against k-seed groups there), for a
     loop that decides on one scale and estimates on another: {scale, value, ci_low, ci_high,
@@ -186,7 +186,7 @@ def estimate_on(scale_name, model, tests, means, name, log, window_um, k, null=g
 
 
 def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, test_scale=LINEAR,
-        covariance="own", estimate_scale=None, baseline_extension=None, null=gls.NULL_HALVES):
+        covariance="own", estimate_scale=None, baseline_extension=None, null=gls.DEFAULT_NULL):
     """The report of the library loop (module docstring); *test_scale*: the scale the test
     runs on (cutting.scale.SCALES).  On the linear scale *means* carry the rule "pooled"
     already (the pipeline pooled them); on another, *means* hold each record's own covariance

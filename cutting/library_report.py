@@ -156,7 +156,7 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
     ext_rows = library.load_extension(design, baseline_extension) if baseline_extension else None
     if ext_rows and confirm_seeds:
         raise SpecError(f"--baseline-extension {baseline_extension}: the resampled DEM gate (--confirm-seeds) "
-                        "draws the paired seeds' cuts alone; not defined with an extension")
+                        "draws the paired seeds' cuts alone; not defined with an extension (--no-baseline-extension)")
     candidates = sorted({a.effect for a in design.arms} - {library.BASELINE, gls.STRENGTH_EFFECT})
     for opt, named in (("--power-at", power_at), ("--estimate-at", estimate_at)):
         bad = sorted(set(named or {}) - set(candidates))
@@ -474,12 +474,11 @@ def _main(argv=None):
     ap.add_argument("--estimate-at", action="append", metavar="NAME=V1,V2,...",
                     help="the loop's estimate (median, spread, share within the loop-check's tolerance) at these values, "
                          "from the model's own noise")
-    ap.add_argument("--baseline-extension", default=None, metavar="DIR",
-                    help="a library of the baseline arm alone on other seeds: the detection limits take its level and "
-                         "scatter (docs/loop.md section 3)")
+    library.add_extension_options(ap, "the detection limits")
     ap.add_argument("--per-seed", action="store_true",
                     help="every cut's forces by seed, with each arm's median paired difference (tails, two kinds of cut)")
     args = ap.parse_args(argv)
+    args.baseline_extension = library.resolve_extension(args.library, args.baseline_extension)
     try:
         ks = [int(k) for k in args.packings.split(",") if k.strip()]
     except ValueError:

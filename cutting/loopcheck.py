@@ -32,7 +32,8 @@ from pathlib import Path
 from slipcast.cli_util import OneLineParser, count_at_least_one, count_at_least_zero, finite_float, main_guard
 from slipcast.packing import PRESETS
 
-from .gls import NULL_DESIGNS, NULL_HALVES
+from .gls import DEFAULT_NULL, NULL_DESIGNS
+from .library import add_extension_options
 from .scale import LINEAR, SCALES
 from .scores import PARAM_TOL, first_named
 from .uncertainty import COVARIANCE_RULES
@@ -84,11 +85,10 @@ def _main(argv=None):
     ap.add_argument("--measured-covariance", choices=COVARIANCE_RULES, default=COVARIANCE_RULES[0],
                     help="each record's measured covariance in the loop (--library; cutting.uncertainty): its own "
                          "batch means (default), pooled over its condition, or shrunk with the library's scatter")
-    ap.add_argument("--null", choices=NULL_DESIGNS, default=NULL_HALVES,
-                    help="with --library: the loop's seed-split null (cutting.gls.NULL_DESIGNS; random_halves: test 18)")
-    ap.add_argument("--baseline-extension", default=None, metavar="DIR",
-                    help="with --library: " + "a library folder of the baseline arm alone on other seeds (e.g. cutting/libraries/tiny_baseline72): its "
-                         "cuts join the baseline's level and scatter, the signatures stay paired (docs/preregistered.md, test 17)")
+    ap.add_argument("--null", choices=NULL_DESIGNS, default=DEFAULT_NULL,
+                    help="with --library: the loop's seed-split null (cutting.gls.NULL_DESIGNS; default random_halves, "
+                         "docs/preregistered.md, test 18; halves: the lexicographic halves used before it)")
+    add_extension_options(ap, "the loop's model")
     ap.add_argument("--split-from", default=None,
                     help="a library loop-check folder at a multiple of --packings: its records split into "
                          "campaigns of --packings packings, no new measured cut (--library; cutting.split_check)")

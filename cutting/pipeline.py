@@ -19,6 +19,7 @@ from pathlib import Path
 
 from . import loop, measured
 from .campaign import select
+from .gls import DEFAULT_NULL
 
 
 @dataclasses.dataclass
@@ -44,10 +45,10 @@ class Pipeline:
     test_scale: str = "linear"
     #: the scale the decided candidate is valued on (None: the test's own)
     estimate_scale: str | None = None
-    #: a baseline extension of the library (cutting.library.load_model; None: its paired seeds alone)
+    #: the library's baseline extension, resolved (cutting.library.resolve_extension; "": none)
     baseline_extension: str | None = None
     #: the library loop's seed-split null (cutting.gls.NULL_DESIGNS)
-    null: str = "halves"
+    null: str = DEFAULT_NULL
 
     @property
     def tests(self):
@@ -57,7 +58,7 @@ class Pipeline:
 def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep_safety=None, max_steps=None,
          scatter_seeds=loop.SCATTER_SEEDS, train=None, log=print, library=None, confirm_seeds=0,
          covariance="own", test_scale="linear", estimate_scale=None, baseline_extension=None,
-         null="halves") -> Pipeline:
+         null=DEFAULT_NULL) -> Pipeline:
     """Load and check the campaign folder *experiments* and every reference cut (and the
     effect *library*, every row against the current code, every test within its feeds);
     run nothing.  *train*: comma-separated test ids used for updating (default all).
@@ -67,7 +68,8 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
     loop's test (:mod:`cutting.scale`; only with *library*); *estimate_scale*: the scale the
     candidate it decides on is valued on (:func:`cutting.library_loop.estimate_on`; only with *library*);
     *baseline_extension*: the library's baseline on more seeds (:func:`cutting.library.load_model`;
-    only with *library*)."""
+    only with *library*; None: the one the library names, if any, :func:`cutting.library.resolve_extension`;
+    ``""``: none).  *null*: the library loop's seed-split null (:data:`cutting.gls.NULL_DESIGNS`)."""
     from .scale import LINEAR, SCALES
     from .uncertainty import COVARIANCE_RULES, LIBRARY_RULES, pooled_covariances
     from slipcast.errors import SpecError
@@ -82,13 +84,16 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
     if estimate_scale is not None and not library:
         raise SpecError(f"--estimate-scale {estimate_scale}: the estimate on a scale runs on an effect library; "
                         "give --library")
-    from .gls import NULL_DESIGNS, NULL_HALVES
+    from .gls import NULL_DESIGNS
     if null not in NULL_DESIGNS:
         raise SpecError(f"--null: '{null}' is not one of {', '.join(NULL_DESIGNS)}")
-    if null != NULL_HALVES and not library:
+    if null != DEFAULT_NULL and not library:
         raise SpecError(f"--null {null}: the seed-split null is the library loop's; give --library")
     if baseline_extension and not library:
         raise SpecError(f"--baseline-extension {baseline_extension}: it extends an effect library; give --library")
+    if library:
+        from .library import resolve_extension
+        baseline_extension = resolve_extension(library, baseline_extension)
     if covariance in LIBRARY_RULES and not library:
         raise SpecError(f"--measured-covariance {covariance}: the rule pools with an effect library's per-cut "
                         "scatter; give --library")

@@ -130,11 +130,15 @@ def main(args, log=print):
     """The split loop-check (cutting.loopcheck --library ... --split-from DIR)."""
     from slipcast.cli_util import check_outputs
     from . import gls, library_check as lc, pipeline
-    from .library import load as load_library
+    from .library import NO_EXTENSION, load as load_library, resolve_extension
     src = Path(args.split_from)
     if not (src / "campaigns").is_dir() or not (src / "answers").is_dir():
         raise SpecError(f"--split-from {src}: not a library loop-check folder (campaigns/, answers/)")
     lib_dir = Path(args.library)
+    extension = resolve_extension(lib_dir, getattr(args, "baseline_extension", None))
+    if extension:
+        raise SpecError(f"--split-from: the split loop-check models the library's paired seeds alone, and "
+                        f"{lib_dir} names the baseline extension {extension}: give --no-baseline-extension")
     design, lib_rows = load_library(lib_dir)
     model = gls.LibraryModel.from_rows(lib_rows)
     rows = lc.design_rows(design, model)
@@ -192,7 +196,8 @@ def main(args, log=print):
                 tag = label.replace("=", "_")
                 src_camp, src_answer = src / "campaigns" / tag / f"c{c_src}", src / "answers" / tag / f"c{c_src}.json"
                 ident = lc.identity(h, label, hidden, None, args.packings, args.confirm_seeds, design,
-                                    getattr(args, "scale", "linear"), getattr(args, "estimate_scale", None))
+                                    getattr(args, "scale", "linear"), getattr(args, "estimate_scale", None),
+                                    null=lc._null(args))
                 ident.update(split_from=str(src_camp), part=part,
                              source_run_dirs=load_json_file(src_answer, "answer file").get("run_dirs"))
 
@@ -206,7 +211,8 @@ def main(args, log=print):
                                          timestep_safety=design.timestep_safety, library=str(lib_dir),
                                          confirm_seeds=args.confirm_seeds, log=log,
                                          test_scale=getattr(args, "scale", "linear"),
-                                         estimate_scale=getattr(args, "estimate_scale", None))
+                                         estimate_scale=getattr(args, "estimate_scale", None),
+                                         baseline_extension=NO_EXTENSION, null=lc._null(args))
                     rep = pipeline.execute(plan, out / "loops" / tag / f"c{c_new}")["report"]
                     return {"identity": ident, **lc.score(hidden, rep)}
                 yield label, c_new, ident, run

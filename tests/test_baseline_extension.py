@@ -236,3 +236,69 @@ def test_every_pseudo_measured_test_of_a_split_mixes_the_two_seed_sets_alike(mon
     for s in shares:                                   # 3 paired + 6 extension seeds, 3 tests: 1 + 2 each
         assert len(s & set(PAIRED)) == 1 and len(s & set(EXTRA)) == 2
     assert gls._interleaved([1, 2], [10, 11, 12, 13]) == [10, 1, 11, 12, 2, 13]
+
+
+def test_a_library_names_its_extension_and_a_run_uses_it_unless_told_otherwise(tmp_path):
+    """cutting.library.EXTENSION_FILE: the folder a library names (relative to it) is the default;
+    --no-baseline-extension (NO_EXTENSION) and an explicit folder override it; resolving twice
+    gives the same; the reproducing option names what was used."""
+    library.write(MAIN, _fake_rows(MAIN), tmp_path / "main")
+    library.write(EXT, _fake_rows(EXT), tmp_path / "ext")
+    main = tmp_path / "main"
+    assert library.resolve_extension(main) == library.NO_EXTENSION        # names none yet
+    assert library.extension_option(main, library.NO_EXTENSION) == ""
+    (main / library.EXTENSION_FILE).write_text(json.dumps({"folder": "../ext"}))
+    named = library.resolve_extension(main)
+    assert named == str(tmp_path / "ext")
+    assert library.resolve_extension(main, named) == named
+    assert library.resolve_extension(main, library.NO_EXTENSION) == library.NO_EXTENSION
+    assert library.resolve_extension(main, "elsewhere") == "elsewhere"
+    assert library.extension_option(main, library.NO_EXTENSION) == " --no-baseline-extension"
+    assert library.extension_option(main, named) == f" --baseline-extension {named}"
+    _, _, model = library.load_model(main, named)
+    assert model.baseline_seeds == MAIN.seeds + EXT.seeds
+
+
+@pytest.mark.parametrize("text, what", [('{"folder": 3}', "field 'folder'"),
+                                        ('{"dir": "../ext"}', "field 'folder'"),
+                                        ('{"folder": "/abs/ext"}', "field 'folder'"),
+                                        ('{"folder": "../nowhere"}', "holds no library.json"),
+                                        ('{"folder": "../ext"', "not valid JSON")])
+def test_a_bad_extension_file_is_one_line_naming_it(tmp_path, text, what):
+    library.write(MAIN, _fake_rows(MAIN), tmp_path / "main")
+    library.write(EXT, _fake_rows(EXT), tmp_path / "ext")
+    (tmp_path / "main" / library.EXTENSION_FILE).write_text(text)
+    with pytest.raises(SpecError, match=library.EXTENSION_FILE) as exc:
+        library.resolve_extension(tmp_path / "main")
+    assert what in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_the_shipped_24_seed_library_names_its_72_seed_baseline():
+    """docs/preregistered.md, tests 17 and 18: the extension is tiny24's default (complete, and an
+    extension of it: load_extension checks both)."""
+    folder = library.REPO / "cutting" / "libraries" / "tiny24"
+    ext = library.named_extension(folder)
+    assert ext is not None and ext.endswith("tiny_baseline72")
+    design, _ = library.load(folder)
+    assert len({r["seed"] for r in library.load_extension(design, ext)}) == 48
+
+
+def test_the_extension_options_exclude_each_other(capsys):
+    from slipcast.cli_util import OneLineParser
+    ap = OneLineParser(prog="t")
+    library.add_extension_options(ap)
+    assert ap.parse_args([]).baseline_extension is None
+    assert ap.parse_args(["--no-baseline-extension"]).baseline_extension == library.NO_EXTENSION
+    with pytest.raises(SystemExit) as exc:
+        ap.parse_args(["--no-baseline-extension", "--baseline-extension", "x"])
+    assert exc.value.code == 2
+
+
+def test_the_loops_default_null_is_the_random_halves():
+    """docs/preregistered.md, test 18 passed: the random halves are the default everywhere a null is drawn."""
+    import inspect
+    from cutting import covariance_check, library_loop, pipeline
+    assert gls.DEFAULT_NULL == gls.NULL_RANDOM_HALVES
+    for fn, name in ((gls.split_null, "design"), (gls.calibrate, "design"), (library_loop.run, "null"),
+                     (pipeline.plan, "null"), (covariance_check.check, "null")):
+        assert inspect.signature(fn).parameters[name].default == gls.DEFAULT_NULL, fn.__qualname__

@@ -225,11 +225,12 @@ def test_the_check_takes_a_baseline_extension_and_says_so(tmp_path, capsys):
     ext, seeds = _extension_folder(tmp_path)
     lc = _toy_clean_folder(tmp_path / "lc")
     base = ["--library", str(LIB24_ALL), "--loopcheck", str(lc), "--scale", "asinh"]
-    assert covariance_check.main(base + ["--out", str(tmp_path / "plain")]) == 0
+    assert covariance_check.main(base + ["--out", str(tmp_path / "plain"), "--no-baseline-extension"]) == 0
     assert covariance_check.main(base + ["--out", str(tmp_path / "ext_out"), "--baseline-extension", str(ext)]) == 0
     plain = json.loads((tmp_path / "plain" / "covariance.json").read_text())
     with_ext = json.loads((tmp_path / "ext_out" / "covariance.json").read_text())
     assert with_ext["baseline_extension"] == str(ext) and plain["baseline_extension"] is None
+    assert "--no-baseline-extension" in (tmp_path / "plain" / "covariance.md").read_text()   # tiny24 names one
     assert f"--baseline-extension {ext}" in (tmp_path / "ext_out" / "covariance.md").read_text()
     assert f"its baseline on {24 + len(seeds)} seeds" in (tmp_path / "ext_out" / "covariance.md").read_text()
     a, b = plain["cases"]["clean"]["shrunk"][0], with_ext["cases"]["clean"]["shrunk"][0]
@@ -255,28 +256,33 @@ def test_the_loop_cli_takes_a_baseline_extension_into_its_report(tmp_path, monke
     camp = _toy_clean_folder(tmp_path / "lc") / "campaigns" / "clean" / "c0"
     args = ["loop", "--preset", "tiny", "--experiments", str(camp), "--library", str(LIB24_ALL),
             "--measured-covariance", "shrunk"]
-    assert main(args + ["--out", str(tmp_path / "plain")]) == 0
+    assert main(args + ["--out", str(tmp_path / "plain"), "--no-baseline-extension"]) == 0
     assert main(args + ["--out", str(tmp_path / "ext_loop"), "--baseline-extension", str(ext)]) == 0
+    assert main(args + ["--out", str(tmp_path / "named")]) == 0         # tiny24's own: tiny_baseline72
     rep = json.loads((tmp_path / "ext_loop" / "loop_report.json").read_text())
     plain = json.loads((tmp_path / "plain" / "loop_report.json").read_text())
+    named = json.loads((tmp_path / "named" / "loop_report.json").read_text())
     assert rep["library"]["baseline_extension"] == {"dir": str(ext), "seeds": list(seeds)}
     assert rep["settings"]["baseline_extension"] == str(ext) and "baseline_extension" not in plain["library"]
     assert rep["per_test"][0]["Fc_N_before"] != pytest.approx(plain["per_test"][0]["Fc_N_before"])
+    assert named["library"]["baseline_extension"]["dir"].endswith("tiny_baseline72")
+    assert named["library"]["baseline_extension"]["seeds"] == list(range(1025, 1073))
     with pytest.raises(SpecError, match="--baseline-extension .* give --library"):
         from cutting import pipeline
         pipeline.plan(camp, "tiny", baseline_extension=str(ext))
 
 
 def test_the_loop_cli_takes_the_random_halves_null_and_reports_it(tmp_path, monkeypatch):
-    """`cutting loop --null random_halves`: no cut started; the report names the design and its
-    threshold is that null's (not the lexicographic halves')."""
+    """`cutting loop` (--null random_halves, the default since test 18): no cut started; the report
+    names the design and its threshold is that null's (not the lexicographic halves', --null halves)."""
     from slipcast import launcher
     from cutting.__main__ import main
     monkeypatch.setattr(launcher, "run", lambda *a, **k: (_ for _ in ()).throw(AssertionError("a simulation")))
     camp = _toy_clean_folder(tmp_path / "lc") / "campaigns" / "clean" / "c0"
-    args = ["loop", "--preset", "tiny", "--experiments", str(camp), "--library", str(LIB24_ALL)]
-    assert main(args + ["--out", str(tmp_path / "lex")]) == 0
-    assert main(args + ["--out", str(tmp_path / "rnd"), "--null", "random_halves"]) == 0
+    args = ["loop", "--preset", "tiny", "--experiments", str(camp), "--library", str(LIB24_ALL),
+            "--no-baseline-extension"]       # with tiny24's extension the Gaussian null sets both thresholds here
+    assert main(args + ["--out", str(tmp_path / "lex"), "--null", "halves"]) == 0
+    assert main(args + ["--out", str(tmp_path / "rnd")]) == 0              # the default since test 18
     lex, rnd = (json.loads((tmp_path / d / "loop_report.json").read_text()) for d in ("lex", "rnd"))
     assert rnd["null"]["design"] == "random_halves" and lex["null"]["design"] == "halves"
     assert rnd["settings"]["null"] == "random_halves"

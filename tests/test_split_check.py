@@ -3,6 +3,7 @@
 a changed source is re-scored, an unchanged one kept; bad sources are named."""
 import argparse
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -125,6 +126,22 @@ def test_bad_sources_are_named(tmp_path):
     with pytest.raises(SpecError, match="no campaign of case 'edge_radius=30'"):
         split_check.main(_args(lib, src, tmp_path / "k1", cases=["clean", "edge_radius=30"]), log=lambda m: None)
     assert not (tmp_path / "k1").exists()                                      # nothing written
+
+
+def test_a_library_naming_an_extension_is_split_only_without_it(tmp_path):
+    """The split loop-check models the paired seeds alone: a named extension is refused in one
+    line unless --no-baseline-extension says so."""
+    from cutting import library
+    from test_library_check import _library
+    lib = Path(_library(tmp_path))
+    src = _source(tmp_path / "k3", n=1)
+    (lib / library.EXTENSION_FILE).write_text(json.dumps({"folder": f"../{lib.name}"}))
+    with pytest.raises(SpecError, match="names the baseline extension .*--no-baseline-extension"):
+        split_check.main(_args(lib, src, tmp_path / "k1"), log=lambda m: None)
+    assert not (tmp_path / "k1").exists()
+    with pytest.raises(SpecError, match="must divide"):               # past the extension check
+        split_check.main(_args(lib, src, tmp_path / "k1", packings=3, baseline_extension=library.NO_EXTENSION),
+                         log=lambda m: None)
 
 
 def test_campaigns_only_writes_every_part_and_runs_no_loop(tmp_path, monkeypatch):
