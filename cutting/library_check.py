@@ -472,4 +472,9 @@ def score_campaigns(jobs, cases, notes, packings, limits, out, meta, table_only=
         atomic_write_text(out / "loopcheck.md", "\n".join(lines) + "\n")
         atomic_write_json(out / "loopcheck.json", {"cases": trows, "packings": packings, **meta,
                                                    "detection_limits": limits, "notes": notes})
+    if table_only and not results:          # an empty table would read as a check with nothing in it
+        import sys
+        print(f"[loopcheck] --table-only: no stored result in {out} holds for these settings (the library's "
+              "rows, case, seeds, K, rules, null, extension); nothing written", file=sys.stderr)
+        return
     print("\n".join(lines))

@@ -294,3 +294,14 @@ def test_the_loops_null_design_reaches_the_loop_and_is_part_of_a_results_identit
     plain = library_check.identity("h", "clean", {}, 1, 1, 0, DESIGN)
     assert "null" not in plain and library_check.identity("h", "clean", {}, 1, 1, 0, DESIGN, null="halves") == plain
     assert library_check.identity("h", "clean", {}, 1, 1, 0, DESIGN, null="random_halves")["null"] == "random_halves"
+
+
+def test_a_table_only_run_that_finds_nothing_that_holds_says_so(tmp_path, capsys):
+    """--table-only with settings no stored result was made under: a line saying so, no table written."""
+    res = tmp_path / "results" / "clean"
+    res.mkdir(parents=True)
+    (res / "c0.json").write_text(json.dumps({"identity": {"null": "random_halves"}}))
+    jobs = [("clean", 0, {"null": "halves"}, lambda: pytest.fail("a table-only run ran a campaign"))]
+    library_check.score_campaigns(iter(jobs), [], [], 1, {}, tmp_path, {}, table_only=True)
+    assert "no stored result in" in capsys.readouterr().err
+    assert not (tmp_path / "loopcheck.json").exists() and not (tmp_path / "loopcheck.md").exists()
