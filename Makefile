@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated loop-check-below-test
 
 setup: $(STAMP)
 $(STAMP):
@@ -263,6 +263,14 @@ loop-check-b72-gated: setup
 	$(PY) -m cutting.loopcheck $(T17_GATED) --cases clean --first-seed 757 --out cutting/loopchecks/tiny24_k1_fresh_b72_gated
 	$(PY) -m cutting.loopcheck $(T17_GATED) --cases edge_radius=60 --first-seed 697 \
 	  --out cutting/loopchecks/tiny24_k1_edge60_b72_gated
+
+# preregistered test 19 (docs/preregistered.md): a hidden 19 um edge (0.3 x tiny24's K = 1 design
+# limit with the extension) on 12 new K = 1 campaigns (seeds 805-852), the test alone under the
+# loop's present defaults (tiny24's named extension, the random halves), asinh scale, shrunk rule
+T19 = --library cutting/libraries/tiny24 --packings 1 --campaigns 12 --scale asinh --measured-covariance shrunk
+loop-check-below-test: setup
+	$(PY) -m cutting.loopcheck $(T19) --confirm-seeds 0 --cases edge_radius=19 --first-seed 805 \
+	  --out cutting/loopchecks/tiny24_k1_edge19_defaults
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)
