@@ -202,7 +202,7 @@ def _main(argv=None):
              + extension_option(args.library, args.baseline_extension)
              + (f" --scale {args.scale}" if args.scale != LINEAR else "")
              + (f" --record-packings {args.record_packings}" if args.record_packings != 1 else "")
-             + (f" --null {args.null}" if args.null != gls.DEFAULT_NULL else "") + "`."
+             + f" --null {args.null}`."     # always named: the default has changed once (test 18)
              + (" The threshold from the null at the campaign's design (one seed per test as a single-cut record "
                 "with its own error; cutting.gls.split_null)." if args.null == gls.NULL_RECORDS else "")
              + (" The threshold from the halves null with its halves drawn at random (cutting.gls.split_null; "

@@ -68,13 +68,13 @@ def design_rows(design, model):
                  clearance_deg=design.clearance_deg) for t in design_tests(model, width_mm=design.width_mm)]
 
 
-def auto_cases(model, tests, packings, log=print):
+def auto_cases(model, tests, packings, log=print, null=DEFAULT_NULL):
     """[(label, hidden {name: value}, note, design power)], notes, limits from the design's
     power curves at K packings (module doc); the clean case's power is None (its false-alarm
-    rate is the threshold's, ALPHA)."""
+    rate is the threshold's, ALPHA).  *null*: the loop's seed-split null, which sets the threshold."""
     from . import gls
     cases, notes, limits = [("clean", {}, "", None)], [], {}
-    cal = gls.calibrate(model, tests)             # the loop's own threshold rule: its limit, not a laxer one
+    cal = gls.calibrate(model, tests, design=null)   # the loop's own threshold rule: its limit, not a laxer one
     for e in model.candidates:
         top = model.scan_range(e, tests)[1] / gls.EXTRAPOLATE     # the largest library level (per cut)
         lim, curve = gls.design_limit_and_curve(model, tests, e, packings, calibration=cal)
@@ -104,13 +104,14 @@ def auto_cases(model, tests, packings, log=print):
     return cases, notes, limits
 
 
-def given_cases(model, tests, packings, labels):
+def given_cases(model, tests, packings, labels, null=DEFAULT_NULL):
     """(cases, notes, limits) of cases named on the command line: each effect case with its design
     power at exactly its value and its candidate's design limit at K packings (the numbers an
-    auto case carries), so a given case's rates are read against the same prediction."""
+    auto case carries), so a given case's rates are read against the same prediction; *null*: the
+    loop's seed-split null, which sets the threshold."""
     from . import gls
     from .synthetic import parse_hidden
-    cal = gls.calibrate(model, tests)
+    cal = gls.calibrate(model, tests, design=null)
     cases, limits = [], {}
     for c in labels:
         if c == "clean":
@@ -370,12 +371,12 @@ def main(args, log=print):
         raise SpecError(f"--packings must be an integer >= 1 (got {args.packings})")
     check_seeds(args.first_seed, args.campaigns, len(rows), args.packings)
     if args.cases in (None, [AUTO]):
-        cases, notes, limits = auto_cases(model, rows, args.packings, log)
+        cases, notes, limits = auto_cases(model, rows, args.packings, log, null=_null(args))
     else:
         from .synthetic import parse_hidden
         if len(set(args.cases)) != len(args.cases):
             raise SpecError(f"--cases names a case twice ({' '.join(args.cases)})")
-        cases, notes, limits = given_cases(model, rows, args.packings, args.cases)
+        cases, notes, limits = given_cases(model, rows, args.packings, args.cases, null=_null(args))
     if args.confirm_seeds > 0 and model.extension is not None:
         notes = notes + ["The resampled DEM gate's keep rates are not given: they draw the paired seeds' cuts "
                          "alone, and the model's baseline takes the extension's too."]

@@ -63,7 +63,8 @@ def design_tests(model, tests_per_feed=2, width_mm=2.5):
             for k, (f, o) in enumerate(zip(feeds, orders))]
 
 
-def detection_limits(model, tests, packings, null_draws=2000, model_seeds=None, calibration=None):
+def detection_limits(model, tests, packings, null_draws=2000, model_seeds=None, calibration=None,
+                     null=gls.DEFAULT_NULL):
     """{K: {candidate: limit}} for a campaign of *tests* whose records each join K packings,
     the campaign made with the candidate at the limit (gls.design_detection_limit: its records
     scatter as the library's cuts at that value; Fc-Ft correlation dropped below
@@ -73,7 +74,7 @@ def detection_limits(model, tests, packings, null_draws=2000, model_seeds=None, 
     diagonal = len(model.seeds) < MIN_SEEDS_FOR_CORRELATION
     # measured rows: the threshold the loop would set (seed-split null); a projection to other
     # seeds has no measured splits of its own: the Gaussian null
-    cal = (calibration or gls.calibrate(model, tests)) if model_seeds is None else None
+    cal = (calibration or gls.calibrate(model, tests, design=null)) if model_seeds is None else None
     return {K: {e: lim for e, (lim, _) in d.items()}
             for K, d in design_curves(model, tests, packings, null_draws, model_seeds, cal, diagonal).items()}
 
@@ -151,7 +152,7 @@ def per_seed_table(rows):
 
 def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, power_at=None, projection=True,
              confirm_seeds=None, tests_per_feed=2, estimate_at=None, per_seed=False, gate_record=RECORD_ARM,
-             baseline_extension=None):
+             baseline_extension=None, null=gls.DEFAULT_NULL):
     design, rows = library.load(folder)
     ext_rows = library.load_extension(design, baseline_extension) if baseline_extension else None
     if ext_rows and confirm_seeds:
@@ -199,15 +200,15 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
         lines += ["", f"No detection limits yet: {exc}."]
         return "\n".join(lines) + "\n"
     tests = design_tests(model, tests_per_feed=tests_per_feed, width_mm=width_mm)
-    cal = gls.calibrate(model, tests)
+    cal = gls.calibrate(model, tests, design=null)
     curves = design_curves(model, tests, packings, calibration=cal)
     lim = {K: {e: v[0] for e, v in d.items()} for K, d in curves.items()}
     if projected_seeds is None:
         projected_seeds = [f * len(model.seeds) for f in PROJECTED_SEED_FACTORS]
-    null = (f"the threshold the loop sets: the larger of the Gaussian null x the inflation {cal.inflation:.2f} and "
-            f"the quantile of {len(cal.max_evidence)} seed splits" if cal.max_evidence else
-            "Gaussian null from the library's covariance (too few seeds to split)")
-    lines += ["", f"Detection limits (80 % power, alpha {gls.ALPHA:g} per campaign over all candidates; {null}; "
+    null_text = (f"the threshold the loop sets: the larger of the Gaussian null x the inflation {cal.inflation:.2f} and "
+                 f"the quantile of {len(cal.max_evidence)} seed splits ({null})" if cal.max_evidence else
+                 "Gaussian null from the library's covariance (too few seeds to split)")
+    lines += ["", f"Detection limits (80 % power, alpha {gls.ALPHA:g} per campaign over all candidates; {null_text}; "
               f"the campaign's records made with the effect, so "
               f"they scatter as the library's cuts at that value do"
               + ("; Fc and Ft errors uncorrelated, too few seeds for their correlation" if len(model.seeds)
@@ -475,6 +476,9 @@ def _main(argv=None):
                     help="the loop's estimate (median, spread, share within the loop-check's tolerance) at these values, "
                          "from the model's own noise")
     library.add_extension_options(ap, "the detection limits")
+    ap.add_argument("--null", choices=gls.NULL_DESIGNS, default=gls.DEFAULT_NULL,
+                    help="the seed-split null that sets the loop's threshold (default random_halves, "
+                         "docs/preregistered.md, test 18; halves: the lexicographic null of the tables made before)")
     ap.add_argument("--per-seed", action="store_true",
                     help="every cut's forces by seed, with each arm's median paired difference (tails, two kinds of cut)")
     args = ap.parse_args(argv)
@@ -494,7 +498,7 @@ def _main(argv=None):
     sys.stdout.write(markdown(args.library, ks, args.width_mm, power_at=power_at, projection=args.projection,
                               confirm_seeds=args.confirm_seeds, tests_per_feed=args.tests_per_feed,
                               estimate_at=estimate_at, per_seed=args.per_seed, gate_record=args.gate_record,
-                              baseline_extension=args.baseline_extension))
+                              baseline_extension=args.baseline_extension, null=args.null))
     return 0
 
 

@@ -149,7 +149,7 @@ def main(args, log=print):
         labels = list(args.cases)
     if len(set(labels)) != len(labels):
         raise SpecError(f"--cases names a case twice ({' '.join(labels)})")
-    cases, notes, limits = lc.given_cases(model, rows, args.packings, labels)
+    cases, notes, limits = lc.given_cases(model, rows, args.packings, labels, null=lc._null(args))
     plan_parts = {}
     for label, _, _, _ in cases:
         tag = label.replace("=", "_")

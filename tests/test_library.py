@@ -677,3 +677,31 @@ def test_the_library_report_takes_a_baseline_extension_into_its_limits(tmp_path)
     assert limit(wide) > limit(plain)
     with pytest.raises(SpecError, match="resampled DEM gate .--confirm-seeds."):
         library_report.markdown(tmp_path / "lib", packings=(1,), confirm_seeds=1, baseline_extension=tmp_path / "ext")
+
+
+def test_the_design_limits_take_the_loops_null(tmp_path, monkeypatch):
+    """The limits the loop-check tabulates (auto and given cases) and the library report's are set
+    by the threshold of the null the loop is told to use (--null), not always the default's."""
+    from cutting import library_check, library_report
+    model = _four_seed_model(11, sd=(0.5, 0.4), edge=(1.5, 3.0))
+    tests = library_report.design_tests(model)
+    rows = [dict(t, speed_m_min=120.0, rake_deg=5.0, clearance_deg=7.0) for t in tests]
+    seen, real = [], gls.calibrate
+    monkeypatch.setattr(gls, "calibrate", lambda *a, design=gls.DEFAULT_NULL, **k: seen.append(design) or
+                        real(*a, design=design, **k))
+    for null in (gls.NULL_HALVES, gls.NULL_RANDOM_HALVES):
+        seen.clear()
+        library_check.auto_cases(model, rows, 4, log=lambda *a: None, null=null)
+        library_check.given_cases(model, rows, 4, ["edge_radius=40"], null=null)
+        library_report.detection_limits(model, tests, (4,), null_draws=300, null=null)
+        assert seen == [null] * 3
+    design = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baseline"),
+                                   library.Arm("edge_radius", 40.0)), seeds=tuple(range(1001, 1005)), duration_ms=0.06)
+    rng, lib_rows = np.random.default_rng(4), _fake_rows(design)
+    for r in lib_rows:                                   # seed scatter: a model with a covariance
+        r["Fc_N_per_mm"] = 2.0 + 0.3 * rng.standard_normal()
+        r["Ft_N_per_mm"] = 1.0 + 0.3 * rng.standard_normal()
+    library.write(design, lib_rows, tmp_path / "lib")
+    seen.clear()
+    text = library_report.markdown(tmp_path / "lib", packings=(1,), projection=False, null=gls.NULL_HALVES)
+    assert seen == [gls.NULL_HALVES] and "seed splits (halves)" in text
