@@ -197,7 +197,9 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     then valued on *estimate_scale* (:func:`estimate_on`; value and interval reported, the
     errors after and the DEM confirmation at that value; docs/preregistered.md, test 14).
     *baseline_extension*: a library folder of the baseline arm alone on other seeds, whose cuts
-    join the baseline's level and scatter (:func:`cutting.library.load_model`; test 17).  *null*: the
+    join the baseline's level and scatter (:func:`cutting.library.load_model`; test 17), already
+    resolved (None or ``""``: none here; :func:`cutting.pipeline.plan` resolves the one a library
+    names, :func:`cutting.library.resolve_extension`).  *null*: the
     seed-split null's design (:data:`cutting.gls.NULL_DESIGNS`; NULL_RANDOM_HALVES: test 18)."""
     if null not in gls.NULL_DESIGNS:
         raise SpecError(f"--null '{null}': expected one of {', '.join(gls.NULL_DESIGNS)}")
