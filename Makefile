@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated loop-check-below-test
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated loop-check-below-test loop-check-below-gated
 
 setup: $(STAMP)
 $(STAMP):
@@ -271,6 +271,13 @@ T19 = --library cutting/libraries/tiny24 --packings 1 --campaigns 12 --scale asi
 loop-check-below-test: setup
 	$(PY) -m cutting.loopcheck $(T19) --confirm-seeds 0 --cases edge_radius=19 --first-seed 805 \
 	  --out cutting/loopchecks/tiny24_k1_edge19_defaults
+
+# test 19's gated stage: the same campaigns (copied, not re-cut), the three-seed DEM gate
+T19_GATED = cutting/loopchecks/tiny24_k1_edge19_gated
+loop-check-below-gated: setup
+	mkdir -p $(T19_GATED); test -d $(T19_GATED)/campaigns || \
+	  cp -r cutting/loopchecks/tiny24_k1_edge19_defaults/campaigns cutting/loopchecks/tiny24_k1_edge19_defaults/answers $(T19_GATED)/
+	$(PY) -m cutting.loopcheck $(T19) --confirm-seeds 3 --cases edge_radius=19 --first-seed 805 --out $(T19_GATED)
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)
