@@ -13,6 +13,9 @@
   surface (y_top - h) inside the cut region.
 * top surface (the reference of h): the mean line of the specimen's top
   profile before the cut (:func:`surface_level`), not its highest particle.
+* flank force: the faces behind the edge (wear land, clearance face) summed apart from the
+  whole tool, and the share of the steady window in which they touch anything
+  (:func:`flank_stats`).
 * surface profile behind the tool: highest workpiece particle edge per bin of
   width 2 Rmax; Ra = mean |z - mean z|, Rz = max - min of the profile.
 """
@@ -38,6 +41,20 @@ def steady_skip(total_travel, h, taper_length=0.0):
     """Travel (m) past the entry edge after which the cut is averaged."""
     return min(steady_skip_wanted(total_travel, h, taper_length),
                STEADY_MAX_SKIP_FRACTION * max(float(total_travel), 0.0))
+
+
+def flank_stats(fc_flank, ft_flank, mask):
+    """The flank's share of the cut (the faces behind the edge: wear land and clearance face)
+    over the steady window: its mean Fc and Ft and the fraction of the window's samples in
+    which it touches anything at all (a face with no contact carries exactly zero force).  A
+    wear land that floats above a surface the fracture left below the cut line bears nothing;
+    NaN where the history has no flank force (a cut recorded before it was)."""
+    fc, ft = np.asarray(fc_flank, dtype=float)[mask], np.asarray(ft_flank, dtype=float)[mask]
+    if not fc.size or not np.isfinite(fc).all() or not np.isfinite(ft).all():
+        nan = float("nan")
+        return {"Fc_flank_mean_N_per_mm": nan, "Ft_flank_mean_N_per_mm": nan, "flank_contact_fraction": nan}
+    return {"Fc_flank_mean_N_per_mm": float(fc.mean()), "Ft_flank_mean_N_per_mm": float(ft.mean()),
+            "flank_contact_fraction": float(np.mean(np.hypot(fc, ft) > 0))}
 
 
 def steady_mask(tool_x, x_entry, h, taper_length=0.0):

@@ -95,6 +95,17 @@ def profile(tool: ToolSpec, rake_len: float, clearance_len: float):
     return pts
 
 
+#: the faces behind the cutting edge: what rubs on the machined surface (the flank force)
+FLANK_FACES = ("wear_land", "clearance")
+
+
+def face_names(tool: ToolSpec):
+    """The name of each face :func:`profile`'s polygon has, in its order (the last, "top",
+    closes it): the rake face, the edge arc's segments, the wear land, the clearance face."""
+    return (["rake"] + ["edge"] * (EDGE_ARC_SEGMENTS if tool.edge_radius_m > 0 else 0)
+            + (["wear_land"] if tool.wear_land_m > 0 else []) + ["clearance", "top"])
+
+
 def face_triangle(p1, p2):
     """Triangle (3 vertices, 3D) whose section with z = 0 is exactly p1 -> p2."""
     mx, my = 0.5 * (p1[0] + p2[0]), 0.5 * (p1[1] + p2[1])

@@ -1,4 +1,6 @@
 """Pure-Python parts of a cut: the steady window, the cut spec's boundary options (no YADE)."""
+import math
+
 import numpy as np
 import pytest
 
@@ -71,3 +73,36 @@ def test_a_window_too_short_for_taper_plus_h_is_warned():
     assert "steady window capped" in q.window_warning()
     assert cut_spec("quick", feed_mm=0.05, speed_m_min=60).window_warning() is None
     assert cut_spec("paper", feed_mm=0.2, speed_m_min=60).window_warning() is None
+
+
+@pytest.mark.parametrize("edge_um,land_um", [(0, 0), (0, 40), (20, 0), (20, 40)])
+def test_every_face_of_the_tool_has_a_name(edge_um, land_um):
+    """face_names follows profile's polygon: one name per face, the top last, the flank (wear
+    land, clearance face) the faces after the edge, and the land there only when it exists."""
+    from cutting.tool import FLANK_FACES, ToolSpec, face_names, profile
+    tool = ToolSpec(edge_radius_m=edge_um * 1e-6, wear_land_m=land_um * 1e-6)
+    pts = profile(tool, 1e-4, 1e-4)
+    names = face_names(tool)
+    assert len(names) == len(pts)                    # polyline segments + the closing top
+    assert names[0] == "rake" and names[-1] == "top" and names[-2] == "clearance"
+    assert ("wear_land" in names) == (land_um > 0) and ("edge" in names) == (edge_um > 0)
+    for k, n in enumerate(names[:-1]):               # the faces of the flank run along +x (behind the edge)
+        (x1, y1), (x2, y2) = pts[k], pts[k + 1]
+        if n in FLANK_FACES:
+            # it starts at the edge's lowest point, or where the arc meets the 7 deg clearance face
+            lift = edge_um * 1e-6 * (1 - math.cos(math.radians(tool.clearance_deg)))
+            assert x2 > x1 and y2 >= y1 - 1e-15 and y1 - min(p[1] for p in pts) <= lift + 1e-12
+    if land_um:
+        k = names.index("wear_land")
+        assert pts[k + 1][0] - pts[k][0] == pytest.approx(land_um * 1e-6) and pts[k + 1][1] == pts[k][1]
+
+
+def test_flank_stats_over_the_steady_window():
+    fc = np.array([5.0, 0.0, 0.0, 0.2, 0.0, 0.4])
+    ft = np.array([9.0, 0.0, 0.0, 1.0, 0.0, 3.0])
+    mask = np.array([False, True, True, True, True, True])
+    s = post.flank_stats(fc, ft, mask)
+    assert s["flank_contact_fraction"] == pytest.approx(2 / 5)        # two of the window's five touch
+    assert s["Fc_flank_mean_N_per_mm"] == pytest.approx(0.6 / 5) and s["Ft_flank_mean_N_per_mm"] == pytest.approx(4 / 5)
+    old = post.flank_stats(np.full(6, np.nan), np.full(6, np.nan), mask)      # a history without the flank
+    assert all(np.isnan(v) for v in old.values())

@@ -18,11 +18,13 @@ from slipcast.results import read_summary
 from slipcast.errors import SpecError
 from tests.conftest import REPO, ROUNDED_CUT, SMOKE_CUT, SMOKE_FEED_MM, SMOKE_TIMESTEP_SAFETY, smoke_cut_spec
 
-HISTORY_COLUMNS = ["time_s", "Fc_N_per_mm", "Ft_N_per_mm", "cracks_tensile", "cracks_shear", "tool_x_m"]
+HISTORY_COLUMNS = ["time_s", "Fc_N_per_mm", "Ft_N_per_mm", "cracks_tensile", "cracks_shear", "tool_x_m",
+                   "Fc_flank_N_per_mm", "Ft_flank_N_per_mm"]
 SUMMARY_KEYS = ("Fc_mean_N_per_mm", "Ft_mean_N_per_mm", "Fc_std_N_per_mm", "Ft_std_N_per_mm", "Fc_mean_N",
                 "Ft_mean_N", "cracks_tensile", "cracks_shear", "tensile_fraction", "n_chips", "chip_sizes_particles",
                 "subsurface_damage_um", "Ra_um", "Rz_um", "steady_window_s", "facing_removed_particles",
-                "n_particles", "steps", "dt_s")
+                "n_particles", "steps", "dt_s", "Fc_flank_mean_N_per_mm", "Ft_flank_mean_N_per_mm",
+                "flank_contact_fraction")
 
 
 @pytest.mark.smoke
@@ -59,6 +61,27 @@ def test_smoke_cut_outputs_are_consistent(smoke_cut):
     assert len(win) > 0 and s["Fc_mean_N_per_mm"] == pytest.approx(win.Fc_N_per_mm.mean(), rel=1e-6)
     assert s["n_chips"] == len(s["chip_sizes_particles"]) and s["facing_removed_particles"] > 0
     assert s["cracks_tensile"] + s["cracks_shear"] > 0        # the tool engaged and broke bonds
+
+
+@pytest.mark.smoke
+@pytest.mark.parametrize("which", ["sharp", "rounded"])
+def test_the_flank_force_is_the_faces_behind_the_edge(smoke_runs, which):
+    """The flank's force (wear land, clearance face) is part of the tool's, and the surface
+    can only push the flank up: a face below and behind the edge takes compression from
+    below, friction tilts it by at most mu x sin(clearance).  Were the rake face or the edge
+    counted in, the chip pressing on them would pull Ft_flank negative (the rake face's
+    normal force points +x and down)."""
+    spec = smoke_cut_spec(**(ROUNDED_CUT if which == "rounded" else {}))
+    d = smoke_runs[spec.hash]
+    hist, s = pd.read_csv(d / "history.csv"), read_summary(d).summary
+    assert hist.Fc_flank_N_per_mm.notna().all() and hist.Ft_flank_N_per_mm.notna().all()
+    assert (hist.Ft_flank_N_per_mm >= -1e-12).all()
+    assert 0.0 <= s["flank_contact_fraction"] <= 1.0
+    lo, hi = s["steady_window_s"]
+    win = hist[(hist.time_s >= lo) & (hist.time_s <= hi)]
+    assert s["Ft_flank_mean_N_per_mm"] == pytest.approx(win.Ft_flank_N_per_mm.mean(), rel=1e-6, abs=1e-12)
+    # the rest of the tool carries the chip: the flank is not the whole tool
+    assert (hist.Fc_N_per_mm - hist.Fc_flank_N_per_mm).abs().max() > 0
 
 
 @pytest.mark.smoke

@@ -11,7 +11,7 @@ import numpy as np
 from cutting import post
 from cutting.cut import (CutSpec, ENTRY_END_FREE_BAND_RMAX, FC_MEAN, FT_MEAN, HOLD_DEPTH,
                          MIN_ENGAGED_TRAVEL_RMAX, START_GAP)
-from cutting.tool import ToolSpec, face_triangle, profile
+from cutting.tool import FLANK_FACES, ToolSpec, face_names, face_triangle, profile
 from slipcast.errors import SpecError
 from slipcast.units import MM
 from slipcast import results
@@ -36,6 +36,14 @@ def build_tool(O, tool: ToolSpec, tip_xy, rake_len, clearance_len, material, vel
         f.state.vel = velocity
         ids.append(O.bodies.append(f))
     return ids, pts
+
+
+def flank_ids(tool: ToolSpec, tool_ids):
+    """The ids of the tool's faces behind its edge (wear land, clearance face): the flank force."""
+    names = face_names(tool)
+    if len(names) != len(tool_ids):
+        raise RuntimeError(f"the tool has {len(tool_ids)} faces, its profile names {len(names)}")
+    return [i for i, n in zip(tool_ids, names) if n in FLANK_FACES]
 
 
 class CutScene:
@@ -94,23 +102,29 @@ class CutScene:
                             f"not engage the specimen (gap {START_GAP * rmax * 1e6:.1f} um): cut longer or faster")
         self.tool_ids, self.tool_pts = build_tool(O, spec.tool, self.tip, rake_len, 0.3 * L, tmat,
                                              (-spec.speed_m_s, 0, 0))
+        self.flank_ids = flank_ids(spec.tool, self.tool_ids)
         self.x0_tool = O.bodies[self.tool_ids[0]].state.pos[0]
         self.O, self.sc, self.pk, self.held = O, sc, pk, held
         self.bounds = (xmin, xmax, ymin, ymax)
         self.y_top = ytop
 
     #: the Python-side attributes a checkpoint keeps (the scene itself is saved by YADE)
-    STATE_ATTRS = ("n_faced", "n_removed", "tip", "tool_ids", "tool_pts", "x0_tool", "held", "bounds", "y_top")
+    STATE_ATTRS = ("n_faced", "n_removed", "tip", "tool_ids", "flank_ids", "tool_pts", "x0_tool", "held", "bounds",
+                   "y_top")
 
     def state(self) -> dict:
         return {**{k: getattr(self, k) for k in self.STATE_ATTRS}, "specimen": self.sc.state()}
 
     @classmethod
-    def restore(cls, O, state: dict):
-        """The cut scene of a scene loaded from a checkpoint (O.load done by the caller)."""
+    def restore(cls, O, state: dict, tool=None):
+        """The cut scene of a scene loaded from a checkpoint (O.load done by the caller); a
+        checkpoint written before the flank force was recorded gets its flank from *tool*."""
         cs = cls.__new__(cls)
+        state = {"flank_ids": None, **state}
         for k in cls.STATE_ATTRS:
             setattr(cs, k, state[k])
+        if cs.flank_ids is None:
+            cs.flank_ids = flank_ids(tool, cs.tool_ids)
         cs.O = O
         cs.sc = BondedSpecimen.restore(O, state["specimen"])
         cs.pk = cs.sc.packing
@@ -143,10 +157,11 @@ class CutScene:
                 gone.append(i)
         return cls._erase(O, sc, gone)
 
-    def tool_force(self):
+    def tool_force(self, ids=None):
+        """(fx, fy) on the tool's faces *ids* (default: all of them)."""
         fx = fy = 0.0
         f = self.O.forces.f
-        for i in self.tool_ids:
+        for i in self.tool_ids if ids is None else ids:
             v = f(i)
             fx += v[0]
             fy += v[1]
@@ -188,8 +203,10 @@ class CutRecorder:
         if k and self.check_cracks:
             sc.monitor.check()
         fx, fy = cs.tool_force()
+        gx, gy = cs.tool_force(cs.flank_ids)
         tx = cs.tool_x()
-        self.rows.append((O.time, fx * self.per_mm, fy * self.per_mm, sc.monitor.n_tensile, sc.monitor.n_shear, tx))
+        self.rows.append((O.time, fx * self.per_mm, fy * self.per_mm, sc.monitor.n_tensile, sc.monitor.n_shear, tx,
+                          gx * self.per_mm, gy * self.per_mm))
         todo = self.snap_todo
         while todo and (O.time - self.t_start >= todo[0] * self.n_chunks * P * O.dt * (1 - 1e-9) or final):
             frac = todo.pop(0)
@@ -218,7 +235,7 @@ def _run(spec: CutSpec, h):
     O = h.O
     saved = h.resume_state()
     if saved:
-        cs = CutScene.restore(O, saved["scene"])
+        cs = CutScene.restore(O, saved["scene"], spec.tool)
         rec = CutRecorder(spec, cs, h, saved["recorder"]["n_chunks"], saved["recorder"]["t_start"])
         rec.restore(saved["recorder"])
     else:
@@ -232,7 +249,7 @@ def _run(spec: CutSpec, h):
         return {"scene": rec.cs.state(), "recorder": rec.state()}
 
     def restore(saved):
-        rec.cs = CutScene.restore(O, saved["scene"])
+        rec.cs = CutScene.restore(O, saved["scene"], spec.tool)
         rec.restore(saved["recorder"])
 
     def between(on_grid=False):
@@ -261,13 +278,17 @@ def _finish(spec: CutSpec, h, rec):
     if rec.snap_todo:
         rec(final=True)     # the last snapshot(s) at the final state
     rows, snaps = rec.rows, rec.snaps
-    cols = ["time_s", "Fc_N_per_mm", "Ft_N_per_mm", "cracks_tensile", "cracks_shear", "tool_x_m"]
+    cols = ["time_s", "Fc_N_per_mm", "Ft_N_per_mm", "cracks_tensile", "cracks_shear", "tool_x_m",
+            "Fc_flank_N_per_mm", "Ft_flank_N_per_mm"]
+    # rows of a checkpoint written before the flank force was recorded: no flank force there
+    rows = [tuple(r) + (math.nan,) * (len(cols) - len(r)) for r in rows]
     h.write_history(cols, rows)
     sc.monitor.write(h.run_dir / results.CRACKS_FILE)
     arr = np.array(rows, dtype=float)
     mask = post.steady_mask(arr[:, 5], xmax, feed, spec.entry_ramp_length_m)
     fc_m, fc_s = post.force_stats(arr[:, 1], mask)
     ft_m, ft_s = post.force_stats(arr[:, 2], mask)
+    flank = post.flank_stats(arr[:, 6], arr[:, 7], mask)
     # chips, damage, surface at the end
     index = {bid: k for k, bid in enumerate(sc.ids)}
     pairs = [(index[a], index[b]) for a, b in sc.monitor.intact]
@@ -307,4 +328,5 @@ def _finish(spec: CutSpec, h, rec):
         "feed_mm": feed / MM, "speed_m_s": spec.speed_m_s, "width_of_cut_mm": width_mm,
         "n_particles": len(sc.ids), "steps": int(O.iter), "dt_s": O.dt, "thickness_m": t_scale,
         "bonded_fraction_end": mon.bonded_fraction(),
+        **flank,
     }
