@@ -63,7 +63,7 @@ def design_tests(model, tests_per_feed=2, width_mm=2.5):
             for k, (f, o) in enumerate(zip(feeds, orders))]
 
 
-def detection_limits(model, tests, packings, null_draws=2000, model_seeds=None, calibration=None,
+def detection_limits(model, tests, packings, null_draws=gls.NULL_DRAWS, model_seeds=None, calibration=None,
                      null=gls.DEFAULT_NULL):
     """{K: {candidate: limit}} for a campaign of *tests* whose records each join K packings,
     the campaign made with the candidate at the limit (gls.design_detection_limit: its records
@@ -79,7 +79,7 @@ def detection_limits(model, tests, packings, null_draws=2000, model_seeds=None, 
             for K, d in design_curves(model, tests, packings, null_draws, model_seeds, cal, diagonal).items()}
 
 
-def design_curves(model, tests, packings, null_draws=2000, model_seeds=None, calibration=None, diagonal=None):
+def design_curves(model, tests, packings, null_draws=gls.NULL_DRAWS, model_seeds=None, calibration=None, diagonal=None):
     """{K: {candidate: (limit, power curve)}} (:func:`cutting.gls.design_power_curve` and the
     band rule's limit of it), each curve scanned once."""
     if diagonal is None:
@@ -92,7 +92,7 @@ def design_curves(model, tests, packings, null_draws=2000, model_seeds=None, cal
     return out
 
 
-def power_table(model, tests, packings, power_at, calibration, null_draws=2000, curves=None):
+def power_table(model, tests, packings, power_at, calibration, null_draws=gls.NULL_DRAWS, curves=None):
     """Markdown lines: per K, each candidate's design limit, its highest power on the scan and
     where, and its power at the values *power_at* {candidate: [value, ...]} names (exactly there:
     :func:`cutting.gls.design_margin`)."""
