@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated loop-check-below-test loop-check-below-gated
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated loop-check-below-test loop-check-below-gated flank-check
 
 setup: $(STAMP)
 $(STAMP):
@@ -278,6 +278,12 @@ loop-check-below-gated: setup
 	mkdir -p $(T19_GATED); test -d $(T19_GATED)/campaigns || \
 	  cp -r cutting/loopchecks/tiny24_k1_edge19_defaults/campaigns cutting/loopchecks/tiny24_k1_edge19_defaults/answers $(T19_GATED)/
 	$(PY) -m cutting.loopcheck $(T19) --confirm-seeds 3 --cases edge_radius=19 --first-seed 805 --out $(T19_GATED)
+
+# where the wear land's force comes from: the library's wear-land cells re-cut with the flank
+# force recorded apart (cutting.flank_check; 24 cuts, about 70 min of one core)
+flank-check: setup
+	$(PY) -m cutting.flank_check --library cutting/libraries/tiny --arm wear_land=120 --feed-mm 0.06 \
+	  --out cutting/libraries/tiny/checks/flank-wear_land120-h0.06
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)

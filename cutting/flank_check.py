@@ -1,0 +1,182 @@
+"""Where an arm's force comes from: the flank (wear land, clearance face) against the rest of the tool.
+
+    python3 -m cutting.flank_check --library cutting/libraries/tiny --arm wear_land=120 \\
+        --feed-mm 0.06 [--seeds 1001-1012] --out DIR
+
+The effect library stores each cut's total Fc and Ft.  A wear land's signature there is not a
+shift of every cut (docs/loop.md section 2: on some packings the land leaves Ft at the sharp
+tool's level, on one it sends it to 22 N/mm), and the total cannot say why.  This check re-cuts
+the library's own cells of one arm and its baseline at one feed (the same specs, so each re-cut
+must reproduce its library row: a row that does not is named), now with the force on the flank
+recorded apart (:func:`cutting.post.flank_stats`), and splits each seed's paired difference
+
+    dF = (F_flank,arm - F_flank,baseline) + (F_rest,arm - F_rest,baseline)
+
+into what the flank itself bears and what the rest of the tool bears (a land that changes how the
+chip breaks moves the second term).  Per seed it reports the share of the steady window in which
+the flank touches anything.  Cached runs recorded before the flank force was are cut again.
+Writes flank.json and flank.md; no threshold is set here, the table is descriptive.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from slipcast.cli_util import main_guard
+from slipcast.errors import SpecError
+
+from . import library
+from .baseline_check import parse_seed_ranges
+
+#: the summary keys the flank split needs (cuts recorded before them are cut again)
+FLANK_KEYS = ("Fc_flank_mean_N_per_mm", "Ft_flank_mean_N_per_mm", "flank_contact_fraction")
+#: a re-cut reproduces its library row when both forces agree to this relative tolerance: a cut
+#: is deterministic given its spec (same packing seed, same engine), so only float formatting
+#: of the CSV separates them
+REPRODUCE_RTOL = 1e-9
+FORCES = ("Fc", "Ft")
+
+
+def cells_of(design, rows, arm, feed_mm, seeds):
+    """[(seed, arm spec, baseline spec)]: the library's cells of *arm* and the baseline at
+    *feed_mm* on *seeds*; each must be in library.csv with the spec hash the current code gives."""
+    by_cell = {(r["arm"], float(r["feed_mm"]), int(r["seed"])): r for r in rows}
+    base = library.Arm(library.BASELINE)
+    out = []
+    for s in seeds:
+        pair = []
+        for a in (arm, base):
+            sp = library.cut_of(design, a, feed_mm, s)
+            r = by_cell.get((a.name, float(feed_mm), int(s)))
+            if r is None:
+                raise SpecError(f"library.csv: no row for arm {a.name}, feed {feed_mm:g} mm, seed {s}")
+            if r["spec_hash"] != sp.hash:
+                raise SpecError(f"library.csv: the row of arm {a.name}, feed {feed_mm:g} mm, seed {s} has spec_hash "
+                                f"{r['spec_hash']}, the current code builds {sp.hash}")
+            pair.append(sp)
+        out.append((s, *pair))
+    return out
+
+
+def split_row(seed, lib_arm, lib_base, arm, base):
+    """One seed's row: library and re-cut totals, the flank's part, the paired split.
+    *lib_arm*, *lib_base*: library rows; *arm*, *base*: the re-cuts' summaries."""
+    row = {"seed": int(seed)}
+    reproduced = True
+    for f in FORCES:
+        tot_a, tot_b = arm[f"{f}_mean_N_per_mm"], base[f"{f}_mean_N_per_mm"]
+        fl_a, fl_b = arm[f"{f}_flank_mean_N_per_mm"], base[f"{f}_flank_mean_N_per_mm"]
+        for lib, cut in ((lib_arm, tot_a), (lib_base, tot_b)):
+            lv = float(lib[f"{f}_N_per_mm"])
+            reproduced &= math.isclose(lv, cut, rel_tol=REPRODUCE_RTOL, abs_tol=1e-12)
+        row.update({f"{f}_arm_N_per_mm": tot_a, f"{f}_baseline_N_per_mm": tot_b,
+                    f"{f}_flank_arm_N_per_mm": fl_a, f"{f}_flank_baseline_N_per_mm": fl_b,
+                    f"d{f}_N_per_mm": tot_a - tot_b, f"d{f}_flank_N_per_mm": fl_a - fl_b,
+                    f"d{f}_rest_N_per_mm": (tot_a - fl_a) - (tot_b - fl_b)})
+    row["flank_contact_arm"] = arm["flank_contact_fraction"]
+    row["flank_contact_baseline"] = base["flank_contact_fraction"]
+    row["reproduced"] = bool(reproduced)
+    return row
+
+
+def summarise(rows):
+    """Medians of the split over seeds, the seeds the arm raises Ft on, and how the flank's
+    share of dFt goes with dFt (Pearson r over seeds; nan below three seeds)."""
+    def med(k):
+        return float(np.median([r[k] for r in rows]))
+    d = np.array([r["dFt_N_per_mm"] for r in rows])
+    fl = np.array([r["dFt_flank_N_per_mm"] for r in rows])
+    r = float(np.corrcoef(d, fl)[0, 1]) if len(rows) >= 3 and d.std() > 0 and fl.std() > 0 else math.nan
+    return {"seeds": len(rows), "reproduced": sum(r_["reproduced"] for r_ in rows),
+            "Ft_raised_on": int((d > 0).sum()),
+            **{f"median_{k}": med(k) for k in ("dFt_N_per_mm", "dFt_flank_N_per_mm", "dFt_rest_N_per_mm",
+                                                "dFc_N_per_mm", "dFc_flank_N_per_mm", "dFc_rest_N_per_mm",
+                                                "flank_contact_arm", "flank_contact_baseline")},
+            "pearson_dFt_vs_flank": r}
+
+
+def table(rows, arm_name):
+    head = ("| seed | Ft arm | Ft baseline | dFt | of it: flank | of it: rest | dFc | of it: flank | "
+            f"flank touches ({arm_name}) | flank touches (baseline) | reproduces its library rows |")
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in rows:
+        lines.append(f"| {r['seed']} | {r['Ft_arm_N_per_mm']:.2f} | {r['Ft_baseline_N_per_mm']:.2f} | "
+                     f"{r['dFt_N_per_mm']:+.2f} | {r['dFt_flank_N_per_mm']:+.2f} | {r['dFt_rest_N_per_mm']:+.2f} | "
+                     f"{r['dFc_N_per_mm']:+.2f} | {r['dFc_flank_N_per_mm']:+.2f} | {r['flank_contact_arm']:.2f} | "
+                     f"{r['flank_contact_baseline']:.2f} | {'yes' if r['reproduced'] else 'NO'} |")
+    return lines
+
+
+def _cut(specs, workers, log):
+    """{hash: summary} of *specs*, cut (or re-cut where a cached run lacks the flank force)."""
+    from slipcast import launcher
+    from slipcast.results import read_summary
+    dirs = launcher.run_many(specs, workers=workers)
+    summ = {sp.hash: read_summary(d).summary for sp, d in zip(specs, dirs)}
+    stale = [sp for sp in specs if any(k not in summ[sp.hash] for k in FLANK_KEYS)]
+    if stale:
+        log(f"[flank] {len(stale)} cached cut(s) recorded before the flank force: cut again")
+        for sp, d in zip(stale, launcher.run_many(stale, workers=workers, force=True)):
+            summ[sp.hash] = read_summary(d).summary
+    return summ
+
+
+def _main(argv=None):
+    from slipcast.cli_util import OneLineParser, check_outputs, count_at_least_one
+    from slipcast.io import atomic_write_json, atomic_write_text
+    ap = OneLineParser(prog="cutting.flank_check")
+    ap.add_argument("--library", required=True, help="the effect library whose cells are re-cut")
+    ap.add_argument("--arm", required=True, help="the arm, as library.csv names it (e.g. wear_land=120)")
+    ap.add_argument("--feed-mm", required=True, type=float, help="the library feed (mm)")
+    ap.add_argument("--seeds", default=None, metavar="A-B[,C-D]", help="a subset of the library's seeds")
+    ap.add_argument("--workers", type=count_at_least_one, default=None, help="cuts side by side")
+    ap.add_argument("--out", required=True, help="where flank.md/.json go")
+    args = ap.parse_args(argv)
+    design, rows = library.load(args.library)
+    arm = next((a for a in design.arms if a.name == args.arm), None)
+    if arm is None or arm.effect == library.BASELINE:
+        raise SpecError(f"--arm {args.arm}: not an arm of {Path(args.library) / 'library.json'} "
+                        f"(its arms: {', '.join(a.name for a in design.arms if a.effect != library.BASELINE)})")
+    if not any(math.isclose(args.feed_mm, f) for f in design.feeds_mm):
+        raise SpecError(f"--feed-mm {args.feed_mm:g}: not a feed of {Path(args.library) / 'library.json'} "
+                        f"({', '.join(f'{f:g}' for f in design.feeds_mm)})")
+    seeds = list(design.seeds)
+    if args.seeds:
+        wanted = [s for lo, hi in parse_seed_ranges(args.seeds, "--seeds") for s in range(lo, hi + 1)]
+        missing = [s for s in wanted if s not in seeds]
+        if missing:
+            raise SpecError(f"--seeds {args.seeds}: seed {missing[0]} is not one of the library's")
+        seeds = wanted
+    cells = cells_of(design, rows, arm, args.feed_mm, seeds)      # every cell checked before any cut
+    out = check_outputs(Path(args.out))
+    summ = _cut([sp for _, a, b in cells for sp in (a, b)], args.workers, print)
+    by_cell = {(r["arm"], float(r["feed_mm"]), int(r["seed"])): r for r in rows}
+    split = [split_row(s, by_cell[(arm.name, float(args.feed_mm), s)], by_cell[(library.BASELINE, float(args.feed_mm), s)],
+                       summ[a.hash], summ[b.hash]) for s, a, b in cells]
+    res = summarise(split)
+    cmd = (f"python3 -m cutting.flank_check --library {args.library} --arm {args.arm} --feed-mm {args.feed_mm:g}"
+           + (f" --seeds {args.seeds}" if args.seeds else "") + f" --out {args.out}")
+    lines = [f"# Where the {args.arm} arm's force comes from (h {args.feed_mm:g} mm)", "",
+             f"`{cmd}`", "",
+             "Each seed's paired difference from the baseline (N/mm, steady-window means), split into the "
+             "flank's part (wear land and clearance face) and the rest of the tool's; \"flank touches\": the "
+             "share of the steady window in which the flank carries any force.", ""] + table(split, args.arm) + [
+             "", f"Over {res['seeds']} seeds: Ft raised on {res['Ft_raised_on']}; median dFt "
+             f"{res['median_dFt_N_per_mm']:+.2f} N/mm, of it flank {res['median_dFt_flank_N_per_mm']:+.2f} and rest "
+             f"{res['median_dFt_rest_N_per_mm']:+.2f}; the flank touches in a median "
+             f"{res['median_flank_contact_arm']:.2f} of the window ({res['median_flank_contact_baseline']:.2f} for the "
+             f"baseline); Pearson r of dFt with its flank part {res['pearson_dFt_vs_flank']:.2f}; "
+             f"{res['reproduced']} / {res['seeds']} seeds reproduce their library rows."]
+    atomic_write_json(out / "flank.json", {"library": str(args.library), "arm": args.arm, "feed_mm": args.feed_mm,
+                                           "command": cmd, "seeds": split, "summary": res})
+    atomic_write_text(out / "flank.md", "\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+main = main_guard(_main, "cutting.flank_check")
+
+if __name__ == "__main__":
+    raise SystemExit(main())

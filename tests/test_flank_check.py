@@ -1,0 +1,73 @@
+"""The flank split of an arm's force (cutting.flank_check): the pure parts, no YADE.  The
+re-cuts themselves are `make flank-check`'s; the flank force they read is recorded by every
+cut (tests/test_cutting.py checks it on the smoke cuts)."""
+import math
+
+import pytest
+
+from cutting import flank_check, library
+from slipcast.errors import SpecError
+from tests.conftest import REPO
+
+pytestmark = pytest.mark.unit
+TINY = REPO / "cutting" / "libraries" / "tiny"
+
+
+def test_the_cells_are_the_librarys_own_specs():
+    design, rows = library.load(TINY)
+    arm = library.Arm("wear_land", 120.0)
+    cells = flank_check.cells_of(design, rows, arm, 0.06, [1001, 1007])
+    got = {(r["arm"], int(r["seed"])): r["spec_hash"] for r in rows if float(r["feed_mm"]) == 0.06}
+    for seed, a, b in cells:
+        assert a.hash == got[("wear_land=120", seed)] and b.hash == got[("baseline", seed)]
+
+
+def test_a_stale_or_missing_row_is_named():
+    design, rows = library.load(TINY)
+    arm = library.Arm("wear_land", 120.0)
+    stale = [dict(r, spec_hash="000000000000") if (r["arm"], int(r["seed"]), float(r["feed_mm"])) ==
+             ("baseline", 1007, 0.06) else r for r in rows]
+    with pytest.raises(SpecError, match=r"library.csv: the row of arm baseline, feed 0.06 mm, seed 1007 has spec_hash"):
+        flank_check.cells_of(design, stale, arm, 0.06, [1007])
+    gone = [r for r in rows if not (r["arm"] == "wear_land=120" and int(r["seed"]) == 1001)]
+    with pytest.raises(SpecError, match=r"library.csv: no row for arm wear_land=120, feed 0.06 mm, seed 1001"):
+        flank_check.cells_of(design, gone, arm, 0.06, [1001])
+
+
+def _summary(fc, ft, fc_fl, ft_fl, touch):
+    return {"Fc_mean_N_per_mm": fc, "Ft_mean_N_per_mm": ft, "Fc_flank_mean_N_per_mm": fc_fl,
+            "Ft_flank_mean_N_per_mm": ft_fl, "flank_contact_fraction": touch}
+
+
+def test_the_split_adds_up_and_checks_the_library_rows():
+    arm, base = _summary(3.0, 2.5, 0.7, 1.9, 0.8), _summary(1.5, 0.4, 0.0, 0.1, 0.1)
+    lib_arm, lib_base = {"Fc_N_per_mm": 3.0, "Ft_N_per_mm": 2.5}, {"Fc_N_per_mm": 1.5, "Ft_N_per_mm": 0.4}
+    r = flank_check.split_row(1, lib_arm, lib_base, arm, base)
+    for f in ("Fc", "Ft"):
+        assert r[f"d{f}_N_per_mm"] == pytest.approx(r[f"d{f}_flank_N_per_mm"] + r[f"d{f}_rest_N_per_mm"])
+    assert r["dFt_flank_N_per_mm"] == pytest.approx(1.8) and r["dFt_rest_N_per_mm"] == pytest.approx(0.3)
+    assert r["reproduced"] and r["flank_contact_arm"] == 0.8
+    off = flank_check.split_row(1, dict(lib_arm, Ft_N_per_mm=2.6), lib_base, arm, base)
+    assert not off["reproduced"]
+
+
+def test_the_summary_counts_and_correlates():
+    rows = [flank_check.split_row(s, {"Fc_N_per_mm": 1 + d, "Ft_N_per_mm": 1 + d}, {"Fc_N_per_mm": 1, "Ft_N_per_mm": 1},
+                                  _summary(1 + d, 1 + d, fl, fl, t), _summary(1, 1, 0, 0, 0))
+            for s, (d, fl, t) in enumerate([(0.0, 0.0, 0.0), (1.0, 0.9, 0.5), (2.0, 1.5, 0.9), (-0.5, 0.0, 0.0)])]
+    s = flank_check.summarise(rows)
+    assert s["seeds"] == 4 and s["reproduced"] == 4 and s["Ft_raised_on"] == 2
+    assert s["median_dFt_N_per_mm"] == pytest.approx(0.5) and s["median_flank_contact_arm"] == pytest.approx(0.25)
+    assert 0.8 < s["pearson_dFt_vs_flank"] <= 1.0
+    assert math.isnan(flank_check.summarise(rows[:2])["pearson_dFt_vs_flank"])
+
+
+@pytest.mark.parametrize("args,field", [(["--arm", "wear_land=99", "--feed-mm", "0.06"], "--arm wear_land=99"),
+                                        (["--arm", "baseline", "--feed-mm", "0.06"], "--arm baseline"),
+                                        (["--arm", "wear_land=120", "--feed-mm", "0.05"], "--feed-mm 0.05"),
+                                        (["--arm", "wear_land=120", "--feed-mm", "0.06", "--seeds", "1-3"], "--seeds 1-3")])
+def test_bad_options_are_refused_in_one_line(tmp_path, capsys, args, field):
+    out = tmp_path / "out"
+    assert flank_check.main(["--library", str(TINY), *args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and field in err and not out.exists()
