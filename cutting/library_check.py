@@ -132,16 +132,37 @@ def given_cases(model, tests, packings, labels, null=DEFAULT_NULL):
     return cases, [], limits
 
 
+def split_case_seeds(labels, first_seed):
+    """(labels, {label: first seed}) of ``--cases`` entries LABEL or LABEL@SEED: a case with its
+    own first measured seed takes its campaigns from there (so one check can tabulate cases whose
+    campaigns were cut on different seed ranges), the others from *first_seed* (--first-seed)."""
+    out, first = [], {}
+    for c in labels:
+        label, at, seed = c.partition("@")
+        if at:
+            try:
+                v = int(seed)
+            except ValueError:
+                v = -1
+            if v < 0:
+                raise SpecError(f"--cases {c}: the seed after @ must be an integer >= 0 (got {seed!r})")
+        out.append(label)
+        first[label] = v if at else first_seed
+    return out, first
+
+
 def campaign_seed(first_seed, campaign, n_tests, packings):
     """First measured packing seed of campaign *campaign* (its tests take n_tests x K from it)."""
     return first_seed + campaign * n_tests * packings
 
 
-def check_seeds(first_seed, campaigns, n_tests, packings):
+def check_seeds(first_seed, campaigns, n_tests, packings, option=None):
+    """Refuse measured seeds that would reach the model's; *option*: how the user gave the
+    first seed (default ``--first-seed S``)."""
     from .library import MODEL_SEED_BASE
     last = campaign_seed(first_seed, campaigns, n_tests, packings) - 1
     if last >= MODEL_SEED_BASE:
-        raise SpecError(f"--first-seed {first_seed}: {campaigns} campaigns of {n_tests} tests x {packings} "
+        raise SpecError(f"{option or f'--first-seed {first_seed}'}: {campaigns} campaigns of {n_tests} tests x {packings} "
                         f"packings need measured seeds up to {last}, into the model's seeds "
                         f"({MODEL_SEED_BASE} on): fewer campaigns or packings, or a lower --first-seed")
 
@@ -369,14 +390,20 @@ def main(args, log=print):
         raise SpecError(f"--campaigns must be >= 1 (got {args.campaigns})")
     if args.packings < 1:
         raise SpecError(f"--packings must be an integer >= 1 (got {args.packings})")
-    check_seeds(args.first_seed, args.campaigns, len(rows), args.packings)
     if args.cases in (None, [AUTO]):
+        check_seeds(args.first_seed, args.campaigns, len(rows), args.packings)
         cases, notes, limits = auto_cases(model, rows, args.packings, log, null=_null(args))
+        first_of = {}
     else:
-        from .synthetic import parse_hidden
-        if len(set(args.cases)) != len(args.cases):
+        labels, first_of = split_case_seeds(args.cases, args.first_seed)
+        if len(set(labels)) != len(labels):
             raise SpecError(f"--cases names a case twice ({' '.join(args.cases)})")
-        cases, notes, limits = given_cases(model, rows, args.packings, args.cases, null=_null(args))
+        for label, given in zip(labels, args.cases):
+            check_seeds(first_of[label], args.campaigns, len(rows), args.packings,
+                        f"--cases {given}" if "@" in given else None)
+        cases, notes, limits = given_cases(model, rows, args.packings, labels, null=_null(args))
+        if any(v != args.first_seed for v in first_of.values()):      # say where each case's campaigns are
+            cases = [(lb, hd, f"{note}; measured seeds from {first_of[lb]}", pw) for lb, hd, note, pw in cases]
     if args.confirm_seeds > 0 and model.extension is not None:
         notes = notes + ["The resampled DEM gate's keep rates are not given: they draw the paired seeds' cuts "
                          "alone, and the model's baseline takes the extension's too."]
@@ -401,8 +428,8 @@ def main(args, log=print):
 
     def jobs():                              # campaign-major: a stopped check holds paired cases
         for c in range(args.campaigns):
-            seed = campaign_seed(args.first_seed, c, len(rows), args.packings)
             for label, hidden, _, _ in cases:
+                seed = campaign_seed(first_of.get(label, args.first_seed), c, len(rows), args.packings)
                 ident = identity(h, label, hidden, seed, args.packings, args.confirm_seeds, design,
                                  getattr(args, "scale", "linear"), getattr(args, "estimate_scale", None),
                                  _rule(args), ext_hash, _null(args))

@@ -67,7 +67,8 @@ def _main(argv=None):
     ap.add_argument("--timestep-safety", type=finite_float, default=None)
     ap.add_argument("--cases", nargs="*", default=None,
                     help=f"clean and NAME=VALUE (default {' '.join(DEFAULT_CASES)}; with --library: auto, "
-                         "from the library's detection limits)")
+                         "from the library's detection limits, and any case may take its own first measured "
+                         "seed as CASE@SEED, the others --first-seed's)")
     ap.add_argument("--campaign", default=str(CAMPAIGN))
     ap.add_argument("--out", required=True)
     ap.add_argument("--library", default=None, help="an effect library folder: the library loop-check")

@@ -147,6 +147,10 @@ def main(args, log=print):
                                   if p.is_dir() and p.name != CLEAN)
     else:
         labels = list(args.cases)
+    seeded = next((c for c in labels if "@" in c), None)
+    if seeded:
+        raise SpecError(f"--cases {seeded}: with --split-from the campaigns are the source's records, "
+                        "so a case takes no seed of its own (drop the @SEED)")
     if len(set(labels)) != len(labels):
         raise SpecError(f"--cases names a case twice ({' '.join(labels)})")
     cases, notes, limits = lc.given_cases(model, rows, args.packings, labels, null=lc._null(args))

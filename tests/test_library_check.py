@@ -305,3 +305,40 @@ def test_a_table_only_run_that_finds_nothing_that_holds_says_so(tmp_path, capsys
     library_check.score_campaigns(iter(jobs), [], [], 1, {}, tmp_path, {}, table_only=True)
     assert "no stored result in" in capsys.readouterr().err
     assert not (tmp_path / "loopcheck.json").exists() and not (tmp_path / "loopcheck.md").exists()
+
+
+def test_a_case_may_take_its_own_first_seed(tmp_path, monkeypatch):
+    """--cases LABEL@SEED: that case's campaigns start at SEED (campaign c at SEED + c x tests x K),
+    the others at --first-seed; the seed is part of each result's identity, so one check can
+    tabulate cases cut on different seed ranges (the committed K = 1 sets: clean 757, edges 697
+    and 805) and a stored result is kept only under the seed it was made with."""
+    lib = _library(tmp_path)
+    calls = []
+
+    def fake_campaign(lib_dir, design, rows, label, hidden, c, a, ident, out, log):
+        calls.append((label, c, ident["first_seed"]))
+        return {"identity": ident, **library_check.score(hidden, _report()), "wall_s": 0.0}
+    monkeypatch.setattr(library_check, "run_campaign", fake_campaign)
+    cases = ["clean@300", "edge_radius=20"]
+    library_check.main(_args(lib, tmp_path / "chk", cases=cases, first_seed=7), log=lambda m: None)
+    n_tests = len(library_check.design_rows(DESIGN, gls.LibraryModel.from_rows(library.load(lib)[1])))
+    assert sorted(calls) == sorted([("clean", 0, 300), ("clean", 1, 300 + n_tests),
+                                    ("edge_radius=20", 0, 7), ("edge_radius=20", 1, 7 + n_tests)])
+    text = (tmp_path / "chk" / "loopcheck.md").read_text()
+    assert "measured seeds from 300" in text and "measured seeds from 7" in text
+    calls.clear()
+    library_check.main(_args(lib, tmp_path / "chk", cases=cases, first_seed=7), log=lambda m: None)
+    assert calls == []                                                  # kept under the same seeds
+    library_check.main(_args(lib, tmp_path / "chk", cases=["clean@301", "edge_radius=20"], first_seed=7),
+                       log=lambda m: None)
+    assert [c[0] for c in calls] == ["clean", "clean"]                  # another seed: that case again
+
+
+@pytest.mark.parametrize("case,msg", [("clean@x", "the seed after @ must be an integer >= 0"),
+                                      ("clean@-3", "the seed after @ must be an integer >= 0"),
+                                      ("clean@995", r"--cases clean@995: .* into the model's seeds")])
+def test_a_bad_case_seed_is_named(tmp_path, case, msg):
+    lib = _library(tmp_path)
+    with pytest.raises(SpecError, match=msg):
+        library_check.main(_args(lib, tmp_path / "chk", cases=[case]), log=lambda m: None)
+    assert not (tmp_path / "chk").exists()

@@ -125,6 +125,8 @@ def test_bad_sources_are_named(tmp_path):
         split_check.main(_args(lib, src, tmp_path / "k1", packings=3), log=lambda m: None)
     with pytest.raises(SpecError, match="no campaign of case 'edge_radius=30'"):
         split_check.main(_args(lib, src, tmp_path / "k1", cases=["clean", "edge_radius=30"]), log=lambda m: None)
+    with pytest.raises(SpecError, match="--cases clean@5: with --split-from .* no seed of its own"):
+        split_check.main(_args(lib, src, tmp_path / "k1", cases=["clean@5"]), log=lambda m: None)
     assert not (tmp_path / "k1").exists()                                      # nothing written
 
 
