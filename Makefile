@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated loop-check-below-test loop-check-below-gated flank-check
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated loop-check-below-test loop-check-defaults flank-check
 
 setup: $(STAMP)
 $(STAMP):
@@ -272,12 +272,19 @@ loop-check-below-test: setup
 	$(PY) -m cutting.loopcheck $(T19) --confirm-seeds 0 --cases edge_radius=19 --first-seed 805 \
 	  --out cutting/loopchecks/tiny24_k1_edge19_defaults
 
-# test 19's gated stage: the same campaigns (copied, not re-cut), the three-seed DEM gate
-T19_GATED = cutting/loopchecks/tiny24_k1_edge19_gated
-loop-check-below-gated: setup
-	mkdir -p $(T19_GATED); test -d $(T19_GATED)/campaigns || \
-	  cp -r cutting/loopchecks/tiny24_k1_edge19_defaults/campaigns cutting/loopchecks/tiny24_k1_edge19_defaults/answers $(T19_GATED)/
-	$(PY) -m cutting.loopcheck $(T19) --confirm-seeds 3 --cases edge_radius=19 --first-seed 805 --out $(T19_GATED)
+# the loop-check under the loop's defaults, one table (the issue's four cases): tiny24 with its
+# named 72-seed baseline, the random halves, the asinh scale, the shrunk rule and the three-seed
+# DEM gate, on the committed K = 1 campaigns (copied, not re-cut): clean 757-804 (test 17),
+# a 60 um edge 697-744 (test 16), a 19 um edge below its limit 805-852 (test 19, whose gated
+# stage this is); the wear land has no case (its limit is infinite), the table says so
+DEFAULTS_CHECK = cutting/loopchecks/tiny24_k1_defaults
+loop-check-defaults: setup
+	for d in tiny24_k1_fresh_b72:clean tiny24_k1_edge60_shrunk:edge_radius_60 tiny24_k1_edge19_defaults:edge_radius_19; do \
+	  src=cutting/loopchecks/$${d%%:*}; tag=$${d##*:}; mkdir -p $(DEFAULTS_CHECK)/campaigns $(DEFAULTS_CHECK)/answers; \
+	  test -d $(DEFAULTS_CHECK)/campaigns/$$tag || { cp -r $$src/campaigns/$$tag $(DEFAULTS_CHECK)/campaigns/ && \
+	    cp -r $$src/answers/$$tag $(DEFAULTS_CHECK)/answers/; } || exit 1; done
+	$(PY) -m cutting.loopcheck $(T19) --confirm-seeds 3 --cases clean@757 edge_radius=60@697 edge_radius=19@805 \
+	  --out $(DEFAULTS_CHECK)
 
 # where the wear land's force comes from: the library's wear-land cells re-cut with the flank
 # force recorded apart (cutting.flank_check; 24 cuts, about 70 min of one core)
