@@ -80,11 +80,7 @@ def auto_cases(model, tests, packings, log=print, null=DEFAULT_NULL):
         lim, curve = gls.design_limit_and_curve(model, tests, e, packings, calibration=cal)
         limits[e] = lim
         if not math.isfinite(lim):
-            best = max(curve, key=lambda c: c[1]) if curve else None
-            notes.append(f"{e}: no 'above' case (detection limit inf at K = {packings}: the design's power "
-                         f"falls short of {gls.POWER:.0%} at the library's largest level {top:.3g}"
-                         + (f"; its highest, {gls.design_power(best[1]):.2f}, is at {abs(best[0]):.3g})" if best
-                            else ")"))
+            notes.append(no_case_note(e, packings, top, curve))
             continue
         # within the library's levels: past the largest one the signature is a straight-line guess
         above = [c for c in curve if lim <= abs(c[0]) <= top * (1 + 1e-9)] or [c for c in curve if abs(c[0]) >= lim]
@@ -102,6 +98,16 @@ def auto_cases(model, tests, packings, log=print, null=DEFAULT_NULL):
     for n in notes:
         log(f"[loopcheck] {n}")
     return cases, notes, limits
+
+
+def no_case_note(effect, packings, top, curve):
+    """The table's note on a candidate with an infinite detection limit: no 'above' case, and the
+    highest power its design curve reaches."""
+    from . import gls
+    best = max(curve, key=lambda c: c[1]) if curve else None
+    return (f"{effect}: no 'above' case (detection limit inf at K = {packings}: the design's power "
+            f"falls short of {gls.POWER:.0%} at the library's largest level {top:.3g}"
+            + (f"; its highest, {gls.design_power(best[1]):.2f}, is at {abs(best[0]):.3g})" if best else ")"))
 
 
 def given_cases(model, tests, packings, labels, null=DEFAULT_NULL):
@@ -129,7 +135,13 @@ def given_cases(model, tests, packings, labels, null=DEFAULT_NULL):
         m = gls.design_margin(model, tests, e, v, packings, calibration=cal)[1]
         side = "above" if v >= limits[e] else "below"
         cases.append((c, hidden, f"given; {side} its design limit {limits[e]:.3g}", gls.design_power(m)))
-    return cases, [], limits
+    notes = []
+    for e in model.candidates:           # a candidate no case was given for: say when it cannot have one
+        if e not in limits:
+            lim, curve = gls.design_limit_and_curve(model, tests, e, packings, calibration=cal)
+            if not math.isfinite(lim):
+                notes.append(no_case_note(e, packings, model.scan_range(e, tests)[1] / gls.EXTRAPOLATE, curve))
+    return cases, notes, limits
 
 
 def split_case_seeds(labels, first_seed):

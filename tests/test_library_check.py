@@ -3,6 +3,7 @@ derives from the detection limits, its seeds, its scores, and that a re-run keep
 campaigns already scored (the campaigns themselves are replaced by a stub here; `make
 loop-check` runs them in DEM)."""
 import argparse
+import dataclasses
 import json
 
 import numpy as np
@@ -15,11 +16,11 @@ DESIGN = library.LibraryDesign(feeds_mm=(0.03, 0.06), arms=(library.Arm("baselin
                                seeds=tuple(range(1001, 1007)))
 
 
-def _library(tmp_path):
+def _library(tmp_path, design=None):
     """Made-up rows whose spec hashes the current code builds: a 60 um edge adds ~2 N/mm of Ft."""
     rng = np.random.default_rng(3)
     rows = []
-    for a, f, s, sp in library.cells(DESIGN):
+    for a, f, s, sp in library.cells(design or DESIGN):
         bump = 2.0 if a.effect == "edge_radius" else 0.0
         rows.append({"arm": a.name, "effect": a.effect, "level": a.level, "unit": library.ARM_UNIT.get(a.effect, ""),
                      "feed_mm": f, "seed": s, "spec_hash": sp.hash,
@@ -27,7 +28,7 @@ def _library(tmp_path):
                      "Ft_N_per_mm": 0.6 * (1 + 0.3 * rng.standard_normal()) + bump,
                      "Fc_se_N_per_mm": 0.1, "Ft_se_N_per_mm": 0.1, "window_um": 50.0, "cracks_tensile": 1,
                      "cracks_shear": 0, "n_chips": 1})
-    library.write(DESIGN, rows, tmp_path / "lib")
+    library.write(design or DESIGN, rows, tmp_path / "lib")
     return tmp_path / "lib"
 
 
@@ -342,3 +343,15 @@ def test_a_bad_case_seed_is_named(tmp_path, case, msg):
     with pytest.raises(SpecError, match=msg):
         library_check.main(_args(lib, tmp_path / "chk", cases=[case]), log=lambda m: None)
     assert not (tmp_path / "chk").exists()
+
+
+def test_given_cases_say_when_a_candidate_cannot_have_a_case(tmp_path):
+    """A candidate no case is given for, whose limit is infinite (here a wear land that moves
+    nothing), gets the auto cases' note; one that has a case, or a finite limit, gets none."""
+    design = dataclasses.replace(DESIGN, arms=DESIGN.arms + (library.Arm("wear_land", 40.0),))
+    model = gls.LibraryModel.from_rows(library.load(_library(tmp_path, design))[1])
+    rows = library_check.design_rows(design, model)
+    _, notes, _ = library_check.given_cases(model, rows, 1, ["clean", "edge_radius=50"])
+    assert len(notes) == 1 and notes[0].startswith("wear_land: no 'above' case (detection limit inf at K = 1")
+    _, notes, _ = library_check.given_cases(model, rows, 1, ["clean", "wear_land=10"])
+    assert notes == []                          # the edge's limit is finite, the wear land has its case
