@@ -1,7 +1,7 @@
 """Where an arm's force comes from: the flank (wear land, clearance face) against the rest of the tool.
 
     python3 -m cutting.flank_check --library cutting/libraries/tiny --arm wear_land=120 \\
-        --feed-mm 0.06 [--seeds 1001-1012] --out DIR
+        --feed-mm 0.06 [--seeds 1001-1012] [--length-mm L --duration-ms D] --out DIR
 
 The effect library stores each cut's total Fc and Ft.  A wear land's signature there is not a
 shift of every cut (docs/loop.md section 2: on some packings the land leaves Ft at the sharp
@@ -15,6 +15,9 @@ recorded apart (:func:`cutting.post.flank_stats`), and splits each seed's paired
 into what the flank itself bears and what the rest of the tool bears (a land that changes how the
 chip breaks moves the second term).  Per seed it reports the share of the steady window in which
 the flank touches anything.  Cached runs recorded before the flank force was are cut again.
+With ``--length-mm L --duration-ms D`` the same specs are cut on a specimen L mm long for D ms
+instead (a longer path behind the entry: does the land come to bear once the cut has settled?);
+those are not library cells, so there is nothing to reproduce.
 Writes flank.json and flank.md; no threshold is set here, the table is descriptive.
 """
 from __future__ import annotations
@@ -39,9 +42,18 @@ REPRODUCE_RTOL = 1e-9
 FORCES = ("Fc", "Ft")
 
 
-def cells_of(design, rows, arm, feed_mm, seeds):
+def longer(spec, length_mm, duration_ms):
+    """*spec* on a specimen *length_mm* long (the packing's width, along the cut) cut for
+    *duration_ms*: the same material, tool and seed, a longer path (not a library cell)."""
+    from slipcast.units import MM
+    return spec.replace(packing=spec.packing.replace(width_m=round(length_mm * MM, 12)),
+                        duration_s=duration_ms * 1e-3)
+
+
+def cells_of(design, rows, arm, feed_mm, seeds, length_mm=None, duration_ms=None):
     """[(seed, arm spec, baseline spec)]: the library's cells of *arm* and the baseline at
-    *feed_mm* on *seeds*; each must be in library.csv with the spec hash the current code gives."""
+    *feed_mm* on *seeds*; each must be in library.csv with the spec hash the current code gives.
+    With *length_mm* and *duration_ms*: those cells on a longer specimen (:func:`longer`)."""
     by_cell = {(r["arm"], float(r["feed_mm"]), int(r["seed"])): r for r in rows}
     base = library.Arm(library.BASELINE)
     out = []
@@ -49,6 +61,9 @@ def cells_of(design, rows, arm, feed_mm, seeds):
         pair = []
         for a in (arm, base):
             sp = library.cut_of(design, a, feed_mm, s)
+            if length_mm is not None:
+                pair.append(longer(sp, length_mm, duration_ms))
+                continue
             r = by_cell.get((a.name, float(feed_mm), int(s)))
             if r is None:
                 raise SpecError(f"library.csv: no row for arm {a.name}, feed {feed_mm:g} mm, seed {s}")
@@ -64,11 +79,11 @@ def split_row(seed, lib_arm, lib_base, arm, base):
     """One seed's row: library and re-cut totals, the flank's part, the paired split.
     *lib_arm*, *lib_base*: library rows; *arm*, *base*: the re-cuts' summaries."""
     row = {"seed": int(seed)}
-    reproduced = True
+    reproduced = True if lib_arm is not None else None       # None: not library cells (a longer specimen)
     for f in FORCES:
         tot_a, tot_b = arm[f"{f}_mean_N_per_mm"], base[f"{f}_mean_N_per_mm"]
         fl_a, fl_b = arm[f"{f}_flank_mean_N_per_mm"], base[f"{f}_flank_mean_N_per_mm"]
-        for lib, cut in ((lib_arm, tot_a), (lib_base, tot_b)):
+        for lib, cut in ((lib_arm, tot_a), (lib_base, tot_b)) if lib_arm is not None else ():
             lv = float(lib[f"{f}_N_per_mm"])
             reproduced &= math.isclose(lv, cut, rel_tol=REPRODUCE_RTOL, abs_tol=1e-12)
         row.update({f"{f}_arm_N_per_mm": tot_a, f"{f}_baseline_N_per_mm": tot_b,
@@ -77,7 +92,7 @@ def split_row(seed, lib_arm, lib_base, arm, base):
                     f"d{f}_rest_N_per_mm": (tot_a - fl_a) - (tot_b - fl_b)})
     row["flank_contact_arm"] = arm["flank_contact_fraction"]
     row["flank_contact_baseline"] = base["flank_contact_fraction"]
-    row["reproduced"] = bool(reproduced)
+    row["reproduced"] = reproduced if reproduced is None else bool(reproduced)
     return row
 
 
@@ -89,7 +104,7 @@ def summarise(rows):
     d = np.array([r["dFt_N_per_mm"] for r in rows])
     fl = np.array([r["dFt_flank_N_per_mm"] for r in rows])
     r = float(np.corrcoef(d, fl)[0, 1]) if len(rows) >= 3 and d.std() > 0 and fl.std() > 0 else math.nan
-    return {"seeds": len(rows), "reproduced": sum(r_["reproduced"] for r_ in rows),
+    return {"seeds": len(rows), "reproduced": sum(bool(r_["reproduced"]) for r_ in rows),
             "Ft_raised_on": int((d > 0).sum()),
             **{f"median_{k}": med(k) for k in ("dFt_N_per_mm", "dFt_flank_N_per_mm", "dFt_rest_N_per_mm",
                                                 "dFc_N_per_mm", "dFc_flank_N_per_mm", "dFc_rest_N_per_mm",
@@ -105,7 +120,8 @@ def table(rows, arm_name):
         lines.append(f"| {r['seed']} | {r['Ft_arm_N_per_mm']:.2f} | {r['Ft_baseline_N_per_mm']:.2f} | "
                      f"{r['dFt_N_per_mm']:+.2f} | {r['dFt_flank_N_per_mm']:+.2f} | {r['dFt_rest_N_per_mm']:+.2f} | "
                      f"{r['dFc_N_per_mm']:+.2f} | {r['dFc_flank_N_per_mm']:+.2f} | {r['flank_contact_arm']:.2f} | "
-                     f"{r['flank_contact_baseline']:.2f} | {'yes' if r['reproduced'] else 'NO'} |")
+                     f"{r['flank_contact_baseline']:.2f} | "
+                     f"{'-' if r['reproduced'] is None else 'yes' if r['reproduced'] else 'NO'} |")
     return lines
 
 
@@ -124,13 +140,16 @@ def _cut(specs, workers, log):
 
 
 def _main(argv=None):
-    from slipcast.cli_util import OneLineParser, check_outputs, count_at_least_one
+    from slipcast.cli_util import OneLineParser, check_outputs, count_at_least_one, finite_float
     from slipcast.io import atomic_write_json, atomic_write_text
     ap = OneLineParser(prog="cutting.flank_check")
     ap.add_argument("--library", required=True, help="the effect library whose cells are re-cut")
     ap.add_argument("--arm", required=True, help="the arm, as library.csv names it (e.g. wear_land=120)")
     ap.add_argument("--feed-mm", required=True, type=float, help="the library feed (mm)")
     ap.add_argument("--seeds", default=None, metavar="A-B[,C-D]", help="a subset of the library's seeds")
+    ap.add_argument("--length-mm", type=finite_float, default=None,
+                    help="re-cut on a specimen this long instead (not the library's cells: nothing to reproduce)")
+    ap.add_argument("--duration-ms", type=finite_float, default=None, help="with --length-mm: the cut's duration")
     ap.add_argument("--workers", type=count_at_least_one, default=None, help="cuts side by side")
     ap.add_argument("--out", required=True, help="where flank.md/.json go")
     args = ap.parse_args(argv)
@@ -149,17 +168,30 @@ def _main(argv=None):
         if missing:
             raise SpecError(f"--seeds {args.seeds}: seed {missing[0]} is not one of the library's")
         seeds = wanted
-    cells = cells_of(design, rows, arm, args.feed_mm, seeds)      # every cell checked before any cut
+    if (args.length_mm is None) != (args.duration_ms is None):
+        raise SpecError("--length-mm and --duration-ms: give both or neither")
+    for opt, v in (("--length-mm", args.length_mm), ("--duration-ms", args.duration_ms)):
+        if v is not None and not v > 0:
+            raise SpecError(f"{opt} must be > 0 (got {v:g})")
+    cells = cells_of(design, rows, arm, args.feed_mm, seeds, args.length_mm, args.duration_ms)   # all checked first
     out = check_outputs(Path(args.out))
     summ = _cut([sp for _, a, b in cells for sp in (a, b)], args.workers, print)
     by_cell = {(r["arm"], float(r["feed_mm"]), int(r["seed"])): r for r in rows}
-    split = [split_row(s, by_cell[(arm.name, float(args.feed_mm), s)], by_cell[(library.BASELINE, float(args.feed_mm), s)],
+    own = args.length_mm is None               # the library's own cells: each re-cut must reproduce its row
+    split = [split_row(s, by_cell[(arm.name, float(args.feed_mm), s)] if own else None,
+                       by_cell[(library.BASELINE, float(args.feed_mm), s)] if own else None,
                        summ[a.hash], summ[b.hash]) for s, a, b in cells]
     res = summarise(split)
     cmd = (f"python3 -m cutting.flank_check --library {args.library} --arm {args.arm} --feed-mm {args.feed_mm:g}"
-           + (f" --seeds {args.seeds}" if args.seeds else "") + f" --out {args.out}")
+           + (f" --seeds {args.seeds}" if args.seeds else "")
+           + (f" --length-mm {args.length_mm:g} --duration-ms {args.duration_ms:g}" if not own else "")
+           + f" --out {args.out}")
+    lib_length_mm = library.cut_of(design, arm, args.feed_mm, seeds[0]).packing.width_m * 1e3
+    where = ("the library's own cells" if own else
+             f"the library's specs on a specimen {args.length_mm:g} mm long, cut for {args.duration_ms:g} ms "
+             f"(the library's: {lib_length_mm:g} mm, {design.duration_ms:g} ms)")
     lines = [f"# Where the {args.arm} arm's force comes from (h {args.feed_mm:g} mm)", "",
-             f"`{cmd}`", "",
+             f"`{cmd}`", "", f"Cuts: {where}.", "",
              "Each seed's paired difference from the baseline (N/mm, steady-window means), split into the "
              "flank's part (wear land and clearance face) and the rest of the tool's; \"flank touches\": the "
              "share of the steady window in which the flank carries any force.", ""] + table(split, args.arm) + [
@@ -168,8 +200,10 @@ def _main(argv=None):
              f"{res['median_dFt_rest_N_per_mm']:+.2f}; the flank touches in a median "
              f"{res['median_flank_contact_arm']:.2f} of the window ({res['median_flank_contact_baseline']:.2f} for the "
              f"baseline); Pearson r of dFt with its flank part {res['pearson_dFt_vs_flank']:.2f}; "
-             f"{res['reproduced']} / {res['seeds']} seeds reproduce their library rows."]
+             + (f"{res['reproduced']} / {res['seeds']} seeds reproduce their library rows." if own else
+                "no library rows to reproduce.")]
     atomic_write_json(out / "flank.json", {"library": str(args.library), "arm": args.arm, "feed_mm": args.feed_mm,
+                                           "length_mm": args.length_mm, "duration_ms": args.duration_ms,
                                            "command": cmd, "seeds": split, "summary": res})
     atomic_write_text(out / "flank.md", "\n".join(lines) + "\n")
     print("\n".join(lines))

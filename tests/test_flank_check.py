@@ -65,9 +65,27 @@ def test_the_summary_counts_and_correlates():
 @pytest.mark.parametrize("args,field", [(["--arm", "wear_land=99", "--feed-mm", "0.06"], "--arm wear_land=99"),
                                         (["--arm", "baseline", "--feed-mm", "0.06"], "--arm baseline"),
                                         (["--arm", "wear_land=120", "--feed-mm", "0.05"], "--feed-mm 0.05"),
-                                        (["--arm", "wear_land=120", "--feed-mm", "0.06", "--seeds", "1-3"], "--seeds 1-3")])
+                                        (["--arm", "wear_land=120", "--feed-mm", "0.06", "--seeds", "1-3"], "--seeds 1-3"),
+                                        (["--arm", "wear_land=120", "--feed-mm", "0.06", "--length-mm", "0.8"],
+                                         "--length-mm and --duration-ms"),
+                                        (["--arm", "wear_land=120", "--feed-mm", "0.06", "--length-mm", "0",
+                                          "--duration-ms", "0.3"], "--length-mm must be > 0")])
 def test_bad_options_are_refused_in_one_line(tmp_path, capsys, args, field):
     out = tmp_path / "out"
     assert flank_check.main(["--library", str(TINY), *args, "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and field in err and not out.exists()
+
+
+def test_a_longer_specimen_keeps_everything_but_its_length_and_duration():
+    design, rows = library.load(TINY)
+    arm = library.Arm("wear_land", 120.0)
+    (seed, a, b), = flank_check.cells_of(design, rows, arm, 0.06, [1007], length_mm=0.8, duration_ms=0.3)
+    (_, a0, b0), = flank_check.cells_of(design, rows, arm, 0.06, [1007])
+    for new, old in ((a, a0), (b, b0)):
+        assert new.packing.width_m == pytest.approx(0.8e-3) and new.duration_s == pytest.approx(0.3e-3)
+        assert new.packing.seed == old.packing.seed == 1007 and new.packing.height_m == old.packing.height_m
+        assert new.tool == old.tool and new.bond == old.bond and new.feed_m == old.feed_m
+        assert new.hash != old.hash
+    r = flank_check.split_row(seed, None, None, _summary(2, 2, 1, 1, 0.5), _summary(1, 1, 0, 0, 0))
+    assert r["reproduced"] is None and "| - |" in flank_check.table([r], "wear_land=120")[2]
