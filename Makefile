@@ -272,17 +272,19 @@ loop-check-below-test: setup
 	$(PY) -m cutting.loopcheck $(T19) --confirm-seeds 0 --cases edge_radius=19 --first-seed 805 \
 	  --out cutting/loopchecks/tiny24_k1_edge19_defaults
 
-# the loop-check under the loop's defaults, one table (the issue's four cases): tiny24 with its
+# the loop-check under the loop's defaults, one table (clean, edge above, edge below; the wear land
+# cannot have an "above" case, its limit is infinite, and the table says so): tiny24 with its
 # named 72-seed baseline, the random halves, the asinh scale, the shrunk rule and the three-seed
 # DEM gate, on the committed K = 1 campaigns (copied, not re-cut): clean 757-804 (test 17),
 # a 60 um edge 697-744 (test 16), a 19 um edge below its limit 805-852 (test 19, whose gated
-# stage this is); the wear land has no case (its limit is infinite), the table says so
+# stage this is); each folder copied to a .tmp name first, so a stopped copy is redone
 DEFAULTS_CHECK = cutting/loopchecks/tiny24_k1_defaults
 loop-check-defaults: setup
 	for d in tiny24_k1_fresh_b72:clean tiny24_k1_edge60_shrunk:edge_radius_60 tiny24_k1_edge19_defaults:edge_radius_19; do \
 	  src=cutting/loopchecks/$${d%%:*}; tag=$${d##*:}; mkdir -p $(DEFAULTS_CHECK)/campaigns $(DEFAULTS_CHECK)/answers; \
-	  test -d $(DEFAULTS_CHECK)/campaigns/$$tag || { cp -r $$src/campaigns/$$tag $(DEFAULTS_CHECK)/campaigns/ && \
-	    cp -r $$src/answers/$$tag $(DEFAULTS_CHECK)/answers/; } || exit 1; done
+	  for k in campaigns answers; do test -d $(DEFAULTS_CHECK)/$$k/$$tag || { rm -rf $(DEFAULTS_CHECK)/$$k/$$tag.tmp && \
+	    cp -r $$src/$$k/$$tag $(DEFAULTS_CHECK)/$$k/$$tag.tmp && mv $(DEFAULTS_CHECK)/$$k/$$tag.tmp $(DEFAULTS_CHECK)/$$k/$$tag; } \
+	    || exit 1; done; done
 	$(PY) -m cutting.loopcheck $(T19) --confirm-seeds 3 --cases clean@757 edge_radius=60@697 edge_radius=19@805 \
 	  --out $(DEFAULTS_CHECK)
 

@@ -14,7 +14,11 @@ recorded apart (:func:`cutting.post.flank_stats`), and splits each seed's paired
 
 into what the flank itself bears and what the rest of the tool bears (a land that changes how the
 chip breaks moves the second term).  Per seed it reports the share of the steady window in which
-the flank touches anything.  Cached runs recorded before the flank force was are cut again.
+the flank touches anything.  Cached runs recorded before the flank force was are cut again: the
+run directory is redone in place (the launcher's ``force``), and library.csv keeps the numbers it
+had, against which the re-cut is checked.  The faces are YADE facets whose triangles meet at the
+edge: a particle touching a sharp tool at its very tip may be counted on the clearance face's
+side, so a sharp tool's "flank" carries some of the tip's force (the baseline column shows how much).
 With ``--length-mm L --duration-ms D`` the same specs are cut on a specimen L mm long for D ms
 instead (a longer path behind the entry: does the land come to bear once the cut has settled?);
 those are not library cells, so there is nothing to reproduce.
@@ -97,14 +101,16 @@ def split_row(seed, lib_arm, lib_base, arm, base):
 
 
 def summarise(rows):
-    """Medians of the split over seeds, the seeds the arm raises Ft on, and how the flank's
-    share of dFt goes with dFt (Pearson r over seeds; nan below three seeds)."""
+    """Medians of the split over seeds, the seeds the arm raises Ft on, and how dFt goes with
+    its flank part dFt_flank (Pearson r over seeds; nan below three seeds); "reproduced" counts
+    the seeds whose re-cuts reproduce their library rows (None when they are not library cells)."""
     def med(k):
         return float(np.median([r[k] for r in rows]))
     d = np.array([r["dFt_N_per_mm"] for r in rows])
     fl = np.array([r["dFt_flank_N_per_mm"] for r in rows])
     r = float(np.corrcoef(d, fl)[0, 1]) if len(rows) >= 3 and d.std() > 0 and fl.std() > 0 else math.nan
-    return {"seeds": len(rows), "reproduced": sum(bool(r_["reproduced"]) for r_ in rows),
+    own = all(r_["reproduced"] is not None for r_ in rows)
+    return {"seeds": len(rows), "reproduced": sum(bool(r_["reproduced"]) for r_ in rows) if own else None,
             "Ft_raised_on": int((d > 0).sum()),
             **{f"median_{k}": med(k) for k in ("dFt_N_per_mm", "dFt_flank_N_per_mm", "dFt_rest_N_per_mm",
                                                 "dFc_N_per_mm", "dFc_flank_N_per_mm", "dFc_rest_N_per_mm",
@@ -131,7 +137,9 @@ def _cut(specs, workers, log):
     from slipcast.results import read_summary
     dirs = launcher.run_many(specs, workers=workers)
     summ = {sp.hash: read_summary(d).summary for sp, d in zip(specs, dirs)}
-    stale = [sp for sp in specs if any(k not in summ[sp.hash] for k in FLANK_KEYS)]
+    # a cut recorded before the flank was lacks its keys; one resumed from such a cut's checkpoint
+    # has them as NaN (its earlier rows carry no flank force): both are cut again
+    stale = [sp for sp in specs if any(not math.isfinite(summ[sp.hash].get(k, math.nan)) for k in FLANK_KEYS)]
     if stale:
         log(f"[flank] {len(stale)} cached cut(s) recorded before the flank force: cut again")
         for sp, d in zip(stale, launcher.run_many(stale, workers=workers, force=True)):
@@ -158,15 +166,19 @@ def _main(argv=None):
     if arm is None or arm.effect == library.BASELINE:
         raise SpecError(f"--arm {args.arm}: not an arm of {Path(args.library) / 'library.json'} "
                         f"(its arms: {', '.join(a.name for a in design.arms if a.effect != library.BASELINE)})")
-    if not any(math.isclose(args.feed_mm, f) for f in design.feeds_mm):
+    feed = next((f for f in design.feeds_mm if math.isclose(args.feed_mm, f)), None)
+    if feed is None:
         raise SpecError(f"--feed-mm {args.feed_mm:g}: not a feed of {Path(args.library) / 'library.json'} "
                         f"({', '.join(f'{f:g}' for f in design.feeds_mm)})")
+    args.feed_mm = feed                        # the design's own value: specs and rows are keyed by it
     seeds = list(design.seeds)
     if args.seeds:
         wanted = [s for lo, hi in parse_seed_ranges(args.seeds, "--seeds") for s in range(lo, hi + 1)]
         missing = [s for s in wanted if s not in seeds]
         if missing:
             raise SpecError(f"--seeds {args.seeds}: seed {missing[0]} is not one of the library's")
+        if len(set(wanted)) != len(wanted):
+            raise SpecError(f"--seeds {args.seeds}: the ranges overlap (a seed counted twice would weigh twice)")
         seeds = wanted
     if (args.length_mm is None) != (args.duration_ms is None):
         raise SpecError("--length-mm and --duration-ms: give both or neither")
@@ -194,7 +206,9 @@ def _main(argv=None):
              f"`{cmd}`", "", f"Cuts: {where}.", "",
              "Each seed's paired difference from the baseline (N/mm, steady-window means), split into the "
              "flank's part (wear land and clearance face) and the rest of the tool's; \"flank touches\": the "
-             "share of the steady window in which the flank carries any force.", ""] + table(split, args.arm) + [
+             "share of the steady window in which the flank carries any force (a particle at a sharp tool's very "
+             "tip may count on the clearance face's side: the baseline's flank carries some of the tip's force).",
+             ""] + table(split, args.arm) + [
              "", f"Over {res['seeds']} seeds: Ft raised on {res['Ft_raised_on']}; median dFt "
              f"{res['median_dFt_N_per_mm']:+.2f} N/mm, of it flank {res['median_dFt_flank_N_per_mm']:+.2f} and rest "
              f"{res['median_dFt_rest_N_per_mm']:+.2f}; the flank touches in a median "

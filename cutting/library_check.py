@@ -18,7 +18,9 @@ two per library feed, cut order a fixed permutation) made by :mod:`cutting.synth
 measured packing seeds of its own: first_seed + c n K ..., n tests of K packings each, all
 below the model's seeds (MODEL_SEED_BASE), so no campaign shares a packing with the model
 or with another campaign; the cases share them (clean and effect campaigns c are paired),
-and dynamometer noise is drawn from rng seed c.  The loop (:mod:`cutting.library_loop`,
+unless a case is given its own first seed (``--cases LABEL@SEED``: its campaigns start there,
+unpaired with the others; used to tabulate campaign sets cut apart), and dynamometer noise is
+drawn from rng seed c.  The loop (:mod:`cutting.library_loop`,
 through :mod:`cutting.pipeline`) never sees the answer.
 
 Each campaign's score is written to ``results/<case>/c<k>.json`` when it is known; a re-run
@@ -139,6 +141,7 @@ def given_cases(model, tests, packings, labels, null=DEFAULT_NULL):
     for e in model.candidates:           # a candidate no case was given for: say when it cannot have one
         if e not in limits:
             lim, curve = gls.design_limit_and_curve(model, tests, e, packings, calibration=cal)
+            limits[e] = lim                    # the table's "design detection limits" line names it too
             if not math.isfinite(lim):
                 notes.append(no_case_note(e, packings, model.scan_range(e, tests)[1] / gls.EXTRAPOLATE, curve))
     return cases, notes, limits
@@ -176,7 +179,8 @@ def check_seeds(first_seed, campaigns, n_tests, packings, option=None):
     if last >= MODEL_SEED_BASE:
         raise SpecError(f"{option or f'--first-seed {first_seed}'}: {campaigns} campaigns of {n_tests} tests x {packings} "
                         f"packings need measured seeds up to {last}, into the model's seeds "
-                        f"({MODEL_SEED_BASE} on): fewer campaigns or packings, or a lower --first-seed")
+                        f"({MODEL_SEED_BASE} on): fewer campaigns or packings, or a lower "
+                        f"{'@SEED' if option and '@' in option else '--first-seed'}")
 
 
 def identity(rows_hash, label, hidden, seed, packings, confirm_seeds, design, test_scale="linear",
@@ -438,7 +442,7 @@ def main(args, log=print):
     h = rows_hash(lib_rows)
     ext_hash = extension_identity(extension)
 
-    def jobs():                              # campaign-major: a stopped check holds paired cases
+    def jobs():                              # campaign-major: a stopped check holds every case's first campaigns
         for c in range(args.campaigns):
             for label, hidden, _, _ in cases:
                 seed = campaign_seed(first_of.get(label, args.first_seed), c, len(rows), args.packings)

@@ -134,6 +134,10 @@ def _main(argv=None):
         raise SpecError("--cases names no case (NAME=VALUE or clean)")
     if len(set(args.cases)) != len(args.cases):
         raise SpecError(f"--cases names a case twice ({' '.join(args.cases)})")
+    seeded = next((c for c in args.cases if "@" in c), None)
+    if seeded:
+        raise SpecError(f"--cases {seeded}: a case's own first seed (@SEED) is the library loop-check's "
+                        "(--library); this check cuts one campaign per case")
     cases = [(c, {} if c == "clean" else synthetic.parse_hidden([c], "--cases")) for c in args.cases]
     for _, hidden in cases:
         synthetic.plan(rows, args.preset, hidden, strength_scale=CASE_STRENGTH, duration_ms=args.duration_ms,

@@ -106,6 +106,11 @@ def face_names(tool: ToolSpec):
             + (["wear_land"] if tool.wear_land_m > 0 else []) + ["clearance", "top"])
 
 
+def flank_indices(tool: ToolSpec):
+    """The positions, in :func:`face_names`' order, of the faces behind the edge (FLANK_FACES)."""
+    return [k for k, n in enumerate(face_names(tool)) if n in FLANK_FACES]
+
+
 def face_triangle(p1, p2):
     """Triangle (3 vertices, 3D) whose section with z = 0 is exactly p1 -> p2."""
     mx, my = 0.5 * (p1[0] + p2[0]), 0.5 * (p1[1] + p2[1])

@@ -283,6 +283,7 @@ CASES = [
     ("demo-confirm-seeds-negative", "cutting.demo", ["--out", OUT, "--confirm-seeds", "-1"], "--confirm-seeds"),
     ("loopcheck-case-unknown", "cutting.loopcheck", ["--out", OUT, "--cases", "magic=1"], "--cases"),
     ("loopcheck-case-twice", "cutting.loopcheck", ["--out", OUT, "--cases", "clean", "clean"], "twice"),
+    ("loopcheck-case-seed-without-library", "cutting.loopcheck", ["--out", OUT, "--cases", "clean@3"], "--cases clean@3"),
     ("loopcheck-duration-1e9", "cutting.loopcheck", ["--out", OUT, "--duration-ms", "1e9"], "--duration-ms"),
     ("loopcheck-out-under-file", "cutting.loopcheck", ["--out", f"{IN}/a_file/x"], "not a directory"),
     ("loopcheck-campaign-short-row", "cutting.loopcheck", ["--out", OUT, "--campaign", f"{IN}/camp_short_row.csv"], "line 4"),

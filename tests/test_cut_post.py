@@ -97,6 +97,18 @@ def test_every_face_of_the_tool_has_a_name(edge_um, land_um):
         assert pts[k + 1][0] - pts[k][0] == pytest.approx(land_um * 1e-6) and pts[k + 1][1] == pts[k][1]
 
 
+@pytest.mark.parametrize("edge_um,land_um,want", [(0, 0, ["clearance"]), (0, 40, ["wear_land", "clearance"]),
+                                                   (20, 0, ["clearance"]), (20, 40, ["wear_land", "clearance"])])
+def test_the_flank_is_the_land_and_the_clearance_face_only(edge_um, land_um, want):
+    """The faces whose force is the flank's: never the rake face, the edge arc or the top (the
+    cut's flank force sums exactly these facets; slipcast.yade.cut.flank_ids maps them to ids)."""
+    from cutting.tool import ToolSpec, face_names, flank_indices
+    tool = ToolSpec(edge_radius_m=edge_um * 1e-6, wear_land_m=land_um * 1e-6)
+    names = face_names(tool)
+    assert [names[k] for k in flank_indices(tool)] == want
+    assert flank_indices(tool) == list(range(len(names) - 1 - len(want), len(names) - 1))   # the last before the top
+
+
 def test_flank_stats_over_the_steady_window():
     fc = np.array([5.0, 0.0, 0.0, 0.2, 0.0, 0.4])
     ft = np.array([9.0, 0.0, 0.0, 1.0, 0.0, 3.0])

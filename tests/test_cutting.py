@@ -68,9 +68,10 @@ def test_smoke_cut_outputs_are_consistent(smoke_cut):
 def test_the_flank_force_is_the_faces_behind_the_edge(smoke_runs, which):
     """The flank's force (wear land, clearance face) is part of the tool's, and the surface
     can only push the flank up: a face below and behind the edge takes compression from
-    below, friction tilts it by at most mu x sin(clearance).  Were the rake face or the edge
-    counted in, the chip pressing on them would pull Ft_flank negative (the rake face's
-    normal force points +x and down)."""
+    below, friction tilts it by at most mu x sin(clearance).  The rake face's force need not
+    point up (static friction under mu N, rake 5 deg): counted in, it made this test fail on
+    the sharp smoke cut (checked 2026-12-25); which faces are the flank is
+    tests/test_cut_post.py's."""
     spec = smoke_cut_spec(**(ROUNDED_CUT if which == "rounded" else {}))
     d = smoke_runs[spec.hash]
     hist, s = pd.read_csv(d / "history.csv"), read_summary(d).summary

@@ -11,7 +11,7 @@ import numpy as np
 from cutting import post
 from cutting.cut import (CutSpec, ENTRY_END_FREE_BAND_RMAX, FC_MEAN, FT_MEAN, HOLD_DEPTH,
                          MIN_ENGAGED_TRAVEL_RMAX, START_GAP)
-from cutting.tool import FLANK_FACES, ToolSpec, face_names, face_triangle, profile
+from cutting.tool import ToolSpec, face_names, face_triangle, flank_indices, profile
 from slipcast.errors import SpecError
 from slipcast.units import MM
 from slipcast import results
@@ -40,10 +40,10 @@ def build_tool(O, tool: ToolSpec, tip_xy, rake_len, clearance_len, material, vel
 
 def flank_ids(tool: ToolSpec, tool_ids):
     """The ids of the tool's faces behind its edge (wear land, clearance face): the flank force."""
-    names = face_names(tool)
-    if len(names) != len(tool_ids):
-        raise RuntimeError(f"the tool has {len(tool_ids)} faces, its profile names {len(names)}")
-    return [i for i, n in zip(tool_ids, names) if n in FLANK_FACES]
+    n = len(face_names(tool))
+    if n != len(tool_ids):
+        raise RuntimeError(f"the tool {tool} has {len(tool_ids)} faces, its profile names {n}")
+    return [tool_ids[k] for k in flank_indices(tool)]
 
 
 class CutScene:
