@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated loop-check-below-test loop-check-defaults flank-check
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated loop-check-below-test loop-check-defaults flank-check flank-check-long
 
 setup: $(STAMP)
 $(STAMP):
@@ -293,6 +293,12 @@ loop-check-defaults: setup
 flank-check: setup
 	$(PY) -m cutting.flank_check --library cutting/libraries/tiny --arm wear_land=120 --feed-mm 0.06 \
 	  --out cutting/libraries/tiny/checks/flank-wear_land120-h0.06
+
+# test 20 (docs/preregistered.md): the same cells on a specimen twice as long, cut twice as long,
+# on the four seeds where the land leaves Ft at the sharp tool's level (8 cuts, ~4 x a library cut)
+flank-check-long: setup
+	$(PY) -m cutting.flank_check --library cutting/libraries/tiny --arm wear_land=120 --feed-mm 0.06 \
+	  --seeds 1007-1010 --length-mm 0.8 --duration-ms 0.3 --out cutting/libraries/tiny/checks/flank-wear_land120-h0.06-long0.8
 
 pack: setup
 	$(PY) -m slipcast pack --preset $(PRESET) --out $(OUT)/packing-$(PRESET)
