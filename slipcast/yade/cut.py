@@ -109,22 +109,19 @@ class CutScene:
         self.y_top = ytop
 
     #: the Python-side attributes a checkpoint keeps (the scene itself is saved by YADE)
-    STATE_ATTRS = ("n_faced", "n_removed", "tip", "tool_ids", "flank_ids", "tool_pts", "x0_tool", "held", "bounds",
-                   "y_top")
+    STATE_ATTRS = ("n_faced", "n_removed", "tip", "tool_ids", "tool_pts", "x0_tool", "held", "bounds", "y_top")
 
     def state(self) -> dict:
         return {**{k: getattr(self, k) for k in self.STATE_ATTRS}, "specimen": self.sc.state()}
 
     @classmethod
-    def restore(cls, O, state: dict, tool=None):
-        """The cut scene of a scene loaded from a checkpoint (O.load done by the caller); a
-        checkpoint written before the flank force was recorded gets its flank from *tool*."""
+    def restore(cls, O, state: dict, tool: ToolSpec):
+        """The cut scene of a scene loaded from a checkpoint (O.load done by the caller); its
+        flank faces follow from *tool* (the spec's) and the saved tool ids."""
         cs = cls.__new__(cls)
-        state = {"flank_ids": None, **state}
         for k in cls.STATE_ATTRS:
             setattr(cs, k, state[k])
-        if cs.flank_ids is None:
-            cs.flank_ids = flank_ids(tool, cs.tool_ids)
+        cs.flank_ids = flank_ids(tool, cs.tool_ids)
         cs.O = O
         cs.sc = BondedSpecimen.restore(O, state["specimen"])
         cs.pk = cs.sc.packing
