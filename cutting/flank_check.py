@@ -58,7 +58,7 @@ def cells_of(design, rows, arm, feed_mm, seeds, length_mm=None, duration_ms=None
     """[(seed, arm spec, baseline spec)]: the library's cells of *arm* and the baseline at
     *feed_mm* on *seeds*; each must be in library.csv with the spec hash the current code gives.
     With *length_mm* and *duration_ms*: those cells on a longer specimen (:func:`longer`)."""
-    by_cell = {(r["arm"], float(r["feed_mm"]), int(r["seed"])): r for r in rows}
+    by_cell = library.by_cell(rows)
     base = library.Arm(library.BASELINE)
     out = []
     for s in seeds:
@@ -188,7 +188,7 @@ def _main(argv=None):
     cells = cells_of(design, rows, arm, args.feed_mm, seeds, args.length_mm, args.duration_ms)   # all checked first
     out = check_outputs(Path(args.out))
     summ = _cut([sp for _, a, b in cells for sp in (a, b)], args.workers, print)
-    by_cell = {(r["arm"], float(r["feed_mm"]), int(r["seed"])): r for r in rows}
+    by_cell = library.by_cell(rows)
     own = args.length_mm is None               # the library's own cells: each re-cut must reproduce its row
     split = [split_row(s, by_cell[(arm.name, float(args.feed_mm), s)] if own else None,
                        by_cell[(library.BASELINE, float(args.feed_mm), s)] if own else None,

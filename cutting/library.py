@@ -385,6 +385,11 @@ def extension_identity(folder, bond=None):
     return f"{rows_hash(load(folder, bond)[1])}/{EXTENSION_SHARES}"
 
 
+def by_cell(rows):
+    """{(arm, feed_mm, seed): row} of library rows: each cut looked up by its cell."""
+    return {(r["arm"], float(r["feed_mm"]), int(r["seed"])): r for r in rows}
+
+
 def rows_hash(rows):
     """One hash of a library's cut set (its rows' spec hashes)."""
     import hashlib

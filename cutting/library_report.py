@@ -126,7 +126,7 @@ def per_seed_table(rows):
     means and SDs above hide what a heavy tail or two kinds of cut look like; this shows them
     (tiny library: the 120 um wear land raises Ft at h 0.06 mm to 1.5-3 N/mm on most seeds,
     leaves four at the baseline's 0.02-0.55 and sends one to 22)."""
-    cut = {(r["arm"], float(r["feed_mm"]), int(r["seed"])): r for r in rows}
+    cut = library.by_cell(rows)
     seeds = sorted({k[2] for k in cut})
     arms = list(dict.fromkeys([library.BASELINE] + [r["arm"] for r in rows]))      # the rows' order
     feeds = sorted({k[1] for k in cut})
