@@ -38,6 +38,12 @@ ARM_KEYWORD = {"edge_radius": "edge_radius_um", "wear_land": "wear_land_um", "fr
 ARM_UNIT = {"edge_radius": "um", "wear_land": "um", "friction": "1", "strength_scale": "1"}
 COLUMNS = ["arm", "effect", "level", "unit", "feed_mm", "seed", "spec_hash", "Fc_N_per_mm", "Ft_N_per_mm",
            "Fc_se_N_per_mm", "Ft_se_N_per_mm", "window_um", "cracks_tensile", "cracks_shear", "n_chips"]
+#: the last column: 0 for a cut run in one process, else the step of the checkpoint its last
+#: process resumed from (provenance.json).  A cut checkpointed on wall time and resumed is a
+#: statistically equivalent continuation, not the same numbers (cutting.cut.CutSpec
+#: checkpoint_every_steps); empty in rows built before it was recorded (not known).  Optional
+#: on loading, so libraries written without it still load.
+RESUMED = "resumed_from_step"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -175,7 +181,32 @@ def row_of(arm: Arm, feed_mm, seed, spec, run_dir):
             "Fc_se_N_per_mm": err["Fc_se_N"], "Ft_se_N_per_mm": err["Ft_se_N"],      # per mm in, per mm out
             "window_um": (w[1] - w[0]) * spec.speed_m_s * 1e6,
             "cracks_tensile": summ["cracks_tensile"], "cracks_shear": summ["cracks_shear"],
-            "n_chips": summ["n_chips"]}
+            "n_chips": summ["n_chips"], RESUMED: resumed_from_step(res.provenance())}
+
+
+def resumed_from_step(prov):
+    """0 for a run its provenance shows run in one process, the step its last process resumed
+    from otherwise; None without a provenance (not known)."""
+    return None if prov is None else int(prov.get("resumed_from_step", 0))
+
+
+def resumed_note(rows):
+    """One sentence on the rows resumed from a checkpoint ("" when none is and all are known)."""
+    resumed = [r for r in rows if r.get(RESUMED)]
+    unknown = sum(r.get(RESUMED) is None for r in rows)
+    if not resumed and not unknown:
+        return ""
+    text = (f"{len(resumed)} of {len(rows)} cuts were resumed from a checkpoint"
+            + (" (" + ", ".join(f"{r['arm']} h={r['feed_mm']:g} seed {r['seed']}" for r in resumed) + ")"
+               if resumed else "")
+            + "; a wall-time resume is a statistically equivalent continuation, not the same numbers.")
+    if unknown:
+        text += f" For {unknown} rows, built before this was recorded, it is not known."
+    return text
+
+
+def _cell_text(v):
+    return "" if v is None else repr(v) if isinstance(v, float) else str(v)
 
 
 def write(design, rows, out):
@@ -184,12 +215,12 @@ def write(design, rows, out):
     from slipcast.io import atomic_write_json, atomic_write_text
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    lines = [",".join(COLUMNS)] + [",".join(repr(r[c]) if isinstance(r[c], float) else str(r[c]) for c in COLUMNS)
-                                   for r in rows]
+    lines = [",".join(COLUMNS + [RESUMED])] + [",".join(_cell_text(r.get(c)) for c in COLUMNS + [RESUMED])
+                                               for r in rows]
     atomic_write_text(out / "library.csv", "\n".join(lines) + "\n")
     atomic_write_json(out / "library.json", {"design": design.to_json(), "n_rows": len(rows),
                                              "n_cells": len(design.arms) * len(design.feeds_mm) * len(design.seeds),
-                                             "git_commit": launcher.git_commit(), "columns": COLUMNS})
+                                             "git_commit": launcher.git_commit(), "columns": COLUMNS + [RESUMED]})
 
 
 #: the library.csv columns kept as text; "seed" is an integer, every other one a float
@@ -198,7 +229,10 @@ TEXT_COLUMNS = ("arm", "effect", "unit", "spec_hash")
 
 def _typed(r):
     """A library.csv row (strings) as the row build() writes (KeyError/ValueError if bad)."""
-    return {c: r[c] if c in TEXT_COLUMNS else int(r[c]) if c == "seed" else float(r[c]) for c in COLUMNS}
+    row = {c: r[c] if c in TEXT_COLUMNS else int(r[c]) if c == "seed" else float(r[c]) for c in COLUMNS}
+    resumed = r.get(RESUMED)
+    row[RESUMED] = int(resumed) if resumed not in (None, "") else None
+    return row
 
 
 def _existing_rows(out, todo):

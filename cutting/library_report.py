@@ -168,7 +168,8 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
              f"{design.speed_m_min:g} m/min, {design.duration_ms:g} ms, seeds {list(design.seeds)}."
              + (f" The detection limits below take the baseline extension {baseline_extension} "
                 f"({len({r['seed'] for r in ext_rows})} more baseline seeds: its level and scatter; "
-                "docs/loop.md section 3); the tables above are the library's own." if ext_rows else ""), "",
+                "docs/loop.md section 3); the tables above are the library's own." if ext_rows else "")
+             + (" " + library.resumed_note(rows) if library.resumed_note(rows) else ""), "",
              "| arm | h mm | n | Fc N/mm | Ft N/mm | seed SD Fc / Ft | paired dFc | paired dFt | paired SD dFc / dFt | "
              "r with baseline Fc / Ft | paired / unpaired variance Fc / Ft |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]

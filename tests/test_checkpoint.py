@@ -10,6 +10,7 @@ import pytest
 
 from slipcast import checkpoint
 from slipcast.checkpoint import Checkpoint, valid_meta
+from slipcast.results import provenance
 from tests.conftest import REPO, smoke_cut_spec
 
 
@@ -130,6 +131,9 @@ def test_killed_run_resumes_to_the_uninterrupted_result(runs_root, tmp_path):
     assert not (run_dir / "checkpoint").exists()
     for f in ("summary.json", "history.csv", "cracks.csv"):
         assert (run_dir / f).read_bytes() == (ref / f).read_bytes(), f
+    from cutting import library                     # the library row says which cut was resumed, and from where
+    assert library.resumed_from_step(provenance(run_dir)) == meta["step"]
+    assert library.resumed_from_step(provenance(ref)) == 0
 
 
 @pytest.mark.smoke

@@ -50,6 +50,27 @@ def test_a_library_row_from_other_code_is_refused_naming_its_line(tmp_path):
         library.load(tmp_path)
 
 
+def test_a_library_written_before_resumes_were_recorded_loads_with_them_unknown(tmp_path):
+    """library.csv without the resumed_from_step column (the committed libraries before it):
+    every row loads, its resume not known; the note says so, and names a resumed row."""
+    design = library.LibraryDesign(feeds_mm=(0.03,), arms=(library.Arm("baseline"),), seeds=(1001, 1002, 1003))
+    rows = _fake_rows(design)
+    library.write(design, rows, tmp_path)
+    text = (tmp_path / "library.csv").read_text().splitlines()
+    assert text[0].endswith("," + library.RESUMED) and all(line.endswith(",") for line in text[1:])
+    (tmp_path / "library.csv").write_text("\n".join(line.rsplit(",", 1)[0] for line in text) + "\n")
+    back = library.load(tmp_path)[1]
+    assert [r[library.RESUMED] for r in back] == [None] * 3
+    assert "For 3 rows" in library.resumed_note(back)
+    back[1][library.RESUMED], back[0][library.RESUMED], back[2][library.RESUMED] = 35744, 0, 0
+    library.write(design, back, tmp_path)
+    again = library.load(tmp_path)[1]
+    assert [r[library.RESUMED] for r in again] == [0, 35744, 0]
+    assert library.resumed_note(again).startswith("1 of 3 cuts") and "seed 1002" in library.resumed_note(again)
+    assert library.resumed_note([{**r, library.RESUMED: 0} for r in again]) == ""
+    assert library.resumed_from_step(None) is None and library.resumed_from_step({"status": "complete"}) == 0
+
+
 def test_the_paired_test_refuses_a_library_of_fewer_seeds_than_it_needs():
     rows = [r for r in _fake_rows(SMOKE_DESIGN) if r["seed"] < library.MODEL_SEED_BASE + gls.MIN_MODEL_SEEDS - 1]
     with pytest.raises(SpecError, match=f"needs at least {gls.MIN_MODEL_SEEDS}"):
@@ -70,6 +91,7 @@ def test_a_tiny_library_is_cut_paired_loaded_and_tested(tmp_path, runs_root):
     assert len(rows) == 2 * gls.MIN_MODEL_SEEDS and all(np.isfinite(r["Fc_N_per_mm"]) for r in rows)
     design, back = library.load(tmp_path / "lib")
     assert [r["spec_hash"] for r in back] == [r["spec_hash"] for r in rows]
+    assert [r[library.RESUMED] for r in back] == [0] * len(rows)      # each cut ran in one process
     dc, dt = library.paired_differences(back, "edge_radius=40")[0.025]
     assert len(dc) == gls.MIN_MODEL_SEEDS
     model = gls.LibraryModel.from_rows(back)
