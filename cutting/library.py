@@ -181,7 +181,7 @@ def row_of(arm: Arm, feed_mm, seed, spec, run_dir):
             "Fc_se_N_per_mm": err["Fc_se_N"], "Ft_se_N_per_mm": err["Ft_se_N"],      # per mm in, per mm out
             "window_um": (w[1] - w[0]) * spec.speed_m_s * 1e6,
             "cracks_tensile": summ["cracks_tensile"], "cracks_shear": summ["cracks_shear"],
-            "n_chips": summ["n_chips"], RESUMED: resumed_from_step(res.provenance())}
+            "n_chips": summ["n_chips"], RESUMED: resumed_from_step(res.provenance)}
 
 
 def resumed_from_step(prov):

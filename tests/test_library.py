@@ -71,6 +71,27 @@ def test_a_library_written_before_resumes_were_recorded_loads_with_them_unknown(
     assert library.resumed_from_step(None) is None and library.resumed_from_step({"status": "complete"}) == 0
 
 
+@pytest.mark.parametrize("prov, want", [({"status": "complete"}, 0), ({"status": "complete", "resumed_from_step": 812},
+                                                                            812), (None, None)])
+def test_a_row_is_read_from_a_run_directory_with_its_resume(tmp_path, prov, want):
+    """row_of on a run directory as the launcher leaves it (summary, history, provenance): the
+    steady-window means, and whether the cut was resumed (not known without a provenance)."""
+    from cutting.cut import FC_MEAN, FT_MEAN, STEADY_WINDOW
+    t = np.arange(40) * 1e-6
+    (tmp_path / "history.csv").write_text("time_s,Fc_N_per_mm,Ft_N_per_mm\n" + "".join(
+        f"{ti!r},{1.0 + (k % 3)},{0.5 + (k % 2)}\n" for k, ti in enumerate(t)))
+    (tmp_path / "summary.json").write_text(json.dumps({FC_MEAN: 2.0, FT_MEAN: 1.0, STEADY_WINDOW: [1e-5, 3e-5],
+                                                       "cracks_tensile": 7, "cracks_shear": 1, "n_chips": 2}))
+    if prov is not None:
+        (tmp_path / "provenance.json").write_text(json.dumps(prov))
+    design = library.LibraryDesign(feeds_mm=(0.03,), arms=(library.Arm("baseline"),), seeds=(1001, 1002, 1003))
+    sp = library.cut_of(design, design.arms[0], 0.03, 1001)
+    row = library.row_of(design.arms[0], 0.03, 1001, sp, tmp_path)
+    assert row[library.RESUMED] == want and row["spec_hash"] == sp.hash and row["Fc_N_per_mm"] == 2.0
+    assert row["window_um"] == pytest.approx(2e-5 * sp.speed_m_s * 1e6) and row["Fc_se_N_per_mm"] > 0
+    assert set(row) == set(library.COLUMNS) | {library.RESUMED}
+
+
 def test_the_paired_test_refuses_a_library_of_fewer_seeds_than_it_needs():
     rows = [r for r in _fake_rows(SMOKE_DESIGN) if r["seed"] < library.MODEL_SEED_BASE + gls.MIN_MODEL_SEEDS - 1]
     with pytest.raises(SpecError, match=f"needs at least {gls.MIN_MODEL_SEEDS}"):
