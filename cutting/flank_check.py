@@ -22,6 +22,11 @@ side, so a sharp tool's "flank" carries some of the tip's force (the baseline co
 With ``--length-mm L --duration-ms D`` the same specs are cut on a specimen L mm long for D ms
 instead (a longer path behind the entry: does the land come to bear once the cut has settled?);
 those are not library cells, so there is nothing to reproduce.
+Last, the cells are read as a one-feed library of the baseline and the arm alone
+(:func:`one_feed_limits`): the detection limit of the arm's effect for a campaign of
+library_report.CAMPAIGN_TESTS tests at this feed, the loop's seed-split null.  It has no strength arm, so no
+strength change is fitted beside the effect: a pilot figure for choosing a design (is the limit
+finite at all on this specimen?), optimistic beside a library's own report.
 Writes flank.json and flank.md; no threshold is set here, the table is descriptive.
 """
 from __future__ import annotations
@@ -36,6 +41,7 @@ from slipcast.errors import SpecError
 
 from . import library
 from .baseline_check import parse_seed_ranges
+from .library_report import CAMPAIGN_TESTS
 
 #: the summary keys the flank split needs (cuts recorded before them are cut again)
 FLANK_KEYS = ("Fc_flank_mean_N_per_mm", "Ft_flank_mean_N_per_mm", "flank_contact_fraction")
@@ -44,6 +50,8 @@ FLANK_KEYS = ("Fc_flank_mean_N_per_mm", "Ft_flank_mean_N_per_mm", "flank_contact
 #: of the CSV separates them
 REPRODUCE_RTOL = 1e-9
 FORCES = ("Fc", "Ft")
+#: the record lengths (packings per test) the one-feed limit is given for
+ONE_FEED_PACKINGS = (1, 3)
 
 
 def longer(spec, length_mm, duration_ms):
@@ -131,20 +139,40 @@ def table(rows, arm_name):
     return lines
 
 
+def one_feed_limits(lib_rows, packings=ONE_FEED_PACKINGS):
+    """{K: limit} of the arm's effect, *lib_rows* (library rows of the baseline and one arm at
+    one feed) read as a library: library_report.CAMPAIGN_TESTS tests at that feed, records of K packings, the
+    loop's null (gls.DEFAULT_NULL) split from these seeds.  inf: no value is detected with the
+    design power."""
+    from . import gls, library_report
+    model = gls.LibraryModel.from_rows(lib_rows)
+    if len(model.candidates) != 1 or len(model.feeds) != 1:
+        raise ValueError("one_feed_limits: rows of one arm beside the baseline at one feed")
+    tests = library_report.design_tests(model)      # CAMPAIGN_TESTS tests, all at the one feed
+    (effect,) = model.candidates
+    return {K: d[effect] for K, d in library_report.detection_limits(model, tests, packings).items()}
+
+
+def _limit_unit(effect):
+    # a wear land's value is its growth per cut of the campaign's cut order (gls.LibraryModel.per_cut)
+    return library.ARM_UNIT.get(effect, "") + (" per cut" if effect == "wear_land" else "")
+
+
 def _cut(specs, workers, log):
-    """{hash: summary} of *specs*, cut (or re-cut where a cached run lacks the flank force)."""
+    """({hash: summary}, {hash: run directory}) of *specs*, cut (or re-cut where a cached run
+    lacks the flank force)."""
     from slipcast import launcher
     from slipcast.results import read_summary
-    dirs = launcher.run_many(specs, workers=workers)
-    summ = {sp.hash: read_summary(d).summary for sp, d in zip(specs, dirs)}
+    dirs = dict(zip((sp.hash for sp in specs), launcher.run_many(specs, workers=workers)))
+    summ = {h: read_summary(d).summary for h, d in dirs.items()}
     # a cut recorded before the flank was lacks its keys; one resumed from such a cut's checkpoint
     # has them as NaN (its earlier rows carry no flank force): both are cut again
     stale = [sp for sp in specs if any(not math.isfinite(summ[sp.hash].get(k, math.nan)) for k in FLANK_KEYS)]
     if stale:
         log(f"[flank] {len(stale)} cached cut(s) recorded before the flank force: cut again")
         for sp, d in zip(stale, launcher.run_many(stale, workers=workers, force=True)):
-            summ[sp.hash] = read_summary(d).summary
-    return summ
+            summ[sp.hash], dirs[sp.hash] = read_summary(d).summary, d
+    return summ, dirs
 
 
 def _main(argv=None):
@@ -187,13 +215,17 @@ def _main(argv=None):
             raise SpecError(f"{opt} must be > 0 (got {v:g})")
     cells = cells_of(design, rows, arm, args.feed_mm, seeds, args.length_mm, args.duration_ms)   # all checked first
     out = check_outputs(Path(args.out))
-    summ = _cut([sp for _, a, b in cells for sp in (a, b)], args.workers, print)
+    summ, dirs = _cut([sp for _, a, b in cells for sp in (a, b)], args.workers, print)
     by_cell = library.by_cell(rows)
     own = args.length_mm is None               # the library's own cells: each re-cut must reproduce its row
     split = [split_row(s, by_cell[(arm.name, float(args.feed_mm), s)] if own else None,
                        by_cell[(library.BASELINE, float(args.feed_mm), s)] if own else None,
                        summ[a.hash], summ[b.hash]) for s, a, b in cells]
     res = summarise(split)
+    base = library.Arm(library.BASELINE)
+    limits = one_feed_limits([library.row_of(a_, args.feed_mm, s, sp, dirs[sp.hash])
+                              for s, a, b in cells for a_, sp in ((arm, a), (base, b))])
+    res["one_feed_limit"] = {str(K): v for K, v in limits.items()}
     cmd = (f"python3 -m cutting.flank_check --library {args.library} --arm {args.arm} --feed-mm {args.feed_mm:g}"
            + (f" --seeds {args.seeds}" if args.seeds else "")
            + (f" --length-mm {args.length_mm:g} --duration-ms {args.duration_ms:g}" if not own else "")
@@ -215,7 +247,12 @@ def _main(argv=None):
              f"{res['median_flank_contact_arm']:.2f} of the window ({res['median_flank_contact_baseline']:.2f} for the "
              f"baseline); Pearson r of dFt with its flank part {res['pearson_dFt_vs_flank']:.2f}; "
              + (f"{res['reproduced']} / {res['seeds']} seeds reproduce their library rows." if own else
-                "no library rows to reproduce.")]
+                "no library rows to reproduce."),
+             "", f"Read as a one-feed library of the baseline and {args.arm} alone ({res['seeds']} seeds; "
+             f"{CAMPAIGN_TESTS} tests at h {args.feed_mm:g} mm, cut orders 1-{CAMPAIGN_TESTS}; the loop's seed-split "
+             f"null; no strength change fitted, so optimistic beside a library's own report): the detection limit of "
+             f"{arm.effect} is " + ", ".join((f"{v:.3g} {_limit_unit(arm.effect)}" if math.isfinite(v) else "inf") + f" at K = {K}"
+                                             for K, v in limits.items()) + "."]
     atomic_write_json(out / "flank.json", {"library": str(args.library), "arm": args.arm, "feed_mm": args.feed_mm,
                                            "length_mm": args.length_mm, "duration_ms": args.duration_ms,
                                            "command": cmd, "seeds": split, "summary": res})

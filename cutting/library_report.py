@@ -1,7 +1,7 @@
 """What an effect library says before any campaign: effect sizes, their paired and unpaired
 scatter, the record length a test needs, and the detection limit of a campaign design.
 
-    python3 -m cutting.library_report LIBRARY_DIR [--packings 1,4,16] [--width-mm 2.5] [--tests-per-feed 2]
+    python3 -m cutting.library_report LIBRARY_DIR [--packings 1,4,16] [--width-mm 2.5] [--tests-per-feed N]
         [--power-at edge_radius=10,20,39,60 ...] [--no-projection] [--confirm-seeds N]
         [--estimate-at edge_radius=20,54 ...] [--per-seed] [--gate-record arm|own]
 
@@ -53,9 +53,18 @@ def k_for_rse(rows, target=TARGET_RSE):
     return out
 
 
-def design_tests(model, tests_per_feed=2, width_mm=2.5):
-    """A campaign design on the library's feeds: *tests_per_feed* tests at each, in a cut
-    order that is a fixed permutation (so a wear land's growth is not a feed trend)."""
+#: the tests of a design campaign, spread evenly over the library's feeds (two feeds: 2 tests
+#: at each, the design every loop-check of the tiny libraries has used; one feed: 4 at it, so a
+#: one-feed library's campaign holds as many cut orders as a two-feed one's)
+CAMPAIGN_TESTS = 4
+
+
+def design_tests(model, tests_per_feed=None, width_mm=2.5):
+    """A campaign design on the library's feeds: *tests_per_feed* tests at each (default
+    CAMPAIGN_TESTS over the feeds, at least 1), in a cut order that is a fixed permutation (so a
+    wear land's growth is not a feed trend)."""
+    if tests_per_feed is None:
+        tests_per_feed = max(1, CAMPAIGN_TESTS // len(model.feeds))
     n = len(model.feeds) * tests_per_feed
     orders = np.random.default_rng(0).permutation(n) + 1
     feeds = [float(f) for _ in range(tests_per_feed) for f in model.feeds]
@@ -151,7 +160,7 @@ def per_seed_table(rows):
 
 
 def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, power_at=None, projection=True,
-             confirm_seeds=None, tests_per_feed=2, estimate_at=None, per_seed=False, gate_record=RECORD_ARM,
+             confirm_seeds=None, tests_per_feed=None, estimate_at=None, per_seed=False, gate_record=RECORD_ARM,
              baseline_extension=None, null=gls.DEFAULT_NULL):
     design, rows = library.load(folder)
     ext_rows = library.load_extension(design, baseline_extension) if baseline_extension else None
@@ -461,8 +470,9 @@ def _main(argv=None):
     ap.add_argument("library")
     ap.add_argument("--packings", default="1,4,16", help="comma-separated K values for the detection limits")
     ap.add_argument("--width-mm", type=float, default=2.5)
-    ap.add_argument("--tests-per-feed", type=int, default=2,
-                    help="tests per library feed of the campaign design (cut orders 1 ... tests, a fixed permutation)")
+    ap.add_argument("--tests-per-feed", type=int, default=None,
+                    help="tests per library feed of the campaign design (cut orders 1 ... tests, a fixed permutation; "
+                         f"default {CAMPAIGN_TESTS} tests over the feeds)")
     ap.add_argument("--power-at", action="append", metavar="NAME=V1,V2,...",
                     help="the design power at these values of a candidate (may be given more than once)")
     ap.add_argument("--no-projection", dest="projection", action="store_false",
@@ -490,7 +500,7 @@ def _main(argv=None):
         raise SpecError(f"--packings: not a comma-separated list of integers ({args.packings!r})") from None
     if not ks or min(ks) < 1:
         raise SpecError(f"--packings: every K must be >= 1 (got {args.packings!r})")
-    if args.tests_per_feed < 1:
+    if args.tests_per_feed is not None and args.tests_per_feed < 1:
         raise SpecError(f"--tests-per-feed must be an integer >= 1 (got {args.tests_per_feed})")
     if args.confirm_seeds is not None and args.confirm_seeds < 1:
         raise SpecError(f"--confirm-seeds must be an integer >= 1 (got {args.confirm_seeds})")

@@ -27,6 +27,12 @@ def default_params():
     return FITTED_PARAMS if FITTED_PARAMS.is_file() else SHIPPED_PARAMS
 
 
+def cut_length_scale(preset):
+    """The preset's cutting specimen length over the paper's (2 mm): the default cut duration
+    scales with it, so every preset cuts the same share of its specimen."""
+    return packing.preset(preset, "cutting").width_m / packing.preset("paper", "cutting").width_m
+
+
 def cutting_packing(preset, seed=1, facing_depth_rmax=DEFAULT_FACING_DEPTH_RMAX):
     """The packing a cut of *preset* is made from: the preset's cutting specimen
     (paper: 2 x 1 mm) generated taller by the facing depth, so that after the
@@ -98,7 +104,7 @@ def cut_spec(preset, feed_mm, speed_m_min, rake_deg=5.0, clearance_deg=7.0, edge
         tool = ToolSpec(rake_deg=float(rake_deg), clearance_deg=float(clearance_deg),
                         edge_radius_m=float(edge_radius_um) * UM, wear_land_m=float(wear_land_um) * UM,
                         friction=float(friction))
-        duration = duration_ms * 1e-3 if duration_ms else PAPER_DURATION_S * packing.PRESET_SCALE[preset]
+        duration = duration_ms * 1e-3 if duration_ms else PAPER_DURATION_S * cut_length_scale(preset)
         spec = CutSpec(packing=pk, bond=bond, tool=tool, feed_m=float(feed_mm) * MM,
                        speed_m_s=float(speed_m_min) * M_PER_MIN, duration_s=duration,
                        width_of_cut_m=float(width_mm) * MM, mass_scaling=float(mass_scaling), vtk=vtk,

@@ -41,14 +41,18 @@ SHAPES = {
     "beam": (3.0 * MM, 0.75 * MM),         # four-point bending (height not given: span/height 4)
 }
 #: length scale of each preset relative to paper; particle radii are never scaled
-PRESET_SCALE = {"tiny": 0.2, "quick": 0.5, "paper": 1.0}
+PRESET_SCALE = {"tiny": 0.2, "tiny_long": 0.2, "quick": 0.5, "paper": 1.0}
 #: the preset names, smallest first (every --preset choice)
 PRESETS = tuple(PRESET_SCALE)
 #: exceptions to the proportional rule: the tiny cutting specimen is 1.5 x taller
 #: (0.4 x 0.3 mm) so that a chip of 1-2 particle diameters forms before the
 #: block fails globally at its held corner (measured: at 0.4 x 0.2 mm one seed
 #: broke at the corner on first contact)
-PRESET_SIZE_OVERRIDE = {("tiny", "cutting"): (0.4 * MM, 0.3 * MM)}
+#: tiny_long is tiny but for a cutting specimen twice as long (0.8 x 0.3 mm): a longer path
+#: behind the entry fracture, on which a flank wear land comes to bear on the machined surface
+#: (measured, docs/loop.md section 2: the land touches in 27-37 % of the steady window against
+#: 7-24 % at 0.4 mm, and its detection limit is finite there and infinite at tiny)
+PRESET_SIZE_OVERRIDE = {("tiny", "cutting"): (0.4 * MM, 0.3 * MM), ("tiny_long", "cutting"): (0.8 * MM, 0.3 * MM)}
 
 
 @dataclasses.dataclass(frozen=True)

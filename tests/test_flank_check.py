@@ -3,6 +3,8 @@ re-cuts themselves are `make flank-check`'s; the flank force they read is record
 cut (tests/test_cutting.py checks it on the smoke cuts)."""
 import math
 
+import numpy as np
+
 import pytest
 
 from cutting import flank_check, library
@@ -89,3 +91,31 @@ def test_a_longer_specimen_keeps_everything_but_its_length_and_duration():
         assert new.hash != old.hash
     r = flank_check.split_row(seed, None, None, _summary(2, 2, 1, 1, 0.5), _summary(1, 1, 0, 0, 0))
     assert r["reproduced"] is None and "| - |" in flank_check.table([r], "wear_land=120")[2]
+
+
+def _one_feed_rows(shift_ft, seeds=8):
+    """Baseline and a wear_land=120 arm at one feed: the arm is the baseline's own packing draw
+    plus *shift_ft* in Ft and a small per-cut scatter of its own (a toy, not a DEM signature)."""
+    rng = np.random.default_rng(7)
+    rows = []
+    for s in range(1001, 1001 + seeds):
+        fc, ft = rng.normal(2.0, 0.3), rng.normal(0.5, 0.1)
+        for arm, level, dfc, dft in (("baseline", 0.0, 0.0, 0.0), ("wear_land=120", 120.0, 0.0, shift_ft)):
+            rows.append({"arm": arm, "effect": arm.split("=")[0], "level": level, "unit": "um", "feed_mm": 0.06,
+                         "seed": s, "spec_hash": f"{s}{arm}", "Fc_N_per_mm": fc + dfc + rng.normal(0, 0.05),
+                         "Ft_N_per_mm": ft + dft + rng.normal(0, 0.05), "Fc_se_N_per_mm": 0.1,
+                         "Ft_se_N_per_mm": 0.05, "window_um": 100.0, "cracks_tensile": 1.0,
+                         "cracks_shear": 0.0, "n_chips": 1.0})
+    return rows
+
+
+def test_the_one_feed_limit_is_finite_for_a_clear_signature_and_infinite_without_one():
+    """A wear arm that lifts Ft by 20 x the per-cut scatter at every seed is detected at some
+    value within the scan (a finite limit, smaller with records of more packings); an arm that
+    is the baseline plus scatter has no value the design detects (inf)."""
+    clear = flank_check.one_feed_limits(_one_feed_rows(1.0))
+    assert all(np.isfinite(v) and v > 0 for v in clear.values()) and clear[3] <= clear[1]
+    assert all(v == float("inf") for v in flank_check.one_feed_limits(_one_feed_rows(0.0)).values())
+    with pytest.raises(ValueError, match="one arm"):
+        flank_check.one_feed_limits([r for r in _one_feed_rows(1.0)] + [{**r, "feed_mm": 0.03}
+                                                                          for r in _one_feed_rows(1.0)])

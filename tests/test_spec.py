@@ -55,6 +55,18 @@ def test_presets_sizes():
     assert (cut.width_m, cut.height_m) == (2e-3, 1e-3)
 
 
+def test_tiny_long_is_tiny_with_a_cutting_specimen_twice_as_long():
+    """tiny_long: tiny's lab specimens, a cutting specimen of twice the length and the same
+    height, and a default cut duration that grows with the length (the same share of the path)."""
+    from cutting.spec_build import cut_length_scale, cut_spec
+    for shape in ("compression", "beam"):
+        assert preset("tiny_long", shape).hash == preset("tiny", shape).hash
+    short, long_ = preset("tiny", "cutting"), preset("tiny_long", "cutting")
+    assert (long_.width_m, long_.height_m) == (2 * short.width_m, short.height_m)
+    assert [cut_length_scale(p) for p in ("tiny", "quick", "paper")] == [0.2, 0.5, 1.0]
+    assert cut_spec("tiny_long", 0.06, 120).duration_s == pytest.approx(2 * cut_spec("tiny", 0.06, 120).duration_s)
+
+
 def test_cut_packing_allows_for_the_facing():
     """The cut's packing is generated taller by the facing depth: faced, it is the nominal 2 x 1 mm."""
     from cutting.spec_build import cut_spec
