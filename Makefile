@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated loop-check-below-test loop-check-defaults flank-check flank-check-long
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated loop-check-below-test loop-check-defaults flank-check flank-check-long wear-long-library
 
 setup: $(STAMP)
 $(STAMP):
@@ -287,6 +287,14 @@ loop-check-defaults: setup
 	    || exit 1; done; done
 	$(PY) -m cutting.loopcheck $(T19) --confirm-seeds 3 --cases clean@757 edge_radius=60@697 edge_radius=19@805 \
 	  --out $(DEFAULTS_CHECK)
+
+# the wear library on the long tiny specimen (docs/preregistered.md, test 21, stage 1): one feed,
+# five arms, 12 seeds (60 cuts, 8 of them test 20's; about 4.5 h of both cores), reusable across
+# sessions: an interrupted build keeps every batch it cut
+WEAR_LONG_ARMS = baseline,edge_radius=60,wear_land=120,wear_land=240,strength_scale=1.5
+wear-long-library: setup
+	$(PY) -m cutting library --preset tiny_long --feeds-mm 0.06 --seeds 12 --duration-ms 0.3 \
+	  --arms $(WEAR_LONG_ARMS) --params $(LIBRARY_PARAMS) --out cutting/libraries/tiny_long
 
 # where the wear land's force comes from: the library's wear-land cells re-cut with the flank
 # force recorded apart (cutting.flank_check; 24 cuts, about 70 min of one core)
