@@ -9,7 +9,7 @@ TABLE   ?= sweeps/tension_sigma.table
 # the bond set calibrated at the tiny preset: the effect library's, the example's and the demo's
 LIBRARY_PARAMS ?= calibration/params/scfs_tiny_fit.json
 
-.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated loop-check-below-test loop-check-defaults flank-check flank-check-long wear-long-library
+.PHONY: setup test test-fast validate demo example-campaign loop-check loop-check-split pack calibration-tests signature ratecheck cut bench sweep calibrate calibrate-tiny clean timestep-study paper-cut paper-cut-save effect-library baseline-library edge60-library library24 library24-check scale-check loop-check-asinh loop-check-hybrid loop-check-hybrid3 loop-check-shrunk24-test loop-check-shrunk24 baseline72-library loop-check-b72-test loop-check-b72-gated loop-check-below-test loop-check-defaults flank-check flank-check-long wear-long-library loop-check-wear-long
 
 setup: $(STAMP)
 $(STAMP):
@@ -295,6 +295,14 @@ WEAR_LONG_ARMS = baseline,edge_radius=60,wear_land=120,wear_land=240,strength_sc
 wear-long-library: setup
 	$(PY) -m cutting library --preset tiny_long --feeds-mm 0.06 --seeds 12 --duration-ms 0.3 \
 	  --arms $(WEAR_LONG_ARMS) --params $(LIBRARY_PARAMS) --out cutting/libraries/tiny_long
+
+# test 21, stage 2: 10 K = 1 campaigns of the wear land at WEAR_LONG_V um per cut (1.25 x the
+# library's K = 1 limit, stage 1's reading; required) under the loop's defaults, seeds from 1
+WEAR_LONG_CHECK = cutting/loopchecks/tiny_long_k1_wear
+loop-check-wear-long: setup
+	@test -n "$(WEAR_LONG_V)" || { echo "loop-check-wear-long: set WEAR_LONG_V (um per cut, docs/preregistered.md test 21)" >&2; exit 2; }
+	$(PY) -m cutting.loopcheck --library cutting/libraries/tiny_long --packings 1 --campaigns 10 --scale asinh \
+	  --measured-covariance shrunk --confirm-seeds 3 --cases wear_land=$(WEAR_LONG_V) --first-seed 1 --out $(WEAR_LONG_CHECK)
 
 # where the wear land's force comes from: the library's wear-land cells re-cut with the flank
 # force recorded apart (cutting.flank_check; 24 cuts, about 70 min of one core)

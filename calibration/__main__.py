@@ -1,6 +1,6 @@
 """calibration CLI.
 
-    python3 -m calibration run --preset {tiny,quick,paper} [--params FILE] [--card FILE] [--seed N] --out DIR
+    python3 -m calibration run --preset {tiny,tiny_long,quick,paper} [--params FILE] [--card FILE] [--seed N] --out DIR
     python3 -m calibration ratecheck --preset P [--params FILE] --out DIR
     python3 -m calibration signature --preset P [--params FILE] [--variants shipped,parallel_bond,...] --out DIR
     python3 -m calibration fit --card FILE --preset P [--params START] [--tol 0.03] [--max-evals 20] --out DIR

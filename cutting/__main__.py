@@ -1,6 +1,6 @@
 """cutting CLI.
 
-    python3 -m cutting run --preset {tiny,quick,paper} --feed-mm H --speed-m-min V
+    python3 -m cutting run --preset {tiny,tiny_long,quick,paper} --feed-mm H --speed-m-min V
         [--rake-deg A --clearance-deg G --edge-radius-um R --wear-land-um VB --friction MU
          --width-mm B --params FILE --seed N --seeds N --duration-ms T --mass-scaling F --timestep-safety S
          --facing-rmax R --vtk --force] --out DIR

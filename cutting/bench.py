@@ -55,7 +55,7 @@ class BenchSpec(Spec):
     def cut(self):
         """The cut the bench runs: 60 m/min, h 0.1 mm (0.02 mm at tiny scale)."""
         from .spec_build import cut_spec
-        feed_mm = 0.1 * (0.2 if self.preset == "tiny" else 1.0)
+        feed_mm = 0.1 * (0.2 if self.preset in ("tiny", "tiny_long") else 1.0)
         return cut_spec(self.preset, feed_mm=feed_mm, speed_m_min=60.0).replace(timestep_safety=self.timestep_safety)
 
     def requires(self):

@@ -223,9 +223,11 @@ def _main(argv=None):
                        summ[a.hash], summ[b.hash]) for s, a, b in cells]
     res = summarise(split)
     base = library.Arm(library.BASELINE)
-    limits = one_feed_limits([library.row_of(a_, args.feed_mm, s, sp, dirs[sp.hash])
-                              for s, a, b in cells for a_, sp in ((arm, a), (base, b))])
-    res["one_feed_limit"] = {str(K): v for K, v in limits.items()}
+    from .gls import MIN_MODEL_SEEDS
+    limits = (one_feed_limits([library.row_of(a_, args.feed_mm, s, sp, dirs[sp.hash])
+                               for s, a, b in cells for a_, sp in ((arm, a), (base, b))])
+              if len(cells) >= MIN_MODEL_SEEDS else None)      # the paired test's fewest seeds
+    res["one_feed_limit"] = None if limits is None else {str(K): v for K, v in limits.items()}
     cmd = (f"python3 -m cutting.flank_check --library {args.library} --arm {args.arm} --feed-mm {args.feed_mm:g}"
            + (f" --seeds {args.seeds}" if args.seeds else "")
            + (f" --length-mm {args.length_mm:g} --duration-ms {args.duration_ms:g}" if not own else "")
@@ -248,11 +250,13 @@ def _main(argv=None):
              f"baseline); Pearson r of dFt with its flank part {res['pearson_dFt_vs_flank']:.2f}; "
              + (f"{res['reproduced']} / {res['seeds']} seeds reproduce their library rows." if own else
                 "no library rows to reproduce."),
-             "", f"Read as a one-feed library of the baseline and {args.arm} alone ({res['seeds']} seeds; "
+             "", (f"Not read as a one-feed library: {res['seeds']} seeds, the paired test needs {MIN_MODEL_SEEDS}."
+                  if limits is None else
+             f"Read as a one-feed library of the baseline and {args.arm} alone ({res['seeds']} seeds; "
              f"{CAMPAIGN_TESTS} tests at h {args.feed_mm:g} mm, cut orders 1-{CAMPAIGN_TESTS}; the loop's seed-split "
              f"null; no strength change fitted, so optimistic beside a library's own report): the detection limit of "
              f"{arm.effect} is " + ", ".join((f"{v:.3g} {_limit_unit(arm.effect)}" if math.isfinite(v) else "inf") + f" at K = {K}"
-                                             for K, v in limits.items()) + "."]
+                                             for K, v in limits.items()) + ".")]
     atomic_write_json(out / "flank.json", {"library": str(args.library), "arm": args.arm, "feed_mm": args.feed_mm,
                                            "length_mm": args.length_mm, "duration_ms": args.duration_ms,
                                            "command": cmd, "seeds": split, "summary": res})

@@ -194,14 +194,18 @@ def resumed_note(rows):
     """One sentence on the rows resumed from a checkpoint ("" when none is and all are known)."""
     resumed = [r for r in rows if r.get(RESUMED)]
     unknown = sum(r.get(RESUMED) is None for r in rows)
+    known = len(rows) - unknown
     if not resumed and not unknown:
         return ""
-    text = (f"{len(resumed)} of {len(rows)} cuts were resumed from a checkpoint"
+    if unknown == len(rows):
+        return "Whether a cut was resumed from a checkpoint is not recorded in these rows (built before it was)."
+    text = (f"{len(resumed)} of the {known} cuts whose record says were resumed from a checkpoint"
             + (" (" + ", ".join(f"{r['arm']} h={r['feed_mm']:g} seed {r['seed']}" for r in resumed) + ")"
                if resumed else "")
             + "; a wall-time resume is a statistically equivalent continuation, not the same numbers.")
     if unknown:
-        text += f" For {unknown} rows, built before this was recorded, it is not known."
+        text += (f" {unknown} row{'s' if unknown > 1 else ''}, built before this was recorded, "
+                 f"{'say' if unknown > 1 else 'says'} nothing of it.")
     return text
 
 
@@ -215,7 +219,7 @@ def write(design, rows, out):
     from slipcast.io import atomic_write_json, atomic_write_text
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    lines = [",".join(COLUMNS + [RESUMED])] + [",".join(_cell_text(r.get(c)) for c in COLUMNS + [RESUMED])
+    lines = [",".join(COLUMNS + [RESUMED])] + [",".join([_cell_text(r[c]) for c in COLUMNS] + [_cell_text(r.get(RESUMED))])
                                                for r in rows]
     atomic_write_text(out / "library.csv", "\n".join(lines) + "\n")
     atomic_write_json(out / "library.json", {"design": design.to_json(), "n_rows": len(rows),

@@ -14,7 +14,8 @@ table's rates are to be read against; a candidate whose limit is infinite has no
 case, and the table says so with its highest power and where.
 
 Campaign c of every case is the design's tests (:func:`cutting.library_report.design_tests`:
-two per library feed, cut order a fixed permutation) made by :mod:`cutting.synthetic` on
+CAMPAIGN_TESTS spread over the library's feeds: two per feed of a two-feed library, four at a
+one-feed library's feed; cut order a fixed permutation) made by :mod:`cutting.synthetic` on
 measured packing seeds of its own: first_seed + c n K ..., n tests of K packings each, all
 below the model's seeds (MODEL_SEED_BASE), so no campaign shares a packing with the model
 or with another campaign; the cases share them (clean and effect campaigns c are paired),

@@ -1,6 +1,6 @@
 """slipcast CLI.
 
-    python3 -m slipcast pack --preset {tiny,quick,paper} [--shape compression|cutting|beam]
+    python3 -m slipcast pack --preset {tiny,tiny_long,quick,paper} [--shape compression|cutting|beam]
                              [--seed N] [--spec FILE] [--force] --out DIR
 
 (Sweeps of laboratory tests are calibration's: ``python3 -m calibration sweep TABLE``.)

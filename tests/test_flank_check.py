@@ -111,11 +111,28 @@ def _one_feed_rows(shift_ft, seeds=8):
 
 def test_the_one_feed_limit_is_finite_for_a_clear_signature_and_infinite_without_one():
     """A wear arm that lifts Ft by 20 x the per-cut scatter at every seed is detected at some
-    value within the scan (a finite limit, smaller with records of more packings); an arm that
+    value within the scan (a finite limit, no larger with records of more packings); an arm that
     is the baseline plus scatter has no value the design detects (inf)."""
     clear = flank_check.one_feed_limits(_one_feed_rows(1.0))
     assert all(np.isfinite(v) and v > 0 for v in clear.values()) and clear[3] <= clear[1]
     assert all(v == float("inf") for v in flank_check.one_feed_limits(_one_feed_rows(0.0)).values())
-    with pytest.raises(ValueError, match="one arm"):
+    with pytest.raises(ValueError, match="one arm"):           # two feeds
         flank_check.one_feed_limits([r for r in _one_feed_rows(1.0)] + [{**r, "feed_mm": 0.03}
                                                                           for r in _one_feed_rows(1.0)])
+    edge = [{**r, "arm": "edge_radius=60", "effect": "edge_radius", "level": 60.0}
+            for r in _one_feed_rows(1.0) if r["arm"] != "baseline"]
+    with pytest.raises(ValueError, match="one arm"):           # two candidates
+        flank_check.one_feed_limits(_one_feed_rows(1.0) + edge)
+
+
+def test_the_long_tiny_presets_cells_are_the_longer_flank_cuts():
+    """A tiny_long library cell is the tiny library's cell cut by flank_check on a specimen
+    0.8 mm long for 0.3 ms: the same spec hash, so test 20's cuts are the wear library's."""
+    import dataclasses
+    design = library.load(TINY)[0]
+    arms = {a.name: a for a in design.arms}
+    long_design = dataclasses.replace(design, preset="tiny_long", feeds_mm=(0.06,), duration_ms=0.3)
+    for arm in ("baseline", "wear_land=120"):
+        short = library.cut_of(design, arms[arm], 0.06, 1007)
+        assert library.cut_of(long_design, arms[arm], 0.06, 1007).hash == flank_check.longer(short, 0.8, 0.3).hash
+        assert library.cut_of(long_design, arms[arm], 0.06, 1007).hash != short.hash

@@ -61,12 +61,14 @@ def test_a_library_written_before_resumes_were_recorded_loads_with_them_unknown(
     (tmp_path / "library.csv").write_text("\n".join(line.rsplit(",", 1)[0] for line in text) + "\n")
     back = library.load(tmp_path)[1]
     assert [r[library.RESUMED] for r in back] == [None] * 3
-    assert "For 3 rows" in library.resumed_note(back)
+    assert "not recorded" in library.resumed_note(back)
     back[1][library.RESUMED], back[0][library.RESUMED], back[2][library.RESUMED] = 35744, 0, 0
     library.write(design, back, tmp_path)
     again = library.load(tmp_path)[1]
     assert [r[library.RESUMED] for r in again] == [0, 35744, 0]
-    assert library.resumed_note(again).startswith("1 of 3 cuts") and "seed 1002" in library.resumed_note(again)
+    assert library.resumed_note(again).startswith("1 of the 3 cuts") and "seed 1002" in library.resumed_note(again)
+    again[2][library.RESUMED] = None
+    assert library.resumed_note(again).startswith("1 of the 2 cuts") and "1 row, built before" in library.resumed_note(again)
     assert library.resumed_note([{**r, library.RESUMED: 0} for r in again]) == ""
     assert library.resumed_from_step(None) is None and library.resumed_from_step({"status": "complete"}) == 0
 
