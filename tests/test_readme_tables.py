@@ -22,7 +22,8 @@ CHECKS = {"tiny_k3": "K = 3 on the 12-seed library", "tiny_k1_split": "K = 1 fro
           "tiny24_k1_fresh_b72": "the shrunk rule on the asinh scale, the baseline from 72 seeds",
           "tiny24_k1_fresh_b72_gated": "the same model with the three-seed DEM gate",
           "tiny24_k1_edge60_b72_gated": "the same model with the three-seed DEM gate",
-          "tiny24_k1_edge19_defaults": "an edge below its limit under these defaults"}
+          "tiny24_k1_edge19_defaults": "an edge below its limit under these defaults",
+          "tiny24_k1_defaults": "The loop-check under the defaults, with the DEM gate"}
 
 
 @pytest.mark.parametrize("folder", sorted(CHECKS))
