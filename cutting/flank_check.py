@@ -41,6 +41,7 @@ from slipcast.errors import SpecError
 
 from . import library
 from .baseline_check import parse_seed_ranges
+from .gls import MIN_MODEL_SEEDS
 from .library_report import CAMPAIGN_TESTS
 
 #: the summary keys the flank split needs (cuts recorded before them are cut again)
@@ -223,7 +224,6 @@ def _main(argv=None):
                        summ[a.hash], summ[b.hash]) for s, a, b in cells]
     res = summarise(split)
     base = library.Arm(library.BASELINE)
-    from .gls import MIN_MODEL_SEEDS
     limits = (one_feed_limits([library.row_of(a_, args.feed_mm, s, sp, dirs[sp.hash])
                                for s, a, b in cells for a_, sp in ((arm, a), (base, b))])
               if len(cells) >= MIN_MODEL_SEEDS else None)      # the paired test's fewest seeds

@@ -199,7 +199,8 @@ def resumed_note(rows):
         return ""
     if unknown == len(rows):
         return "Whether a cut was resumed from a checkpoint is not recorded in these rows (built before it was)."
-    text = (f"{len(resumed)} of the {known} cuts whose record says were resumed from a checkpoint"
+    text = (f"{len(resumed)} of the {known} cuts with a record of it {'was' if len(resumed) == 1 else 'were'} "
+            "resumed from a checkpoint"
             + (" (" + ", ".join(f"{r['arm']} h={r['feed_mm']:g} seed {r['seed']}" for r in resumed) + ")"
                if resumed else "")
             + "; a wall-time resume is a statistically equivalent continuation, not the same numbers.")

@@ -163,6 +163,7 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
              confirm_seeds=None, tests_per_feed=None, estimate_at=None, per_seed=False, gate_record=RECORD_ARM,
              baseline_extension=None, null=gls.DEFAULT_NULL):
     design, rows = library.load(folder)
+    resumed = library.resumed_note(rows)
     ext_rows = library.load_extension(design, baseline_extension) if baseline_extension else None
     if ext_rows and confirm_seeds:
         raise SpecError(f"--baseline-extension {baseline_extension}: the resampled DEM gate (--confirm-seeds) "
@@ -178,7 +179,7 @@ def markdown(folder, packings=(1, 4, 16), width_mm=2.5, projected_seeds=None, po
              + (f" The detection limits below take the baseline extension {baseline_extension} "
                 f"({len({r['seed'] for r in ext_rows})} more baseline seeds: its level and scatter; "
                 "docs/loop.md section 3); the tables above are the library's own." if ext_rows else "")
-             + (" " + library.resumed_note(rows) if library.resumed_note(rows) else ""), "",
+             + (" " + resumed if resumed else ""), "",
              "| arm | h mm | n | Fc N/mm | Ft N/mm | seed SD Fc / Ft | paired dFc | paired dFt | paired SD dFc / dFt | "
              "r with baseline Fc / Ft | paired / unpaired variance Fc / Ft |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
