@@ -41,7 +41,7 @@ from slipcast.errors import SpecError
 
 from . import library
 from .baseline_check import parse_seed_ranges
-from .gls import MIN_MODEL_SEEDS
+from .gls import GROWS_PER_CUT, MIN_MODEL_SEEDS
 from .library_report import CAMPAIGN_TESTS
 
 #: the summary keys the flank split needs (cuts recorded before them are cut again)
@@ -156,7 +156,7 @@ def one_feed_limits(lib_rows, packings=ONE_FEED_PACKINGS):
 
 def _limit_unit(effect):
     # a wear land's value is its growth per cut of the campaign's cut order (gls.LibraryModel.per_cut)
-    return library.ARM_UNIT.get(effect, "") + (" per cut" if effect == "wear_land" else "")
+    return library.ARM_UNIT.get(effect, "") + (" per cut" if effect in GROWS_PER_CUT else "")
 
 
 def _cut(specs, workers, log):

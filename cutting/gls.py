@@ -81,11 +81,14 @@ OVERLAP_CALL = "over the threshold alone; not tested beside {best}"
 #: reference value each effect's library level is counted from (friction: the tool's 0.2;
 #: the strength scale: 1, the baseline's)
 LEVEL_ORIGIN = {"edge_radius": 0.0, "wear_land": 0.0, "friction": 0.2, "strength_scale": 1.0}
+#: the candidates whose library level grows with the test's cut order: the value is per cut
+#: (a wear land of value x cut order on the test's tool)
+GROWS_PER_CUT = frozenset({"wear_land"})
 
 
 def level_of(effect, value, test):
     """The library level a candidate at *value* puts on *test* (wear land grows with cut order)."""
-    if effect == "wear_land":
+    if effect in GROWS_PER_CUT:
         return value * float(test.get("cut_order", 1))
     return LEVEL_ORIGIN.get(effect, 0.0) + value
 
@@ -332,7 +335,7 @@ class LibraryModel:
     def per_cut(effect, tests):
         """The divisor from a library level to the candidate's value: a wear land's level is
         value x cut order, so per cut of the campaign's largest cut order; 1 otherwise."""
-        return max(float(t.get("cut_order", 1)) for t in tests) if effect == "wear_land" else 1.0
+        return max(float(t.get("cut_order", 1)) for t in tests) if effect in GROWS_PER_CUT else 1.0
 
     def scan_range(self, effect, tests):
         """(lo, hi) of the candidate's value scan: to EXTRAPOLATE x the largest library level."""
