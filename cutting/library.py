@@ -253,8 +253,9 @@ def _existing_rows(out, todo):
 
 def build(design: LibraryDesign, out, log=print, bond=None, workers=None):
     """Cut the design seed-major (cached by spec hash), *workers* cuts side by side (default
-    :func:`slipcast.launcher.default_workers`), and rewrite the library after every batch, so
-    an interrupted build keeps what it cut; rows already in *out* for the same spec are kept."""
+    :func:`slipcast.launcher.default_workers`), and rewrite the library after every finished
+    cut, so an interrupted build keeps what it cut; rows already in *out* for the same spec are
+    kept."""
     from slipcast import launcher
     todo = cells(design, bond)                        # every spec validated before the first cut
     have = _existing_rows(out, todo)
@@ -264,13 +265,13 @@ def build(design: LibraryDesign, out, log=print, bond=None, workers=None):
     def in_order():                                   # every row known so far, cut or kept, in cell order
         return [done[sp.hash] for _, _, _, sp in todo if sp.hash in done]
     left = [(k, c) for k, c in enumerate(todo, start=1) if c[3].hash not in done]
-    for i in range(0, len(left), workers):
-        batch = left[i:i + workers]
-        dirs = launcher.run_many([c[3] for _, c in batch], workers=len(batch), quiet=True)
-        for (k, (a, f, s, sp)), d in zip(batch, dirs):
-            done[sp.hash] = row_of(a, f, s, sp, d)
-            log(f"[library] {k}/{len(todo)}: {a.name} h={f:g} mm seed {s}: Fc {done[sp.hash]['Fc_N_per_mm']:.3g}, "
-                f"Ft {done[sp.hash]['Ft_N_per_mm']:.3g} N/mm ({sp.hash})", flush=True)
+    # each cut stored as it finishes, and a free core starts the next cell at once (cells are
+    # started in order, so a build stopped part-way still holds complete seeds but the last few)
+    for j, d in launcher.completed([c[3] for _, c in left], workers=workers, quiet=True):
+        k, (a, f, s, sp) = left[j]
+        done[sp.hash] = row_of(a, f, s, sp, d)
+        log(f"[library] {k}/{len(todo)}: {a.name} h={f:g} mm seed {s}: Fc {done[sp.hash]['Fc_N_per_mm']:.3g}, "
+            f"Ft {done[sp.hash]['Ft_N_per_mm']:.3g} N/mm ({sp.hash})", flush=True)
         write(design, in_order(), out)                # an interrupted extension keeps every earlier row
     rows = in_order()
     write(design, rows, out)

@@ -349,6 +349,48 @@ def run_many(specs, workers=None, quiet=True, force=False, backend=None, schedul
         pool.shutdown(wait=True)
 
 
+def completed(specs, workers=None, quiet=True, force=False):
+    """Yield ``(index, run_dir)`` of *specs* as each run finishes, *workers* YADE processes at a
+    time (default :func:`default_workers`), so a caller can store each result the moment it is
+    there and a free core takes the next spec at once (run_many returns when the whole list is
+    done).  On dask (SLIPCAST_BACKEND) the runs are made by :func:`run_many`, yielded in order.
+
+    A stop request (Ctrl-C, SIGTERM) stops every running child, which checkpoints.  After a
+    failed run, or a caller that raises or stops iterating, no spec is started and the runs
+    already going are waited for (as run_many does), so their work is not thrown away."""
+    from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+    specs = list(specs)
+    workers = max(1, default_workers() if workers is None else workers)
+    if os.environ.get(ENV_BACKEND, "local") == "dask":
+        yield from enumerate(run_many(specs, workers=workers, quiet=quiet, force=force))
+        return
+    for dep in {d.hash: d for sp in specs for d in sp.requires()}.values():
+        run(dep, quiet=True)            # the packings first, one each (see run_many)
+    pool = ThreadPoolExecutor(max_workers=workers)
+    queue, running = iter(enumerate(specs)), {}
+
+    def start_next():                   # started here only, so a failure or a stop starts nothing more
+        for i, sp in queue:
+            running[pool.submit(run, sp, quiet=quiet, force=force)] = i
+            return
+    try:
+        for _ in range(workers):
+            start_next()
+        while running:
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for fut in sorted(finished, key=running.get):
+                i = running.pop(fut)
+                run_dir = fut.result()              # a failed run raises here
+                start_next()                        # the free core goes on before the caller stores
+                yield i, run_dir
+    except KeyboardInterrupt:
+        pool.shutdown(wait=False, cancel_futures=True)
+        stop_all_children()
+        raise
+    finally:
+        pool.shutdown(wait=True)
+
+
 def _print_progress(spec, p, rate, now):
     """One progress line: step, simulated time, the observable, particle-steps/s and the ETA,
     both measured since the first progress line of this process (a resumed run's

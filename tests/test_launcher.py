@@ -119,3 +119,37 @@ def test_a_run_resuming_from_its_checkpoint_does_not_build_its_dependencies(tmp_
     built.clear()
     launcher.run(Spec(), out_dir=tmp_path / "run2")
     assert built == ["packing", "cut"]
+
+
+def test_completed_yields_as_runs_finish_and_starts_nothing_after_a_failure(monkeypatch):
+    """Runs stream out in the order they finish; a failed run raises, no further spec starts,
+    and the run still going is waited for (its work is kept)."""
+    import threading
+    import time
+    import types
+    started, finished = [], []
+    fast_done = threading.Event()
+
+    def spec(name):
+        return types.SimpleNamespace(hash=name, requires=lambda: [])
+
+    def fake_run(sp, **kw):
+        started.append(sp.hash)
+        if sp.hash == "slow":
+            fast_done.wait(10)
+        if sp.hash == "bad":
+            raise RuntimeError("bad run")
+        if sp.hash == "going":
+            time.sleep(0.2)
+        finished.append(sp.hash)
+        if sp.hash == "fast":
+            fast_done.set()
+        return sp.hash
+    monkeypatch.setattr(launcher, "run", fake_run)
+    monkeypatch.setenv(launcher.ENV_BACKEND, "local")
+    out = list(launcher.completed([spec("slow"), spec("fast"), spec("next")], workers=2))
+    assert out[0] == (1, "fast") and sorted(out) == [(0, "slow"), (1, "fast"), (2, "next")]
+    started.clear(); finished.clear(); fast_done.clear()
+    with pytest.raises(RuntimeError, match="bad run"):
+        list(launcher.completed([spec("bad"), spec("going"), spec("never")], workers=2))
+    assert "never" not in started and finished == ["going"]

@@ -320,28 +320,80 @@ def test_a_library_can_start_at_a_later_model_seed_and_never_below_the_model_ran
         design_from_options(argparse.Namespace(first_model_seed=MODEL_SEED_BASE - 1, **opts))
 
 
-def test_an_interrupted_extension_keeps_every_earlier_row(tmp_path, monkeypatch):
-    """A new arm added to a library: the build stops after its first new cut (interrupted);
-    library.csv must still hold every row it had, the later seeds' included."""
-    from slipcast import launcher
+def _extension_case(tmp_path):
+    """A 3-seed baseline library in *tmp_path* and the design that adds an edge arm to it; the
+    new arm's rows (keyed by seed) as a fake row_of makes them."""
     old = library.LibraryDesign(feeds_mm=(0.03,), arms=(library.Arm("baseline"),), seeds=(1001, 1002, 1003))
     library.write(old, _fake_rows(old), tmp_path)
     new = library.LibraryDesign(feeds_mm=(0.03,), arms=(library.Arm("baseline"), library.Arm("edge_radius", 20.0)),
                                 seeds=old.seeds)
-    cuts = []
+    by_hash = {r["spec_hash"]: r for r in _fake_rows(new)}
+    return new, by_hash
 
-    def one_batch_then_stop(specs, **kw):
-        if cuts:
-            raise KeyboardInterrupt
-        cuts.append(list(specs))
-        return [tmp_path] * len(specs)
-    monkeypatch.setattr(launcher, "run_many", one_batch_then_stop)
-    monkeypatch.setattr(library, "row_of", lambda a, f, s, sp, d: {**_fake_rows(new)[1], "spec_hash": sp.hash})
+
+def test_an_interrupted_extension_keeps_every_earlier_row(tmp_path, monkeypatch):
+    """A new arm added to a library: the build is stopped (Ctrl-C in a cut) after its first new
+    cut is stored; library.csv must still hold every row it had, the later seeds' included."""
+    import threading
+    from slipcast import launcher
+    new, by_hash = _extension_case(tmp_path)
+    stored, started = threading.Event(), []
+
+    def fake_run(sp, **kw):
+        if sp.hash not in by_hash:                   # a packing the cuts require
+            return tmp_path
+        seed = by_hash[sp.hash]["seed"]
+        started.append(seed)
+        if seed == 1001:
+            return tmp_path
+        stored.wait(10)                              # the others are stopped once the first is stored
+        raise KeyboardInterrupt
+    monkeypatch.setattr(launcher, "run", fake_run)
+    monkeypatch.setattr(library, "row_of", lambda a, f, s, sp, d: stored.set() or dict(by_hash[sp.hash]))
     with pytest.raises(KeyboardInterrupt):
         library.build(new, tmp_path, log=lambda *a, **k: None, workers=2)
     rows = library.load(tmp_path, check=False)[1]
-    assert len(cuts[0]) == 2                                   # two new cells side by side, seed-major
-    assert len(rows) == 5 and {r["seed"] for r in rows if r["arm"] == "baseline"} == {1001, 1002, 1003}
+    assert sorted(started[:2]) == [1001, 1002]       # the new cells in seed order, two side by side
+    assert len(rows) == 4 and {r["seed"] for r in rows if r["arm"] == "baseline"} == {1001, 1002, 1003}
+    assert [r["seed"] for r in rows if r["arm"] != "baseline"] == [1001]
+
+
+def test_a_build_stores_each_cut_as_it_finishes_and_a_free_core_goes_on(tmp_path, monkeypatch):
+    """Two cuts side by side, the first slow: the second is stored, and the third cut, started
+    on the core it freed, is stored too, before the first finishes; the library ends in cell
+    order (no batch waits for its slowest cut)."""
+    import threading
+    from slipcast import launcher
+    new, by_hash = _extension_case(tmp_path)
+    others_stored, order, seen_in_csv = threading.Event(), [], []
+
+    def fake_run(sp, **kw):
+        if sp.hash not in by_hash:
+            return tmp_path
+        if by_hash[sp.hash]["seed"] == 1001:
+            assert others_stored.wait(10), "the first cut waited for nothing: the others were not stored"
+        return tmp_path
+
+    def fake_row(a, f, s, sp, d):
+        order.append(s)
+        if s == 1001:
+            seen_in_csv.extend(r["seed"] for r in library.load(tmp_path, check=False)[1] if r["arm"] != "baseline")
+        return dict(by_hash[sp.hash])
+
+    real_write = library.write
+
+    def write(design, rows, out):
+        real_write(design, rows, out)
+        if sum(r["arm"] != "baseline" for r in rows) == 2 and 1001 not in order:
+            others_stored.set()
+    monkeypatch.setattr(launcher, "run", fake_run)
+    monkeypatch.setattr(library, "row_of", fake_row)
+    monkeypatch.setattr(library, "write", write)
+    rows = library.build(new, tmp_path, log=lambda *a, **k: None, workers=2)
+    assert order == [1002, 1003, 1001]
+    assert sorted(seen_in_csv) == [1002, 1003]       # on disk before the slow cut ended
+    assert [r["spec_hash"] for r in rows] == [sp.hash for *_, sp in library.cells(new)]
+    assert [r["spec_hash"] for r in library.load(tmp_path, check=False)[1]] == [r["spec_hash"] for r in rows]
 
 
 def _four_seed_model(rng_seed, sd, edge):
