@@ -267,12 +267,13 @@ def build(design: LibraryDesign, out, log=print, bond=None, workers=None):
     left = [(k, c) for k, c in enumerate(todo, start=1) if c[3].hash not in done]
     # each cut stored as it finishes, and a free core starts the next cell at once (cells are
     # started in order, so a build stopped part-way still holds complete seeds but the last few)
-    for j, d in launcher.completed([c[3] for _, c in left], workers=workers, quiet=True):
-        k, (a, f, s, sp) = left[j]
-        done[sp.hash] = row_of(a, f, s, sp, d)
-        log(f"[library] {k}/{len(todo)}: {a.name} h={f:g} mm seed {s}: Fc {done[sp.hash]['Fc_N_per_mm']:.3g}, "
-            f"Ft {done[sp.hash]['Ft_N_per_mm']:.3g} N/mm ({sp.hash})", flush=True)
-        write(design, in_order(), out)                # an interrupted extension keeps every earlier row
+    with launcher.completed([c[3] for _, c in left], workers=workers, quiet=True) as runs:
+        for j, d in runs:
+            k, (a, f, s, sp) = left[j]
+            done[sp.hash] = row_of(a, f, s, sp, d)
+            log(f"[library] {k}/{len(todo)}: {a.name} h={f:g} mm seed {s}: Fc {done[sp.hash]['Fc_N_per_mm']:.3g}, "
+                f"Ft {done[sp.hash]['Ft_N_per_mm']:.3g} N/mm ({sp.hash})", flush=True)
+            write(design, in_order(), out)            # an interrupted extension keeps every earlier row
     rows = in_order()
     write(design, rows, out)
     return rows

@@ -349,15 +349,30 @@ def run_many(specs, workers=None, quiet=True, force=False, backend=None, schedul
         pool.shutdown(wait=True)
 
 
+@contextlib.contextmanager
 def completed(specs, workers=None, quiet=True, force=False):
-    """Yield ``(index, run_dir)`` of *specs* as each run finishes, *workers* YADE processes at a
-    time (default :func:`default_workers`), so a caller can store each result the moment it is
-    there and a free core takes the next spec at once (run_many returns when the whole list is
-    done).  On dask (SLIPCAST_BACKEND) the runs are made by :func:`run_many`, yielded in order.
+    """``with completed(specs) as runs: for index, run_dir in runs: ...`` -- the runs of *specs*
+    as each finishes, *workers* YADE processes at a time (default :func:`default_workers`), so a
+    caller can store each result the moment it is there and a free core takes the next spec at
+    once (run_many returns when the whole list is done).  On dask (SLIPCAST_BACKEND) the runs
+    are made by :func:`run_many`, given in order.
 
-    A stop request (Ctrl-C, SIGTERM) stops every running child, which checkpoints.  After a
-    failed run, or a caller that raises or stops iterating, no spec is started and the runs
-    already going are waited for (as run_many does), so their work is not thrown away."""
+    A stop request (Ctrl-C, SIGTERM; while waiting for a run or in the caller's own code)
+    stops every running child, which checkpoints.  After a failed run, or a caller that raises
+    or leaves the loop, no spec is started and the runs already going are waited for (as
+    run_many does), so their work is not thrown away."""
+    runs = _completed(specs, workers, quiet, force)
+    try:
+        yield runs
+    except KeyboardInterrupt:
+        stop_all_children()
+        raise
+    finally:
+        runs.close()
+
+
+def _completed(specs, workers, quiet, force):
+    """The generator behind :func:`completed`."""
     from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
     specs = list(specs)
     workers = max(1, default_workers() if workers is None else workers)

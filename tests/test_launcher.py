@@ -142,14 +142,41 @@ def test_completed_yields_as_runs_finish_and_starts_nothing_after_a_failure(monk
         if sp.hash == "going":
             time.sleep(0.2)
         finished.append(sp.hash)
-        if sp.hash == "fast":
-            fast_done.set()
         return sp.hash
     monkeypatch.setattr(launcher, "run", fake_run)
     monkeypatch.setenv(launcher.ENV_BACKEND, "local")
-    out = list(launcher.completed([spec("slow"), spec("fast"), spec("next")], workers=2))
+    out = []
+    with launcher.completed([spec("slow"), spec("fast"), spec("next")], workers=2) as runs:
+        for i, d in runs:
+            out.append((i, d))
+            if d == "fast":                        # the slow run ends only after the fast one is out
+                fast_done.set()
     assert out[0] == (1, "fast") and sorted(out) == [(0, "slow"), (1, "fast"), (2, "next")]
     started.clear(); finished.clear(); fast_done.clear()
-    with pytest.raises(RuntimeError, match="bad run"):
-        list(launcher.completed([spec("bad"), spec("going"), spec("never")], workers=2))
+    with pytest.raises(RuntimeError, match="bad run"), \
+            launcher.completed([spec("bad"), spec("going"), spec("never")], workers=2) as runs:
+        list(runs)
     assert "never" not in started and finished == ["going"]
+
+
+def test_a_stop_in_the_callers_code_stops_the_runs_still_going(monkeypatch):
+    """Ctrl-C while the caller stores a result (not while waiting for a run): the children still
+    running are asked to stop, and nothing else starts."""
+    import threading
+    import types
+    stopped, started = threading.Event(), []
+
+    def fake_run(sp, **kw):
+        started.append(sp.hash)
+        if sp.hash == "long":
+            assert stopped.wait(10), "the run going was not stopped"
+        return sp.hash
+    monkeypatch.setattr(launcher, "run", fake_run)
+    monkeypatch.setattr(launcher, "stop_all_children", stopped.set)
+    monkeypatch.setenv(launcher.ENV_BACKEND, "local")
+    specs = [types.SimpleNamespace(hash=h, requires=lambda: []) for h in ("long", "short", "later", "never")]
+    with pytest.raises(KeyboardInterrupt), launcher.completed(specs, workers=2) as runs:
+        for i, d in runs:
+            if d == "short":                         # "later" has just taken its core
+                raise KeyboardInterrupt
+    assert stopped.is_set() and "never" not in started
