@@ -26,7 +26,11 @@ through :mod:`cutting.pipeline`) never sees the answer.
 
 Each campaign's score is written to ``results/<case>/c<k>.json`` when it is known; a re-run
 keeps every result whose identity (the library's rows, the case, seeds, K, settings) is
-unchanged, so the check can be carried on over sessions (commit ``results/``).  The table
+unchanged, so the check can be carried on over sessions (commit ``results/``).  A campaign
+stopped part-way keeps what it cut: its campaign folder (``campaigns/<case>/c<k>``, the
+measured cuts' records, re-used while its answer matches what the code would cut) and the
+cut ledger of its DEM confirmation (``confirmations/<case>/c<k>.csv``, :mod:`cutting.ledger`,
+written cut by cut); commit both, and a later session or machine cuts only what is missing.  The table
 (``loopcheck.md`` / ``loopcheck.json``) counts per case: over the threshold (the hidden
 effect's evidence, or on clean any candidate's, passed the threshold, kept or not: the rate
 the design power and ALPHA predict), named correctly, value within PARAM_TOL, error after <=
@@ -274,7 +278,7 @@ def run_campaign(lib_dir, design, rows, label, hidden, c, args, ident, out, log)
                          test_scale=getattr(args, "scale", "linear"),
                          estimate_scale=getattr(args, "estimate_scale", None), covariance=_rule(args),
                          baseline_extension=getattr(args, "baseline_extension", None),
-                         null=_null(args))
+                         null=_null(args), confirm_ledger=out / "confirmations" / case / f"{tag}.csv")
     rep = pipeline.execute(plan, out / "loops" / case / tag)["report"]
     return {"identity": ident, **score(hidden, rep), "wall_s": rep["wall_s"]}
 

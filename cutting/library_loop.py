@@ -186,7 +186,7 @@ def estimate_on(scale_name, model, tests, means, name, log, window_um, k, null=g
 
 
 def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, test_scale=LINEAR,
-        covariance="own", estimate_scale=None, baseline_extension=None, null=gls.DEFAULT_NULL):
+        covariance="own", estimate_scale=None, baseline_extension=None, null=gls.DEFAULT_NULL, confirm_ledger=None):
     """The report of the library loop (module docstring); *test_scale*: the scale the test
     runs on (cutting.scale.SCALES).  On the linear scale *means* carry the rule "pooled"
     already (the pipeline pooled them); on another, *means* hold each record's own covariance
@@ -200,7 +200,8 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
     join the baseline's level and scatter (:func:`cutting.library.load_model`; test 17), already
     resolved (None or ``""``: none here; :func:`cutting.pipeline.plan` resolves the one a library
     names, :func:`cutting.library.resolve_extension`).  *null*: the
-    seed-split null's design (:data:`cutting.gls.NULL_DESIGNS`; NULL_RANDOM_HALVES: test 18)."""
+    seed-split null's design (:data:`cutting.gls.NULL_DESIGNS`; NULL_RANDOM_HALVES: test 18).
+    *confirm_ledger*: the cut ledger of the DEM confirmation (:func:`confirm`; None: none)."""
     if null not in gls.NULL_DESIGNS:
         raise SpecError(f"--null '{null}': expected one of {', '.join(gls.NULL_DESIGNS)}")
     if test_scale not in SCALES:
@@ -281,7 +282,7 @@ def run(tests, means, library_dir, train_ids=None, confirm_seeds=0, log=print, t
         library_errors = {"baseline": before, "after": after}
         var = gate_variance(np.diag(C_meas_N), gls.per_cut_variance(model, tests), confirm_seeds)
         before, after, dem_cuts, runs = confirm(tests, means, found, a0, a1, design, confirm_seeds, train, log,
-                                                rows=rows, var=var,
+                                                rows=rows, var=var, ledger=confirm_ledger,
                                                 location=_seed_mean if test_scale == LINEAR
                                                 else seed_location(records, tests))
         source = FROM_DEM
@@ -344,7 +345,8 @@ def _seed_mean(i, V):
     return np.mean(np.asarray(V, dtype=float), axis=0)
 
 
-def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, *, var, rows=(), location=_seed_mean):
+def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, *, var, rows=(), location=_seed_mean,
+            ledger=None):
     """Errors before (updated baseline) and after (effect at its estimate) from DEM cuts of
     every test on the first *n_seeds* model seeds (paired; the training errors with the
     gate's ``weighted_sse`` under the forces' variances *var* [2n]), the number of new cuts and the
@@ -352,8 +354,12 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, *, var, ro
     library row's (the baseline at s = 1, an effect at a library level) is that row: the
     library holds its result, so it is not cut again; tests at the same conditions share a cut.
     *location*(i, V [seeds, 2] N/mm) -> [2]: how test i's cuts over the seeds make one prediction
-    (the mean; on the asinh scale its location, :func:`cutting.scale.seed_location`)."""
+    (the mean; on the asinh scale its location, :func:`cutting.scale.seed_location`).
+    *ledger*: a cut ledger file (:mod:`cutting.ledger`): a cut it holds is taken from it, and
+    each new cut's means go into it as that cut finishes, so a confirmation stopped part-way
+    keeps its finished cuts where the run cache does not outlive the machine."""
     from slipcast import launcher
+    from . import ledger as cut_ledger
     from slipcast.results import read_summary
     from .campaign import effect_spec
     from .cut import FC_MEAN, FT_MEAN
@@ -370,17 +376,29 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, *, var, ro
     arms = {"before": specs({}, a0), "after": specs({found["name"]: found["value"]}, a1)}
     y, _ = gls.measured_vector(tests, means)
     held = {r["spec_hash"]: (r["Fc_N_per_mm"], r["Ft_N_per_mm"]) for r in rows}
+    kept = cut_ledger.load(ledger) if ledger else {}
     out, n, runs = {}, 0, {}
     for arm, sps in arms.items():
-        todo = list({sp.hash: sp for sp in sps if sp.hash not in held}.values())
+        others = list({sp.hash: sp for sp in sps if sp.hash not in held}.values())
+        todo = [sp for sp in others if sp.hash not in kept]
+        for sp in others:
+            if sp.hash in kept:
+                held[sp.hash] = (kept[sp.hash]["Fc_N_per_mm"], kept[sp.hash]["Ft_N_per_mm"])
         fresh = sum(not launcher.is_complete(launcher.run_dir_for(sp), sp) for sp in todo)
         log(f"[loop] confirmation in DEM, {arm}: {len(sps)} test x seed cuts ({sum(sp.hash in held for sp in sps)} "
-            f"held by the library; {len(todo)} distinct others, {fresh} of them new)")
-        runs[arm] = []
-        for sp, d in zip(todo, launcher.run_many(todo, quiet=True)):
-            v = read_summary(d)
-            held[sp.hash] = (v[FC_MEAN], v[FT_MEAN])
-            runs[arm].append(str(d))
+            f"held by the library{' or the ledger' if ledger else ''}; {len(todo)} distinct others, {fresh} of them new)")
+        dirs = {}
+        with launcher.completed(todo, quiet=True) as finished:     # each stored the moment it is there
+            for j, d in finished:
+                sp = todo[j]
+                v = read_summary(d)
+                held[sp.hash] = (v[FC_MEAN], v[FT_MEAN])
+                dirs[j] = str(d)
+                if ledger:
+                    kept[sp.hash] = cut_ledger.row_of(sp, d, arm, _tests_of(tests, sps, sp, n_seeds),
+                                                      seeds[sps.index(sp) % n_seeds])
+                    cut_ledger.write(ledger, kept)
+        runs[arm] = [dirs[j] for j in sorted(dirs)]                 # in the specs' order, not the finishing one
         n += fresh
         pred = []
         for i, t in enumerate(tests):
@@ -390,6 +408,11 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, *, var, ro
                     "train": {**mape(np.array(pred), y, train),
                               "weighted_sse": weighted_sse(pred, y, var, train)}}
     return out["before"], out["after"], n, runs
+
+
+def _tests_of(tests, sps, sp, n_seeds):
+    """The ids of the tests whose confirmation cut is *sp* (tests at the same conditions share one)."""
+    return [t["test_id"] for i, t in enumerate(tests) if any(s.hash == sp.hash for s in sps[i * n_seeds:(i + 1) * n_seeds])]
 
 
 def null_source(rep):

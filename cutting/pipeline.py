@@ -49,6 +49,8 @@ class Pipeline:
     baseline_extension: str | None = None
     #: the library loop's seed-split null (cutting.gls.NULL_DESIGNS)
     null: str = DEFAULT_NULL
+    #: the cut ledger of the library loop's DEM confirmation (cutting.ledger; None: none)
+    confirm_ledger: str | None = None
 
     @property
     def tests(self):
@@ -58,7 +60,7 @@ class Pipeline:
 def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep_safety=None, max_steps=None,
          scatter_seeds=loop.SCATTER_SEEDS, train=None, log=print, library=None, confirm_seeds=0,
          covariance="own", test_scale="linear", estimate_scale=None, baseline_extension=None,
-         null=DEFAULT_NULL) -> Pipeline:
+         null=DEFAULT_NULL, confirm_ledger=None) -> Pipeline:
     """Load and check the campaign folder *experiments* and every reference cut (and the
     effect *library*, every row against the current code, every test within its feeds);
     run nothing.  *train*: comma-separated test ids used for updating (default all).
@@ -69,7 +71,9 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
     candidate it decides on is valued on (:func:`cutting.library_loop.estimate_on`; only with *library*);
     *baseline_extension*: the library's baseline on more seeds (:func:`cutting.library.load_model`;
     only with *library*; None: the one the library names, if any, :func:`cutting.library.resolve_extension`;
-    ``""``: none).  *null*: the library loop's seed-split null (:data:`cutting.gls.NULL_DESIGNS`)."""
+    ``""``: none).  *null*: the library loop's seed-split null (:data:`cutting.gls.NULL_DESIGNS`).
+    *confirm_ledger*: the cut ledger the library loop's DEM confirmation takes its finished cuts
+    from and writes each new one to (:mod:`cutting.ledger`; read here, so a bad one stops the plan)."""
     from .scale import LINEAR, SCALES
     from .uncertainty import COVARIANCE_RULES, LIBRARY_RULES, pooled_covariances
     from slipcast.errors import SpecError
@@ -89,6 +93,11 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
         raise SpecError(f"--null: '{null}' is not one of {', '.join(NULL_DESIGNS)}")
     if null != DEFAULT_NULL and not library:
         raise SpecError(f"--null {null}: the seed-split null is the library loop's; give --library")
+    if confirm_ledger is not None:
+        if not library:
+            raise SpecError(f"confirm ledger {confirm_ledger}: the DEM confirmation is the library loop's; give --library")
+        from .ledger import load as load_ledger
+        load_ledger(confirm_ledger)                    # a malformed ledger: one line, before any run
     if baseline_extension and not library:
         raise SpecError(f"--baseline-extension {baseline_extension}: it extends an effect library; give --library")
     if library:
@@ -136,7 +145,8 @@ def plan(experiments, preset, *, params=None, seed=1, duration_ms=None, timestep
         except SpecError as exc:                           # name the campaign the test is in
             raise SpecError(f"{source}: {exc}") from None
     return Pipeline(str(experiments), camp, means, sim, preset, seed, dem, scatter_seeds, train_ids, log,
-                    library, confirm_seeds, covariance, test_scale, estimate_scale, baseline_extension, null)
+                    library, confirm_seeds, covariance, test_scale, estimate_scale, baseline_extension, null,
+                    None if confirm_ledger is None else str(confirm_ledger))
 
 
 def execute(p: Pipeline, out, **loop_options) -> dict:
@@ -172,7 +182,8 @@ def _execute_on_library(p: Pipeline, out, t0) -> dict:
     from . import library_loop
     rep = library_loop.run(p.tests, p.means, p.library, train_ids=p.train_ids, confirm_seeds=p.confirm_seeds,
                            log=p.log, test_scale=p.test_scale, covariance=p.covariance,
-                           estimate_scale=p.estimate_scale, baseline_extension=p.baseline_extension, null=p.null)
+                           estimate_scale=p.estimate_scale, baseline_extension=p.baseline_extension, null=p.null,
+                           confirm_ledger=p.confirm_ledger)
     rep["wall_s"] = time.time() - t0
     rep["settings"] = {"preset": p.preset, "experiments": p.experiments, "library": p.library,
                        **({"baseline_extension": p.baseline_extension} if p.baseline_extension else {}),

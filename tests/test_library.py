@@ -1,5 +1,6 @@
 """The effect library (cutting.library): design, rows, staleness check; and, with YADE, a tiny
 library cut for real, loaded and tested by the noise-aware loop (cutting.gls)."""
+import contextlib
 import json
 import math
 
@@ -130,6 +131,34 @@ def test_a_tiny_library_is_cut_paired_loaded_and_tested(tmp_path, runs_root):
     assert res["candidates"][0]["detection_limit"] > 0
     json.dumps({k: v for k, v in res.items() if k != "fixed"})      # the report is JSON
     _loop_cli_on(tmp_path, back)
+    _confirmation_with_a_ledger(tmp_path, back)
+
+
+def _confirmation_with_a_ledger(tmp_path, rows):
+    """Real YADE: a DEM confirmation at an edge the library does not hold is one new cut, kept
+    in the cut ledger with the means of its summary; with its run directory gone, the same
+    confirmation takes it from the ledger and cuts nothing."""
+    import shutil
+    from cutting import ledger, library_loop
+    from cutting.cut import FC_MEAN, FT_MEAN
+    from slipcast.results import read_summary
+    tests = [{"test_id": "A", "feed_mm": 0.025, "speed_m_min": 120.0, "width_mm": 2.5, "rake_deg": 5.0,
+              "clearance_deg": 7.0, "cut_order": 1}]
+    means = {"A": {"Fc_N": 1.0, "Ft_N": 1.0, "cov_N2": [[0.1, 0.0], [0.0, 0.1]]}}
+    found, var, book = {"name": "edge_radius", "value": 20.0}, np.array([0.1, 0.1]), tmp_path / "ledger.csv"
+
+    def confirm():
+        return library_loop.confirm(tests, means, found, 0.0, 0.0, SMOKE_DESIGN, 1, [0], lambda m: None,
+                                    rows=rows, var=var, ledger=book)
+    before, after, n, runs = confirm()
+    assert n == 1 and len(runs["after"]) == 1 and runs["before"] == []          # the baseline is a library row
+    cut = read_summary(runs["after"][0])
+    (kept,) = ledger.load(book).values()
+    assert (kept["Fc_N_per_mm"], kept["Ft_N_per_mm"]) == (cut[FC_MEAN], cut[FT_MEAN]) and kept["arm"] == "after"
+    shutil.rmtree(runs["after"][0])
+    again = confirm()
+    assert again[2] == 0 and again[3] == {"before": [], "after": []}                # nothing cut again
+    assert again[1] == after and again[0] == before
 
 
 def _loop_cli_on(tmp_path, rows):
@@ -175,12 +204,13 @@ def test_confirmation_takes_the_cuts_the_library_holds_and_cuts_each_other_once(
     means = {t["test_id"]: {"Fc_N": 5.0, "Ft_N": 3.0, "cov_N2": [[0.1, 0.0], [0.0, 0.1]]} for t in tests}
     asked = []
 
-    def run_many(specs, **kw):
+    @contextlib.contextmanager
+    def completed(specs, **kw):
         asked.append([sp.hash for sp in specs])
         if specs:
             pytest.fail("a cut the library holds was asked for")
-        return []
-    monkeypatch.setattr(launcher, "run_many", run_many)
+        yield iter(())
+    monkeypatch.setattr(launcher, "completed", completed)
     found = {"name": "edge_radius", "value": 40.0}
     var = np.array([0.5, 0.2, 0.5, 0.2])
     before, after, n, runs = library_loop.confirm(tests, means, found, 0.0, 0.0, SMOKE_DESIGN, 2, [0, 1], lambda m: None,
@@ -194,17 +224,77 @@ def test_confirmation_takes_the_cuts_the_library_holds_and_cuts_each_other_once(
 
     asked.clear()
 
+    @contextlib.contextmanager
     def stop_at_a_cut(specs, **kw):
         asked.append(specs)
         if specs:
             raise KeyboardInterrupt          # stands for the cut: nothing is run here
-        return []
-    monkeypatch.setattr(launcher, "run_many", stop_at_a_cut)
+        yield iter(())
+    monkeypatch.setattr(launcher, "completed", stop_at_a_cut)
     with pytest.raises(KeyboardInterrupt):
         library_loop.confirm(tests, means, {"name": "edge_radius", "value": 25.0}, 0.0, 0.0, SMOKE_DESIGN, 2,
                              [0, 1], lambda m: None, rows=rows, var=var)
     assert len(asked[-1]) == 2             # 'after' at 25 um: two seeds, tests A and B sharing each cut
 
+
+
+def _finished_cut(where, fc, ft):
+    """A run directory as a finished cut leaves it (summary and provenance), made up here."""
+    from cutting.cut import FC_MEAN, FT_MEAN
+    from slipcast.results import PROVENANCE_FILE, SUMMARY_FILE
+    where.mkdir(parents=True)
+    (where / SUMMARY_FILE).write_text(json.dumps({FC_MEAN: fc, FT_MEAN: ft}))
+    (where / PROVENANCE_FILE).write_text(json.dumps({"git_commit": "c0ffee", "resumed_from_step": 0}))
+    return where
+
+
+def test_a_confirmation_keeps_each_finished_cut_in_its_ledger_and_takes_it_from_there(tmp_path, monkeypatch):
+    """With a cut ledger, each new confirmation cut's means go into it the moment that cut
+    finishes (a stop at the second cut leaves the first there), and a confirmation run again
+    takes a cut the ledger holds from it, with no run directory left, cutting only the rest."""
+    from cutting import ledger, library_loop
+    from slipcast import launcher
+    rows = _fake_rows(SMOKE_DESIGN)
+    tests = [{"test_id": i, "feed_mm": 0.025, "speed_m_min": 120.0, "width_mm": 2.5, "rake_deg": 5.0,
+              "clearance_deg": 7.0, "cut_order": n} for n, i in enumerate(("A", "B"), 1)]
+    means = {t["test_id"]: {"Fc_N": 5.0, "Ft_N": 3.0, "cov_N2": [[0.1, 0.0], [0.0, 0.1]]} for t in tests}
+    found, var = {"name": "edge_radius", "value": 25.0}, np.array([0.5, 0.2, 0.5, 0.2])   # 25 um: no library level
+    book = tmp_path / "confirmations" / "c0.csv"
+    forces = iter([(7.0, 1.0), (9.0, 3.0)])
+    asked = []
+
+    @contextlib.contextmanager
+    def completed(specs, stop_after=None, **kw):
+        asked.append([sp.hash for sp in specs])
+
+        def finished():
+            for j, sp in enumerate(specs):
+                if stop_after is not None and j == stop_after:
+                    raise KeyboardInterrupt          # the session ends while this cut runs
+                yield j, _finished_cut(tmp_path / "runs" / sp.hash, *next(forces))
+        yield finished()
+    monkeypatch.setattr(launcher, "completed", lambda specs, **kw: completed(specs, stop_after=1, **kw))
+    with pytest.raises(KeyboardInterrupt):
+        library_loop.confirm(tests, means, found, 0.0, 0.0, SMOKE_DESIGN, 2, [0, 1], lambda m: None,
+                             rows=rows, var=var, ledger=book)
+    assert asked == [[], asked[1]] and len(asked[1]) == 2           # before: library rows; after: two seeds
+    held = ledger.load(book)
+    assert list(held) == [asked[1][0]]                              # the first cut, kept as it finished
+    first = held[asked[1][0]]
+    assert (first["Fc_N_per_mm"], first["Ft_N_per_mm"], first["arm"], first["tests"]) == (7.0, 1.0, "after", "A B")
+    assert first["seed"] == str(SMOKE_DESIGN.seeds[0]) and first["git_commit"] == "c0ffee"
+
+    import shutil
+    shutil.rmtree(tmp_path / "runs")                                # the run cache is gone
+    asked.clear()
+    monkeypatch.setattr(launcher, "completed", completed)
+    before, after, n, runs = library_loop.confirm(tests, means, found, 0.0, 0.0, SMOKE_DESIGN, 2, [0, 1],
+                                                  lambda m: None, rows=rows, var=var, ledger=book)
+    assert asked[0] == [] and len(asked[1]) == 1 and asked[1][0] not in held     # only the missing cut
+    assert n == 1 and len(runs["after"]) == 1
+    assert after["Fc_mape"] == pytest.approx(abs((7.0 + 9.0) / 2 * 2.5 - 5.0) / 5.0 * 100)   # both seeds' means
+    assert after["Ft_mape"] == pytest.approx(abs((1.0 + 3.0) / 2 * 2.5 - 3.0) / 3.0 * 100)
+    assert len(ledger.load(book)) == 2
 
 def test_the_library_report_gives_effects_record_lengths_and_detection_limits(tmp_path):
     """From rows alone (made up here, hashes those the current code builds): the paired table,
