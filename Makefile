@@ -297,7 +297,9 @@ wear-long-library: setup
 	  --arms $(WEAR_LONG_ARMS) --params $(LIBRARY_PARAMS) --out cutting/libraries/tiny_long
 
 # test 21, stage 2: 10 K = 1 campaigns of the wear land at WEAR_LONG_V um per cut (1.25 x the
-# library's K = 1 limit, stage 1's reading; required) under the loop's defaults, seeds from 1
+# library's K = 1 limit, stage 1's reading; required) under the loop's defaults, seeds from 1.
+# Not run: stage 1 read the limit as infinite (docs/preregistered.md, test 21's result), which by
+# the test's rule blocks the case; kept for a library with a finite limit.
 WEAR_LONG_CHECK = cutting/loopchecks/tiny_long_k1_wear
 loop-check-wear-long: setup
 	@test -n "$(WEAR_LONG_V)" || { echo "loop-check-wear-long: set WEAR_LONG_V (um per cut, docs/preregistered.md test 21)" >&2; exit 2; }
