@@ -387,6 +387,9 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, *, var, ro
         fresh = sum(not launcher.is_complete(launcher.run_dir_for(sp), sp) for sp in todo)
         log(f"[loop] confirmation in DEM, {arm}: {len(sps)} test x seed cuts ({sum(sp.hash in held for sp in sps)} "
             f"held by the library{' or the ledger' if ledger else ''}; {len(todo)} distinct others, {fresh} of them new)")
+        made_for = {}                                  # spec hash -> (the test ids sharing the cut, its seed)
+        for k, sp in enumerate(sps):
+            made_for.setdefault(sp.hash, ([], seeds[k % n_seeds]))[0].append(tests[k // n_seeds]["test_id"])
         dirs = {}
         with launcher.completed(todo, quiet=True) as finished:     # each stored the moment it is there
             for j, d in finished:
@@ -395,8 +398,7 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, *, var, ro
                 held[sp.hash] = (v[FC_MEAN], v[FT_MEAN])
                 dirs[j] = str(d)
                 if ledger:
-                    kept[sp.hash] = cut_ledger.row_of(sp, d, arm, _tests_of(tests, sps, sp, n_seeds),
-                                                      seeds[sps.index(sp) % n_seeds])
+                    kept[sp.hash] = cut_ledger.row_of(sp, d, arm, *made_for[sp.hash])
                     cut_ledger.write(ledger, kept)
         runs[arm] = [dirs[j] for j in sorted(dirs)]                 # in the specs' order, not the finishing one
         n += fresh
@@ -408,11 +410,6 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, *, var, ro
                     "train": {**mape(np.array(pred), y, train),
                               "weighted_sse": weighted_sse(pred, y, var, train)}}
     return out["before"], out["after"], n, runs
-
-
-def _tests_of(tests, sps, sp, n_seeds):
-    """The ids of the tests whose confirmation cut is *sp* (tests at the same conditions share one)."""
-    return [t["test_id"] for i, t in enumerate(tests) if any(s.hash == sp.hash for s in sps[i * n_seeds:(i + 1) * n_seeds])]
 
 
 def null_source(rep):

@@ -237,7 +237,6 @@ def test_confirmation_takes_the_cuts_the_library_holds_and_cuts_each_other_once(
     assert len(asked[-1]) == 2             # 'after' at 25 um: two seeds, tests A and B sharing each cut
 
 
-
 def _finished_cut(where, fc, ft):
     """A run directory as a finished cut leaves it (summary and provenance), made up here."""
     from cutting.cut import FC_MEAN, FT_MEAN
@@ -295,6 +294,7 @@ def test_a_confirmation_keeps_each_finished_cut_in_its_ledger_and_takes_it_from_
     assert after["Fc_mape"] == pytest.approx(abs((7.0 + 9.0) / 2 * 2.5 - 5.0) / 5.0 * 100)   # both seeds' means
     assert after["Ft_mape"] == pytest.approx(abs((1.0 + 3.0) / 2 * 2.5 - 3.0) / 3.0 * 100)
     assert len(ledger.load(book)) == 2
+
 
 def test_the_library_report_gives_effects_record_lengths_and_detection_limits(tmp_path):
     """From rows alone (made up here, hashes those the current code builds): the paired table,
