@@ -322,6 +322,13 @@ def default_workers():
     return n
 
 
+def _run_requirements(specs):
+    """The runs *specs* require (their packings), one each, before any of them starts: runs side
+    by side then never wait on the same packing's lock."""
+    for dep in {d.hash: d for sp in specs for d in sp.requires()}.values():
+        run(dep, quiet=True)
+
+
 def run_many(specs, workers=None, quiet=True, force=False, backend=None, scheduler=None):
     """Run *specs* (in their order, *workers* YADE processes at a time, default
     :func:`default_workers`; cached by spec hash);
@@ -334,8 +341,7 @@ def run_many(specs, workers=None, quiet=True, force=False, backend=None, schedul
     workers = default_workers() if workers is None else workers
     backend = backend or os.environ.get(ENV_BACKEND, "local")
     scheduler = scheduler or os.environ.get(ENV_SCHEDULER) or None
-    for dep in {d.hash: d for sp in specs for d in sp.requires()}.values():
-        run(dep, quiet=True)
+    _run_requirements(specs)
     if backend == "dask":
         return _run_on_dask(specs, max(1, workers), force, scheduler)
     pool = ThreadPoolExecutor(max_workers=max(1, workers))
@@ -379,8 +385,7 @@ def _completed(specs, workers, quiet, force):
     if os.environ.get(ENV_BACKEND, "local") == "dask":
         yield from enumerate(run_many(specs, workers=workers, quiet=quiet, force=force))
         return
-    for dep in {d.hash: d for sp in specs for d in sp.requires()}.values():
-        run(dep, quiet=True)            # the packings first, one each (see run_many)
+    _run_requirements(specs)
     pool = ThreadPoolExecutor(max_workers=workers)
     queue, running = iter(enumerate(specs)), {}
 
