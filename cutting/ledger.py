@@ -48,19 +48,20 @@ def load(path) -> dict:
     return out
 
 
-def row_of(spec, run_dir, arm="", tests=(), seed=""):
-    """The ledger row of the finished cut of *spec* in *run_dir*."""
-    from slipcast.results import read_summary
+def row_of(spec, result, arm="", tests=(), seed=""):
+    """The ledger row of the finished cut of *spec*, from its read *result*
+    (:func:`slipcast.results.read_summary` of its run directory)."""
     from .cut import FC_MEAN, FT_MEAN
-    res = read_summary(run_dir)
-    prov = res.provenance or {}
-    fc, ft = float(res[FC_MEAN]), float(res[FT_MEAN])
+    from .library import resumed_from_step
+    prov = result.provenance
+    fc, ft = float(result[FC_MEAN]), float(result[FT_MEAN])
     if not (math.isfinite(fc) and math.isfinite(ft)):
-        raise SpecError(f"{run_dir}: the cut's mean forces are not finite (Fc {fc}, Ft {ft}); not put in a ledger")
+        raise SpecError(f"{result.run_dir}: the cut's mean forces are not finite (Fc {fc}, Ft {ft}); "
+                        "not put in a ledger")
+    resumed = resumed_from_step(prov)
     return {"spec_hash": spec.hash, "arm": arm, "tests": " ".join(str(t) for t in tests), "seed": str(seed),
-            "Fc_N_per_mm": fc, "Ft_N_per_mm": ft,
-            "resumed_from_step": str(int(prov.get("resumed_from_step", 0))) if prov else "",
-            "git_commit": str(prov.get("git_commit", ""))}
+            "Fc_N_per_mm": fc, "Ft_N_per_mm": ft, "resumed_from_step": "" if resumed is None else str(resumed),
+            "git_commit": str((prov or {}).get("git_commit", ""))}
 
 
 def write(path, rows: dict):

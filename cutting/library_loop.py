@@ -398,7 +398,7 @@ def confirm(tests, means, found, a0, a1, design, n_seeds, train, log, *, var, ro
                 held[sp.hash] = (v[FC_MEAN], v[FT_MEAN])
                 dirs[j] = str(d)
                 if ledger:
-                    kept[sp.hash] = cut_ledger.row_of(sp, d, arm, *made_for[sp.hash])
+                    kept[sp.hash] = cut_ledger.row_of(sp, v, arm, *made_for[sp.hash])
                     cut_ledger.write(ledger, kept)
         runs[arm] = [dirs[j] for j in sorted(dirs)]                 # in the specs' order, not the finishing one
         n += fresh
